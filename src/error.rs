@@ -1,0 +1,52 @@
+//! Errors a user can cause or meet. Each message says what was found and what is allowed, so the
+//! command line can print it as it is.
+
+/// Everything that can go wrong in the library, one variant per cause.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum Error {
+    /// A setting outside the range where the estimator or the simulator is defined.
+    #[error("invalid {name} = {value}: {allowed}")]
+    InvalidSetting {
+        name: &'static str,
+        value: String,
+        allowed: String,
+    },
+    /// An example name that is not one of the paper's presets.
+    #[error("unknown example '{0}': expected one of ex1, ex2, ex3, ex4, ex5, ex6, va")]
+    UnknownExample(String),
+    /// Measurements or impacts given out of time order to a streaming observer.
+    #[error("{what} at t = {t_s} s is not after the observer's time {state_t_s} s: feed measurements and impacts in time order")]
+    OutOfOrder {
+        what: &'static str,
+        t_s: f64,
+        state_t_s: f64,
+    },
+    /// A measurement or impact that does not fit the observer it was given to.
+    #[error("{0}")]
+    Mismatch(String),
+    /// A file could not be written.
+    #[error("cannot write {path}: {source}")]
+    Write {
+        path: String,
+        #[source]
+        source: std::io::Error,
+    },
+    /// A figure could not be drawn.
+    #[error("cannot draw figure {path}: {message}")]
+    Figure { path: String, message: String },
+}
+
+/// The library's result type.
+pub type Result<T> = std::result::Result<T, Error>;
+
+impl Error {
+    /// Shorthand for [`Error::InvalidSetting`].
+    pub fn invalid(name: &'static str, value: impl ToString, allowed: impl Into<String>) -> Self {
+        Error::InvalidSetting {
+            name,
+            value: value.to_string(),
+            allowed: allowed.into(),
+        }
+    }
+}

@@ -1,0 +1,29 @@
+//! ricochet: velocity, restitution coefficient and surface angle of a bouncing ball, estimated by
+//! the hybrid observer of Menini et al. (see `paper/ERRATA.md` for the corrected formulas).
+//!
+//! The pure core builds without OpenCV (`--no-default-features`):
+//! - [`hybrid`]: the plant as a hybrid system, exact impact times, Zeno detection, a checker and
+//!   the paper's examples;
+//! - [`observer`]: the observers (11), (16), (19), (20), (22)/Remark 11 as one streaming estimator;
+//! - [`simulate`]: an example simulated and observed, as `ricochet simulate` runs it;
+//! - [`report`]: tables and figures.
+//!
+//! ```
+//! use ricochet::hybrid::examples::ExampleName;
+//! use ricochet::simulate::{run, SimulateOptions};
+//!
+//! // Section V-A sampled at 30 Hz with the exact scheme: r̂ is exact after a few impacts.
+//! let mut opts = SimulateOptions::new(ExampleName::Va);
+//! opts.rate_hz = Some(30.0);
+//! let sim = run(&opts).unwrap();
+//! let last = sim.impacts.last().unwrap();
+//! assert!(last.r_error().unwrap() < 1e-6);
+//! ```
+
+pub mod error;
+pub mod hybrid;
+pub mod observer;
+pub mod report;
+pub mod simulate;
+
+pub use error::{Error, Result};

@@ -1,0 +1,241 @@
+//! The flow of the observers between impacts, shared by (11), (16), (19), (20) and (22).
+//!
+//! Per coordinate i the flows (11a), (16a), (19a), (20a), (22a) are the same linear system
+//!
+//! ```text
+//! q̂̇ᵢ = v̂ᵢ + k₁ (qᵢ − q̂ᵢ)            k₁ = 2/ε (eqs. 11aa, 16aa, 19aa, 22aa; see ERRATA E8 for 20)
+//! v̂̇ᵢ = aᵢ(q) + k₂ (qᵢ − q̂ᵢ)         k₂ = 1/ε², a(q) = −B⁻¹Kq + B⁻¹u from the measured q
+//! ν̂̇ᵢ = k₂ (qᵢ − q̂ᵢ)                 (11ac, 19ac and 22ac as corrected by ERRATA E6, E7)
+//! ```
+//!
+//! driven by the measured position q(t). Over an interval where q(t) is the output of a linear
+//! generator ż = A_g z (a polynomial, or the plant's own flow), the observer and the generator
+//! together are one linear system, so one matrix exponential gives the exact solution: this is the
+//! exact flow for continuous-time measurements and, with a parabolic interpolant of the samples,
+//! ricochet's `exact` sampled scheme (ERRATA E11). [`euler_step`] is the paper's Section V-A scheme.
+
+use nalgebra::{DMatrix, DVector};
+use std::collections::HashMap;
+
+/// The part of the plant the observer knows: a(q) = M q + a₀ (M = −B⁻¹K, a₀ = B⁻¹u) and B⁻¹.
+#[derive(Debug, Clone)]
+pub struct ObserverModel {
+    pub accel_matrix: DMatrix<f64>,
+    pub accel_offset: DVector<f64>,
+    pub inv_mass: DVector<f64>,
+}
+
+impl ObserverModel {
+    /// A single point mass under a constant acceleration u/m (eq. 5a).
+    pub fn point_mass(accel: [f64; 2]) -> Self {
+        ObserverModel {
+            accel_matrix: DMatrix::zeros(2, 2),
+            accel_offset: DVector::from_column_slice(&accel),
+            inv_mass: DVector::from_element(2, 1.0),
+        }
+    }
+
+    /// The model of a linear plant (eq. 18a).
+    pub fn from_plant(plant: &crate::hybrid::LinearPlant) -> Self {
+        let (m, a0) = plant.accel_model();
+        ObserverModel {
+            accel_matrix: m,
+            accel_offset: a0,
+            inv_mass: plant.mass.map(|x| 1.0 / x),
+        }
+    }
+
+    pub fn dim(&self) -> usize {
+        self.accel_offset.len()
+    }
+
+    /// a(q) = M q + a₀.
+    pub fn accel(&self, q: &DVector<f64>) -> DVector<f64> {
+        &self.accel_matrix * q + &self.accel_offset
+    }
+}
+
+/// The observer's continuous state (q̂, v̂, ν̂).
+#[derive(Debug, Clone, PartialEq)]
+pub struct FlowState {
+    pub q_hat: DVector<f64>,
+    pub v_hat: DVector<f64>,
+    pub nu_hat: DVector<f64>,
+}
+
+/// The gains k₁ = c/ε and k₂ = 1/ε².
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Gains {
+    pub k1: f64,
+    pub k2: f64,
+}
+
+impl Gains {
+    /// k₁ = position_gain/ε (2 in eqs. 11, 16, 19, 22), k₂ = 1/ε².
+    pub fn new(eps: f64, position_gain: f64) -> Self {
+        Gains {
+            k1: position_gain / eps,
+            k2: 1.0 / (eps * eps),
+        }
+    }
+}
+
+/// Which family a measurement generator belongs to; generators of one family share A_g and the
+/// output maps, so the transition matrix depends only on the interval's length.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum SignalKind {
+    /// q(s) = p + ṗ s + p̈ s²/2 per coordinate: z = [p; ṗ; p̈; 1].
+    Parabola,
+    /// The plant's own flow: z = [q; v; 1], ż = A z.
+    Plant,
+}
+
+/// A measured position signal over one interval, as the output q(s) = C_q z(s) of ż = A_g z.
+#[derive(Debug, Clone)]
+pub struct Signal {
+    pub kind: SignalKind,
+    pub generator: DMatrix<f64>,
+    pub z0: DVector<f64>,
+    /// Rows of z that hold q (the output map is a selection: q = z[q_rows]).
+    pub q_offset: usize,
+    /// Index of the constant state (z[one] = 1).
+    pub one: usize,
+}
+
+impl Signal {
+    /// The parabola q(s) = q0 + slope s + curvature s²/2 per coordinate.
+    pub fn parabola(q0: &DVector<f64>, slope: &DVector<f64>, curvature: &DVector<f64>) -> Self {
+        let d = q0.len();
+        let g = 3 * d + 1;
+        let mut a = DMatrix::zeros(g, g);
+        for i in 0..d {
+            a[(i, d + i)] = 1.0;
+            a[(d + i, 2 * d + i)] = 1.0;
+        }
+        let mut z0 = DVector::zeros(g);
+        z0.rows_mut(0, d).copy_from(q0);
+        z0.rows_mut(d, d).copy_from(slope);
+        z0.rows_mut(2 * d, d).copy_from(curvature);
+        z0[3 * d] = 1.0;
+        Signal {
+            kind: SignalKind::Parabola,
+            generator: a,
+            z0,
+            q_offset: 0,
+            one: 3 * d,
+        }
+    }
+
+    /// The plant's exact flow from state (q, v): continuous-time measurements q(t).
+    pub fn plant_flow(plant: &crate::hybrid::LinearPlant, x: &crate::hybrid::State) -> Self {
+        let d = plant.dim();
+        let mut z0 = DVector::zeros(2 * d + 1);
+        z0.rows_mut(0, d).copy_from(&x.q);
+        z0.rows_mut(d, d).copy_from(&x.v);
+        z0[2 * d] = 1.0;
+        Signal {
+            kind: SignalKind::Plant,
+            generator: plant.augmented_flow_matrix(),
+            z0,
+            q_offset: 0,
+            one: 2 * d,
+        }
+    }
+
+    /// q(s) at s seconds into the interval.
+    pub fn position_at(&self, s: f64, d: usize) -> DVector<f64> {
+        let z = (&self.generator * s).exp() * &self.z0;
+        z.rows(self.q_offset, d).into_owned()
+    }
+}
+
+/// Exact flow of the observer driven by a [`Signal`], with a cache of transition matrices.
+#[derive(Debug, Default, Clone)]
+pub struct ExactFlow {
+    cache: HashMap<(SignalKind, u64), DMatrix<f64>>,
+}
+
+/// Cached transition matrices beyond this count are dropped (variable frame rates make many).
+const CACHE_LIMIT: usize = 256;
+
+impl ExactFlow {
+    /// The joint matrix of d/dt [z; q̂; v̂; ν̂].
+    fn joint_matrix(model: &ObserverModel, gains: Gains, sig: &Signal) -> DMatrix<f64> {
+        let d = model.dim();
+        let g = sig.z0.len();
+        let n = g + 3 * d;
+        let mut j = DMatrix::zeros(n, n);
+        j.view_mut((0, 0), (g, g)).copy_from(&sig.generator);
+        let (iq, iv, inu) = (g, g + d, g + 2 * d);
+        for i in 0..d {
+            let zq = sig.q_offset + i;
+            // q̂̇ = v̂ + k₁(q − q̂)
+            j[(iq + i, iv + i)] = 1.0;
+            j[(iq + i, iq + i)] = -gains.k1;
+            j[(iq + i, zq)] += gains.k1;
+            // v̂̇ = M q + a₀ + k₂(q − q̂)
+            j[(iv + i, iq + i)] = -gains.k2;
+            j[(iv + i, zq)] += gains.k2;
+            for k in 0..d {
+                j[(iv + i, sig.q_offset + k)] += model.accel_matrix[(i, k)];
+            }
+            j[(iv + i, sig.one)] += model.accel_offset[i];
+            // ν̂̇ = k₂(q − q̂)
+            j[(inu + i, iq + i)] = -gains.k2;
+            j[(inu + i, zq)] += gains.k2;
+        }
+        j
+    }
+
+    /// Advances `x` by `dt` seconds along the measured signal `sig`, exactly.
+    pub fn advance(
+        &mut self,
+        model: &ObserverModel,
+        gains: Gains,
+        x: &mut FlowState,
+        sig: &Signal,
+        dt: f64,
+    ) {
+        if dt <= 0.0 {
+            return;
+        }
+        let d = model.dim();
+        let key = (sig.kind, dt.to_bits());
+        if self.cache.len() > CACHE_LIMIT {
+            self.cache.clear();
+        }
+        let phi = self
+            .cache
+            .entry(key)
+            .or_insert_with(|| (Self::joint_matrix(model, gains, sig) * dt).exp());
+        let g = sig.z0.len();
+        let mut y = DVector::zeros(g + 3 * d);
+        y.rows_mut(0, g).copy_from(&sig.z0);
+        y.rows_mut(g, d).copy_from(&x.q_hat);
+        y.rows_mut(g + d, d).copy_from(&x.v_hat);
+        y.rows_mut(g + 2 * d, d).copy_from(&x.nu_hat);
+        let y = &*phi * y;
+        x.q_hat.copy_from(&y.rows(g, d));
+        x.v_hat.copy_from(&y.rows(g + d, d));
+        x.nu_hat.copy_from(&y.rows(g + 2 * d, d));
+    }
+}
+
+/// One forward-Euler step of length dt with the measurement q held from the start of the step:
+/// the paper's Section V-A scheme (ERRATA E11: stable for 0 < dt·k₁/2 < 2 with k₁ = 2/ε).
+pub fn euler_step(
+    model: &ObserverModel,
+    gains: Gains,
+    x: &mut FlowState,
+    q: &DVector<f64>,
+    dt: f64,
+) {
+    let q_tilde = q - &x.q_hat;
+    let a = model.accel(q);
+    let dq = (&x.v_hat + &q_tilde * gains.k1) * dt;
+    let dv = (a + &q_tilde * gains.k2) * dt;
+    let dnu = &q_tilde * (gains.k2 * dt);
+    x.q_hat += dq;
+    x.v_hat += dv;
+    x.nu_hat += dnu;
+}
