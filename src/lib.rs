@@ -20,6 +20,7 @@
 //! assert!(last.r_error().unwrap() < 1e-6);
 //! ```
 
+pub mod cli;
 pub mod error;
 pub mod hybrid;
 pub mod observer;

@@ -6,6 +6,7 @@
 
 use crate::error::{Error, Result};
 use crate::hybrid::examples::{example, Example, ExampleName, ObserverKind};
+use crate::hybrid::LinearPlant;
 use crate::hybrid::{
     check_arc, solve, CheckReport, CheckTolerances, HybridArc, SolveOptions, State,
 };
@@ -227,28 +228,28 @@ fn quantize(q: &DVector<f64>, rho: f64) -> DVector<f64> {
     }
 }
 
-/// Runs a simulation.
-pub fn run(opts: &SimulateOptions) -> Result<Simulation> {
-    let cfg = opts.validate()?;
-    let ex = example(opts.example);
-    let duration = opts.duration_s.unwrap_or(ex.duration_s);
-    let arc = solve(
-        &ex.plant,
-        0.0,
-        ex.x0.clone(),
-        &SolveOptions {
-            t_end: duration,
-            ..SolveOptions::default()
-        },
-    );
-    let check = check_arc(&ex.plant, &arc, &CheckTolerances::default());
-    let mut obs = observer_for(&ex, cfg, opts.seed)?;
+/// How the observer sees the plant.
+#[derive(Debug, Clone, Copy)]
+pub enum Measurement {
+    /// Continuous-time measurements, with `rows` evenly spaced rows in the time series.
+    Continuous { rows: usize },
+    /// Samples at `rate_hz` from t = 0, quantised to `quantize_m` (0 for none).
+    Sampled { rate_hz: f64, quantize_m: f64 },
+}
+
+/// Feeds an exact hybrid arc of `plant` to `obs`, with every impact at its exact time, and
+/// returns the time series and what each jump used.
+pub fn observe(
+    plant: &LinearPlant,
+    arc: &HybridArc,
+    obs: &mut Observer,
+    measurement: Measurement,
+) -> Result<(Vec<SimRow>, Vec<JumpRecord>)> {
     let mut rows = Vec::new();
     let mut records: Vec<JumpRecord> = Vec::new();
-    let plant = &ex.plant;
-    match opts.rate_hz {
-        None => {
-            let dt_out = arc.t_end / CONTINUOUS_ROWS as f64;
+    match measurement {
+        Measurement::Continuous { rows: n_rows } => {
+            let dt_out = arc.t_end / n_rows.max(1) as f64;
             let mut next_jump = 0;
             let mut k = 0usize;
             let record = |obs: &Observer, rows: &mut Vec<SimRow>, t: f64| {
@@ -259,7 +260,7 @@ pub fn run(opts: &SimulateOptions) -> Result<Simulation> {
                     estimate: obs.estimate(),
                 });
             };
-            record(&obs, &mut rows, 0.0);
+            record(obs, &mut rows, obs.time());
             loop {
                 let t_grid = (k + 1) as f64 * dt_out;
                 let t_jump = arc.jumps.get(next_jump).map(|j| j.t);
@@ -279,15 +280,18 @@ pub fn run(opts: &SimulateOptions) -> Result<Simulation> {
                     next_jump += 1;
                 } else {
                     k += 1;
-                    record(&obs, &mut rows, t_next);
+                    record(obs, &mut rows, t_next);
                 }
             }
         }
-        Some(rate) => {
-            let n = (arc.t_end * rate).floor() as usize;
+        Measurement::Sampled {
+            rate_hz,
+            quantize_m,
+        } => {
+            let n = (arc.t_end * rate_hz).floor() as usize;
             let mut next_jump = 0;
             for k in 0..=n {
-                let t = k as f64 / rate;
+                let t = k as f64 / rate_hz;
                 while let Some(j) = arc.jumps.get(next_jump).filter(|j| j.t <= t) {
                     if let Some(rec) = obs.impact(j.t, j.constraint)? {
                         records.push(rec);
@@ -295,7 +299,7 @@ pub fn run(opts: &SimulateOptions) -> Result<Simulation> {
                     next_jump += 1;
                 }
                 let truth = arc.state_at(plant, t);
-                let measured = quantize(&truth.q, opts.quantize_m);
+                let measured = quantize(&truth.q, quantize_m);
                 records.extend(obs.measure(t, measured.as_slice())?);
                 rows.push(SimRow {
                     t_s: t,
@@ -306,6 +310,36 @@ pub fn run(opts: &SimulateOptions) -> Result<Simulation> {
             }
         }
     }
+    Ok((rows, records))
+}
+
+/// Runs a simulation.
+pub fn run(opts: &SimulateOptions) -> Result<Simulation> {
+    let cfg = opts.validate()?;
+    let ex = example(opts.example);
+    let duration = opts.duration_s.unwrap_or(ex.duration_s);
+    let arc = solve(
+        &ex.plant,
+        0.0,
+        ex.x0.clone(),
+        &SolveOptions {
+            t_end: duration,
+            ..SolveOptions::default()
+        },
+    );
+    let check = check_arc(&ex.plant, &arc, &CheckTolerances::default());
+    let mut obs = observer_for(&ex, cfg, opts.seed)?;
+    let plant = &ex.plant;
+    let measurement = match opts.rate_hz {
+        None => Measurement::Continuous {
+            rows: CONTINUOUS_ROWS,
+        },
+        Some(rate_hz) => Measurement::Sampled {
+            rate_hz,
+            quantize_m: opts.quantize_m,
+        },
+    };
+    let (rows, records) = observe(plant, &arc, &mut obs, measurement)?;
     let mut per_slot = vec![0usize; plant.constraints.len()];
     let impacts = records
         .iter()

@@ -3,8 +3,9 @@
 //!
 //! - at every jump: q⁺ = q⁻, v⁺ = g(v⁻) (eq. 3), the point on the boundary of the constraint that
 //!   was hit, and the impact non-degenerate (cᵀv⁻ > 0, Assumption 1 i);
-//! - along every flow: ẋ = f(x), checked by central differences of the recorded states against the
-//!   flow map (a test of the flow that does not reuse its closed form);
+//! - along every flow: ẋ = f(x), checked by central differences of the flow against the flow map
+//!   (a test of the flow that does not reuse its closed form), and the flow from each jump reaching
+//!   the recorded state before the next one;
 //! - no point of the arc outside the domain by more than `domain_tol_m`.
 
 use super::plant::{LinearPlant, State};
@@ -82,6 +83,17 @@ pub fn check_arc(plant: &LinearPlant, arc: &HybridArc, tol: &CheckTolerances) ->
             ));
         }
         rep.max_violation_m = rep.max_violation_m.max(plant.violation(&jmp.after.q));
+    }
+    for (w, (ta, tb, x)) in arc.flow_intervals().into_iter().enumerate() {
+        let Some(next) = arc.jumps.get(w) else { break };
+        let reached = plant.flow(x, tb - ta);
+        let gap = max_abs_diff(&reached, &next.before) / (1.0 + next.before.v.amax());
+        if gap > tol.jump_tol * 1e3 {
+            rep.failures.push(format!(
+                "the flow from t = {ta:.6} s does not reach the state recorded before jump {} ({gap:e})",
+                next.j
+            ));
+        }
     }
     let h = 1e-5;
     for (ta, tb, x) in arc.flow_intervals() {

@@ -1,0 +1,94 @@
+//! The command line: clap definitions and their conversion to the library's typed settings.
+
+use crate::error::{Error, Result};
+use crate::hybrid::examples::ExampleName;
+use crate::observer::Scheme;
+use crate::simulate::{SimulateOptions, DEFAULT_SEED};
+use clap::{Parser, Subcommand};
+use std::path::PathBuf;
+
+/// ricochet: velocity, restitution coefficient and surface angle of a bouncing ball, by the hybrid
+/// observer of Menini et al.
+#[derive(Debug, Parser)]
+#[command(name = "ricochet", version, about)]
+pub struct Cli {
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+#[derive(Debug, Subcommand)]
+pub enum Command {
+    /// Simulate one of the paper's examples exactly and run its observer on it.
+    ///
+    /// Writes timeseries.csv, impacts.csv and the figures estimates.png|svg and (for planar
+    /// masses) trajectory.png|svg into the output directory.
+    Simulate(SimulateArgs),
+}
+
+#[derive(Debug, clap::Args)]
+pub struct SimulateArgs {
+    /// The example: ex1, ex2, ex3, ex4, ex5, ex6, or va (Section V-A).
+    pub name: String,
+    /// Sample the measurements at this rate (Hz); without it the measurements are continuous.
+    #[arg(long, value_name = "HZ", allow_hyphen_values = true)]
+    pub rate: Option<f64>,
+    /// Quantise the sampled positions to this step (m), as in Section V-A.
+    #[arg(
+        long,
+        value_name = "M",
+        default_value_t = 0.0,
+        allow_hyphen_values = true
+    )]
+    pub quantize: f64,
+    /// Discretisation of sampled measurements: exact (default) or euler (the paper's scheme).
+    #[arg(long, value_name = "exact|euler", default_value = "exact")]
+    pub scheme: String,
+    /// The observer's ε (s); the paper's value of the example by default.
+    #[arg(long, value_name = "E", allow_hyphen_values = true)]
+    pub eps: Option<f64>,
+    /// Seed of the random observer initialisation.
+    #[arg(long, value_name = "S", default_value_t = DEFAULT_SEED)]
+    pub seed: u64,
+    /// Simulated duration (s); the example's default (short of its Zeno accumulation) otherwise.
+    #[arg(long, value_name = "S", allow_hyphen_values = true)]
+    pub duration: Option<f64>,
+    /// Output directory [default: NAME.ricochet].
+    #[arg(long, value_name = "DIR")]
+    pub out: Option<PathBuf>,
+}
+
+impl SimulateArgs {
+    /// The typed options, validated.
+    pub fn to_options(&self) -> Result<SimulateOptions> {
+        let example: ExampleName = self.name.parse()?;
+        let scheme: Scheme = self.scheme.parse()?;
+        let opts = SimulateOptions {
+            example,
+            rate_hz: self.rate,
+            quantize_m: self.quantize,
+            scheme,
+            eps: self.eps,
+            seed: self.seed,
+            duration_s: self.duration,
+        };
+        opts.validate()?;
+        Ok(opts)
+    }
+
+    pub fn out_dir(&self) -> PathBuf {
+        self.out.clone().unwrap_or_else(|| {
+            PathBuf::from(format!("{}.ricochet", self.name.to_ascii_lowercase()))
+        })
+    }
+}
+
+/// The exit code of an error: 2 for input the user can correct, 1 for the rest.
+pub fn exit_code(err: &Error) -> i32 {
+    match err {
+        Error::InvalidSetting { .. }
+        | Error::UnknownExample(_)
+        | Error::Mismatch(_)
+        | Error::OutOfOrder { .. } => 2,
+        _ => 1,
+    }
+}

@@ -1,0 +1,14 @@
+//! Integration tests, one binary with a module per area (tests/tests/*.rs).
+
+#[path = "tests/cli.rs"]
+mod cli;
+#[path = "tests/examples.rs"]
+mod examples;
+#[path = "tests/hybrid.rs"]
+mod hybrid;
+#[path = "tests/observer_api.rs"]
+mod observer_api;
+#[path = "tests/properties.rs"]
+mod properties;
+#[path = "tests/sampled.rs"]
+mod sampled;
