@@ -1,1 +1,124 @@
+//! The command line: outputs a user relies on, and bad input as one-line errors with exit code 2.
 
+use assert_cmd::Command;
+use predicates::prelude::*;
+use std::path::Path;
+
+fn ricochet() -> Command {
+    Command::cargo_bin("ricochet").unwrap()
+}
+
+fn read(p: &Path) -> String {
+    std::fs::read_to_string(p).unwrap_or_else(|e| panic!("{}: {e}", p.display()))
+}
+
+#[test]
+fn simulate_writes_tables_and_figures_with_units() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("ex1");
+    ricochet()
+        .args(["simulate", "ex1", "--out"])
+        .arg(&out)
+        .assert()
+        .success()
+        .stderr(predicate::str::contains("r̂(t⁻) at the last impact = 0.900000"));
+    let ts = read(&out.join("timeseries.csv"));
+    let header = ts.lines().next().unwrap();
+    assert_eq!(
+        header,
+        "t_s,q1_m,q1_hat_m,q2_m,q2_hat_m,v1_mps,v1_hat_mps,v2_mps,v2_hat_mps,alpha_hat_rad_line1,r_hat_line1"
+    );
+    assert!(ts.lines().count() > 1000);
+    let imp = read(&out.join("impacts.csv"));
+    let mut lines = imp.lines();
+    assert!(lines
+        .next()
+        .unwrap()
+        .starts_with("index,time_s,body,r_true,r_hat,alpha_true_rad,alpha_hat_rad"));
+    // The first impact has no estimate yet (Remark 3): empty fields.
+    let first: Vec<&str> = lines.next().unwrap().split(',').collect();
+    assert_eq!((first[0], first[2], first[4], first[6]), ("1", "line1", "", ""));
+    assert_eq!(imp.lines().count(), 1 + 17);
+    // Figures: both formats, labelled axes with units, the plotted series named in the legend.
+    let svg = read(&out.join("estimates.svg"));
+    for label in ["t [s]", "q [m]", "v [m/s]", "α [rad]", "r [-]", "q1 estimate", "r estimate line1", "v2 (true)"] {
+        assert!(svg.contains(label), "estimates.svg lacks {label:?}");
+    }
+    let traj = read(&out.join("trajectory.svg"));
+    for label in ["q₁ [m]", "q₂ [m]", "boundary", "impacts"] {
+        assert!(traj.contains(label), "trajectory.svg lacks {label:?}");
+    }
+    for png in ["estimates.png", "trajectory.png"] {
+        let bytes = std::fs::read(out.join(png)).unwrap();
+        assert_eq!(&bytes[1..4], b"PNG");
+    }
+    // Nothing is left under a temporary name.
+    for entry in std::fs::read_dir(&out).unwrap() {
+        let name = entry.unwrap().file_name().to_string_lossy().into_owned();
+        assert!(!name.contains("partial"), "left over: {name}");
+    }
+}
+
+#[test]
+fn simulate_sampled_has_measured_columns_and_no_trajectory_for_the_robot() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("va");
+    ricochet()
+        .args(["simulate", "va", "--rate", "60", "--quantize", "0.01", "--scheme", "euler", "--out"])
+        .arg(&out)
+        .assert()
+        .success();
+    let ts = read(&out.join("timeseries.csv"));
+    assert!(ts.lines().next().unwrap().starts_with("t_s,q1_m,q1_meas_m,q1_hat_m"));
+    // 10.5 s at 60 Hz from t = 0.
+    assert_eq!(ts.lines().count(), 1 + 631);
+    let out4 = dir.path().join("ex4");
+    ricochet().args(["simulate", "ex4", "--out"]).arg(&out4).assert().success();
+    assert!(out4.join("estimates.svg").exists());
+    assert!(!out4.join("trajectory.svg").exists());
+}
+
+fn bad(args: &[&str], says: &str) {
+    let dir = tempfile::tempdir().unwrap();
+    let assert = ricochet()
+        .args(args)
+        .arg("--out")
+        .arg(dir.path().join("o"))
+        .assert()
+        .code(2)
+        .stderr(predicate::str::contains(says));
+    let err = String::from_utf8(assert.get_output().stderr.clone()).unwrap();
+    assert_eq!(err.trim_end().lines().count(), 1, "not one line: {err}");
+    assert!(!err.contains("panicked"));
+    // Nothing written on bad input.
+    assert!(!dir.path().join("o").exists());
+}
+
+#[test]
+fn bad_input_is_a_one_line_error_with_exit_code_2() {
+    bad(&["simulate", "ex9"], "unknown example 'ex9': expected one of ex1");
+    bad(&["simulate", "ex1", "--eps", "0"], "invalid eps = 0");
+    bad(&["simulate", "ex1", "--eps", "-0.1"], "ε must be a positive");
+    bad(&["simulate", "va", "--rate", "0"], "invalid rate = 0");
+    bad(&["simulate", "va", "--rate", "-30"], "positive number of hertz");
+    bad(&["simulate", "va", "--rate", "240", "--quantize", "-0.01"], "must be ≥ 0 m");
+    bad(&["simulate", "va", "--quantize", "0.01"], "give --rate too");
+    bad(&["simulate", "va", "--scheme", "rk4"], "expected exact or euler");
+    // dt/ε = (1/10)/0.04 = 2.5 ≥ 2: unstable.
+    bad(&["simulate", "va", "--rate", "10", "--eps", "0.04", "--scheme", "euler"], "unstable for dt/ε ≥ 2");
+    bad(&["simulate", "va", "--scheme", "euler"], "give --rate");
+    bad(&["simulate", "va", "--duration", "0"], "invalid duration");
+}
+
+#[test]
+fn an_unwritable_output_directory_is_an_error() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("a-file");
+    std::fs::write(&file, "x").unwrap();
+    ricochet()
+        .args(["simulate", "ex1", "--out"])
+        .arg(file.join("sub"))
+        .assert()
+        .code(1)
+        .stderr(predicate::str::contains("cannot write").and(predicate::str::contains("--out")));
+}
