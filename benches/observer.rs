@@ -1,1 +1,105 @@
-fn main() {}
+//! The observer's per-sample step: the exact scheme (ricochet's default) and the paper's Euler
+//! scheme, on Section V-A samples at 240 Hz; and the exact solver of a whole example.
+
+use criterion::{black_box, criterion_group, criterion_main, Criterion, Throughput};
+use ricochet::hybrid::examples::{example, ExampleName};
+use ricochet::hybrid::{solve, SolveOptions};
+use ricochet::observer::{Law, Observer, ObserverConfig, ObserverModel, Scheme};
+
+/// Samples (t, q) of Section V-A at 240 Hz with the impact times.
+fn va_samples() -> (Vec<(f64, [f64; 2])>, Vec<f64>) {
+    let ex = example(ExampleName::Va);
+    let arc = solve(
+        &ex.plant,
+        0.0,
+        ex.x0.clone(),
+        &SolveOptions {
+            t_end: ex.duration_s,
+            ..SolveOptions::default()
+        },
+    );
+    let n = (arc.t_end * 240.0) as usize;
+    let samples = (0..n)
+        .map(|k| {
+            let t = k as f64 / 240.0;
+            let x = arc.state_at(&ex.plant, t);
+            (t, [x.q[0], x.q[1]])
+        })
+        .collect();
+    (samples, arc.jumps.iter().map(|j| j.t).collect())
+}
+
+fn run_observer(scheme: Scheme, samples: &[(f64, [f64; 2])], impacts: &[f64]) -> f64 {
+    let mut obs = Observer::new(
+        ObserverModel::point_mass([0.0, -9.81]),
+        Law::UnknownLines { slot_mass: vec![0] },
+        ObserverConfig::new(0.1, scheme).unwrap(),
+        0.0,
+        &[0.7643, 0.9650],
+        &[-0.5050, 0.2014],
+    )
+    .unwrap();
+    let mut next = 0;
+    for (t, q) in samples {
+        while next < impacts.len() && impacts[next] <= *t {
+            obs.impact(impacts[next], 0).unwrap();
+            next += 1;
+        }
+        obs.measure(*t, q).unwrap();
+    }
+    obs.estimate().slots[0].r_hat.unwrap_or(0.0)
+}
+
+fn bench_observer(c: &mut Criterion) {
+    let (samples, impacts) = va_samples();
+    let mut g = c.benchmark_group("observer_step");
+    g.throughput(Throughput::Elements(samples.len() as u64));
+    g.bench_function("exact", |b| {
+        b.iter(|| black_box(run_observer(Scheme::Exact, &samples, &impacts)))
+    });
+    g.bench_function("euler", |b| {
+        b.iter(|| black_box(run_observer(Scheme::Euler, &samples, &impacts)))
+    });
+    // Worst case of a variable frame rate: every interval differs, so no transition matrix is
+    // reused (real container timestamps are whole ticks, so intervals repeat and the cache hits).
+    let hash = |k: u64| {
+        // SplitMix64's finaliser: a jitter with no structure across samples.
+        let mut x = k.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        x = (x ^ (x >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        x = (x ^ (x >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        (x ^ (x >> 31)) as f64 / u64::MAX as f64
+    };
+    let jittered: Vec<(f64, [f64; 2])> = samples
+        .iter()
+        .enumerate()
+        .map(|(k, (t, q))| (t + 1e-4 * hash(k as u64), *q))
+        .collect();
+    g.bench_function("exact_all_intervals_distinct", |b| {
+        b.iter(|| black_box(run_observer(Scheme::Exact, &jittered, &impacts)))
+    });
+    g.finish();
+}
+
+fn bench_solver(c: &mut Criterion) {
+    let mut g = c.benchmark_group("solve");
+    for name in [ExampleName::Va, ExampleName::Ex3] {
+        let ex = example(name);
+        g.bench_function(name.as_str(), |b| {
+            b.iter(|| {
+                black_box(solve(
+                    &ex.plant,
+                    0.0,
+                    ex.x0.clone(),
+                    &SolveOptions {
+                        t_end: ex.duration_s,
+                        ..SolveOptions::default()
+                    },
+                ))
+            })
+        });
+    }
+    g.finish();
+}
+
+criterion_group!(benches, bench_observer, bench_solver);
+criterion_main!(benches);

@@ -1,5 +1,6 @@
 //! ricochet: velocity, restitution coefficient and surface angle of a bouncing ball, estimated by
-//! the hybrid observer of Menini et al. (see `paper/ERRATA.md` for the corrected formulas).
+//! the hybrid observer of "Parameter Estimation of Nonsmooth Frictionless Impacts Through a Hybrid
+//! Observer" (with the corrections of `paper/ERRATA.md`).
 //!
 //! The pure core builds without OpenCV (`--no-default-features`):
 //! - [`hybrid`]: the plant as a hybrid system, exact impact times, Zeno detection, a checker and

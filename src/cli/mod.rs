@@ -8,7 +8,7 @@ use clap::{Parser, Subcommand};
 use std::path::PathBuf;
 
 /// ricochet: velocity, restitution coefficient and surface angle of a bouncing ball, by the hybrid
-/// observer of Menini et al.
+/// observer of the paper "Parameter Estimation of Nonsmooth Frictionless Impacts Through a Hybrid Observer".
 #[derive(Debug, Parser)]
 #[command(name = "ricochet", version, about)]
 pub struct Cli {

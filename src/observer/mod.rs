@@ -20,8 +20,9 @@
 //! an impact at the current time.
 //!
 //! # Reference
-//! Menini, Possieri, Tornambè et al., "Parameter Estimation of Nonsmooth Frictionless Impacts
-//! Through a Hybrid Observer", eqs. (9)–(22), with `paper/ERRATA.md` E1–E11.
+//! "Parameter Estimation of Nonsmooth Frictionless Impacts
+//! Through a Hybrid Observer" (the text in `../shared/paper/`), eqs. (9)–(22), with
+//! `ERRATA.md` E1–E11.
 
 pub mod flow;
 pub mod impact_map;

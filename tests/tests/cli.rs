@@ -21,7 +21,9 @@ fn simulate_writes_tables_and_figures_with_units() {
         .arg(&out)
         .assert()
         .success()
-        .stderr(predicate::str::contains("r̂(t⁻) at the last impact = 0.900000"));
+        .stderr(predicate::str::contains(
+            "r̂(t⁻) at the last impact = 0.900000",
+        ));
     let ts = read(&out.join("timeseries.csv"));
     let header = ts.lines().next().unwrap();
     assert_eq!(
@@ -37,11 +39,23 @@ fn simulate_writes_tables_and_figures_with_units() {
         .starts_with("index,time_s,body,r_true,r_hat,alpha_true_rad,alpha_hat_rad"));
     // The first impact has no estimate yet (Remark 3): empty fields.
     let first: Vec<&str> = lines.next().unwrap().split(',').collect();
-    assert_eq!((first[0], first[2], first[4], first[6]), ("1", "line1", "", ""));
+    assert_eq!(
+        (first[0], first[2], first[4], first[6]),
+        ("1", "line1", "", "")
+    );
     assert_eq!(imp.lines().count(), 1 + 17);
     // Figures: both formats, labelled axes with units, the plotted series named in the legend.
     let svg = read(&out.join("estimates.svg"));
-    for label in ["t [s]", "q [m]", "v [m/s]", "α [rad]", "r [-]", "q1 estimate", "r estimate line1", "v2 (true)"] {
+    for label in [
+        "t [s]",
+        "q [m]",
+        "v [m/s]",
+        "α [rad]",
+        "r [-]",
+        "q1 estimate",
+        "r estimate line1",
+        "v2 (true)",
+    ] {
         assert!(svg.contains(label), "estimates.svg lacks {label:?}");
     }
     let traj = read(&out.join("trajectory.svg"));
@@ -64,16 +78,34 @@ fn simulate_sampled_has_measured_columns_and_no_trajectory_for_the_robot() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("va");
     ricochet()
-        .args(["simulate", "va", "--rate", "60", "--quantize", "0.01", "--scheme", "euler", "--out"])
+        .args([
+            "simulate",
+            "va",
+            "--rate",
+            "60",
+            "--quantize",
+            "0.01",
+            "--scheme",
+            "euler",
+            "--out",
+        ])
         .arg(&out)
         .assert()
         .success();
     let ts = read(&out.join("timeseries.csv"));
-    assert!(ts.lines().next().unwrap().starts_with("t_s,q1_m,q1_meas_m,q1_hat_m"));
+    assert!(ts
+        .lines()
+        .next()
+        .unwrap()
+        .starts_with("t_s,q1_m,q1_meas_m,q1_hat_m"));
     // 10.5 s at 60 Hz from t = 0.
     assert_eq!(ts.lines().count(), 1 + 631);
     let out4 = dir.path().join("ex4");
-    ricochet().args(["simulate", "ex4", "--out"]).arg(&out4).assert().success();
+    ricochet()
+        .args(["simulate", "ex4", "--out"])
+        .arg(&out4)
+        .assert()
+        .success();
     assert!(out4.join("estimates.svg").exists());
     assert!(!out4.join("trajectory.svg").exists());
 }
@@ -96,16 +128,36 @@ fn bad(args: &[&str], says: &str) {
 
 #[test]
 fn bad_input_is_a_one_line_error_with_exit_code_2() {
-    bad(&["simulate", "ex9"], "unknown example 'ex9': expected one of ex1");
+    bad(
+        &["simulate", "ex9"],
+        "unknown example 'ex9': expected one of ex1",
+    );
     bad(&["simulate", "ex1", "--eps", "0"], "invalid eps = 0");
-    bad(&["simulate", "ex1", "--eps", "-0.1"], "ε must be a positive");
+    bad(
+        &["simulate", "ex1", "--eps", "-0.1"],
+        "ε must be a positive",
+    );
     bad(&["simulate", "va", "--rate", "0"], "invalid rate = 0");
-    bad(&["simulate", "va", "--rate", "-30"], "positive number of hertz");
-    bad(&["simulate", "va", "--rate", "240", "--quantize", "-0.01"], "must be ≥ 0 m");
+    bad(
+        &["simulate", "va", "--rate", "-30"],
+        "positive number of hertz",
+    );
+    bad(
+        &["simulate", "va", "--rate", "240", "--quantize", "-0.01"],
+        "must be ≥ 0 m",
+    );
     bad(&["simulate", "va", "--quantize", "0.01"], "give --rate too");
-    bad(&["simulate", "va", "--scheme", "rk4"], "expected exact or euler");
+    bad(
+        &["simulate", "va", "--scheme", "rk4"],
+        "expected exact or euler",
+    );
     // dt/ε = (1/10)/0.04 = 2.5 ≥ 2: unstable.
-    bad(&["simulate", "va", "--rate", "10", "--eps", "0.04", "--scheme", "euler"], "unstable for dt/ε ≥ 2");
+    bad(
+        &[
+            "simulate", "va", "--rate", "10", "--eps", "0.04", "--scheme", "euler",
+        ],
+        "unstable for dt/ε ≥ 2",
+    );
     bad(&["simulate", "va", "--scheme", "euler"], "give --rate");
     bad(&["simulate", "va", "--duration", "0"], "invalid duration");
 }

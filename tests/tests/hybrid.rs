@@ -171,9 +171,7 @@ fn the_checker_rejects_a_wrong_flow() {
     other.force[1] = -9.0;
     let rep = check_arc(&other, &arc, &CheckTolerances::default());
     assert!(
-        rep.failures
-            .iter()
-            .any(|f| f.contains("does not reach")),
+        rep.failures.iter().any(|f| f.contains("does not reach")),
         "{:?}",
         rep.failures
     );

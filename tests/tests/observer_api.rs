@@ -28,7 +28,8 @@ fn a_duplicated_frame_is_no_new_measurement() {
     for scheme in [Scheme::Exact, Scheme::Euler] {
         let mut obs = ball(scheme);
         for k in 0..5 {
-            obs.measure(k as f64 / 60.0, &fall(k as f64 / 60.0)).unwrap();
+            obs.measure(k as f64 / 60.0, &fall(k as f64 / 60.0))
+                .unwrap();
         }
         let before = obs.estimate();
         // The same frame again (a 30 fps clip re-encoded at 60 fps repeats frames).
@@ -45,9 +46,15 @@ fn out_of_order_inputs_are_errors_that_leave_the_state_alone() {
     obs.measure(0.0, &fall(0.0)).unwrap();
     obs.measure(0.1, &fall(0.1)).unwrap();
     let before = obs.estimate();
-    assert!(matches!(obs.measure(0.05, &fall(0.05)), Err(Error::OutOfOrder { .. })));
+    assert!(matches!(
+        obs.measure(0.05, &fall(0.05)),
+        Err(Error::OutOfOrder { .. })
+    ));
     assert!(matches!(obs.impact(0.05, 0), Err(Error::OutOfOrder { .. })));
-    assert!(matches!(obs.impact(f64::NAN, 0), Err(Error::OutOfOrder { .. })));
+    assert!(matches!(
+        obs.impact(f64::NAN, 0),
+        Err(Error::OutOfOrder { .. })
+    ));
     let after = obs.estimate();
     assert_eq!(before.q_hat, after.q_hat);
     // The stream goes on after the rejected inputs.
@@ -58,7 +65,10 @@ fn out_of_order_inputs_are_errors_that_leave_the_state_alone() {
 fn malformed_measurements_and_impacts_are_errors() {
     let mut obs = ball(Scheme::Exact);
     assert!(matches!(obs.measure(0.0, &[1.0]), Err(Error::Mismatch(_))));
-    assert!(matches!(obs.measure(0.0, &[f64::NAN, 0.0]), Err(Error::Mismatch(_))));
+    assert!(matches!(
+        obs.measure(0.0, &[f64::NAN, 0.0]),
+        Err(Error::Mismatch(_))
+    ));
     assert!(matches!(obs.impact(0.1, 3), Err(Error::Mismatch(_))));
     let e = Observer::new(
         ObserverModel::point_mass([0.0, -G]),
@@ -79,7 +89,10 @@ fn an_unstable_euler_step_is_refused() {
     // ε = 0.1 s, gain 2/ε: stable iff dt < 2ε = 0.2 s (ERRATA E11).
     assert!((obs.config().euler_stability_limit_s() - 0.2).abs() < 1e-15);
     obs.measure(0.0, &fall(0.0)).unwrap();
-    assert!(matches!(obs.measure(0.25, &fall(0.25)), Err(Error::InvalidSetting { .. })));
+    assert!(matches!(
+        obs.measure(0.25, &fall(0.25)),
+        Err(Error::InvalidSetting { .. })
+    ));
     obs.measure(0.15, &fall(0.15)).unwrap();
 }
 
@@ -97,7 +110,10 @@ fn the_first_jump_uses_diag_1_minus_1_and_resets_nu() {
     let mut obs = ball(Scheme::Exact);
     obs.measure(0.0, &fall(0.0)).unwrap();
     obs.measure(0.01, &fall(0.01)).unwrap();
-    let rec = obs.impact(0.02, 0).unwrap().expect("exact scheme jumps at once");
+    let rec = obs
+        .impact(0.02, 0)
+        .unwrap()
+        .expect("exact scheme jumps at once");
     assert_eq!(rec.used.r_hat, None);
     assert_eq!(rec.used.alpha_hat_rad, None);
     assert_eq!(rec.v_plus[0], rec.v_minus[0]);

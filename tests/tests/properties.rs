@@ -5,7 +5,9 @@ use nalgebra::{DMatrix, DVector, Vector2};
 use proptest::prelude::*;
 use ricochet::hybrid::solve::first_upcrossing_quadratic;
 use ricochet::hybrid::{solve, state, Constraint, LinearPlant, SolveOptions};
-use ricochet::observer::impact_map::{e_bar, impact_matrix, line_angle, restitution, wrap_half_turn};
+use ricochet::observer::impact_map::{
+    e_bar, impact_matrix, line_angle, restitution, wrap_half_turn,
+};
 use ricochet::observer::{Law, Observer, ObserverConfig, ObserverModel, Scheme};
 use ricochet::simulate::{observe, Measurement};
 
@@ -31,7 +33,7 @@ proptest! {
     #[test]
     fn observer_11_converges_on_random_inclines(
         alpha_deg in -60.0f64..60.0,
-        r in 0.3f64..1.0,
+        r in 0.3f64..=1.0,
         x0 in -1.0f64..1.0,
         height in 0.3f64..2.0,
         v0 in prop::array::uniform2(-1.0f64..1.0),
