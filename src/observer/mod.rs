@@ -46,6 +46,15 @@ pub enum Scheme {
     Euler,
 }
 
+impl std::fmt::Display for Scheme {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            Scheme::Exact => "exact",
+            Scheme::Euler => "euler",
+        })
+    }
+}
+
 impl std::str::FromStr for Scheme {
     type Err = Error;
     fn from_str(s: &str) -> Result<Self> {

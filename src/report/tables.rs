@@ -110,6 +110,15 @@ pub fn write_impacts(sim: &Simulation, path: &Path) -> Result<()> {
     })
 }
 
+/// x, with the values that print as −0 at six decimals shown as 0.
+fn no_negative_zero(x: f64) -> f64 {
+    if x.abs() < 5e-7 {
+        0.0
+    } else {
+        x
+    }
+}
+
 /// Writes a short human-readable summary of the run to `w`.
 pub fn write_summary(sim: &Simulation, mut w: impl Write) -> std::io::Result<()> {
     let o = &sim.options;
@@ -146,7 +155,11 @@ pub fn write_summary(sim: &Simulation, mut w: impl Write) -> std::io::Result<()>
                 i.r_true,
                 i.r_hat.map_or("undefined".into(), |r| format!("{r:.6}")),
                 match (i.alpha_true_rad, i.alpha_hat_rad) {
-                    (Some(a), Some(ah)) => format!(", α = {a:.4} rad, α̂ = {ah:.6} rad"),
+                    (Some(a), Some(ah)) => format!(
+                        ", α = {:.4} rad, α̂ = {:.6} rad",
+                        no_negative_zero(a),
+                        no_negative_zero(ah)
+                    ),
                     _ => String::new(),
                 }
             )?,
