@@ -125,7 +125,7 @@ pub fn write_summary(sim: &Simulation, mut w: impl Write) -> std::io::Result<()>
     let meas = match o.rate_hz {
         None => "continuous-time measurements".to_string(),
         Some(r) => format!(
-            "samples at {r} Hz{}, scheme {:?}",
+            "samples at {r} Hz{}, scheme {}",
             if o.quantize_m > 0.0 {
                 format!(", quantised to {} m", o.quantize_m)
             } else {
