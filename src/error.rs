@@ -40,6 +40,15 @@ pub enum Error {
 /// The library's result type.
 pub type Result<T> = std::result::Result<T, Error>;
 
+/// A number as a user would write it: plain in the everyday range, in exponent form outside it.
+pub fn num(x: f64) -> String {
+    if x == 0.0 || !x.is_finite() || (1e-4..1e7).contains(&x.abs()) {
+        format!("{x}")
+    } else {
+        format!("{x:e}")
+    }
+}
+
 impl Error {
     /// Shorthand for [`Error::InvalidSetting`].
     pub fn invalid(name: &'static str, value: impl ToString, allowed: impl Into<String>) -> Self {

@@ -4,7 +4,7 @@
 //! continuous-time measurements (its exact flow along the plant's own flow) or samples at a rate,
 //! optionally quantised as in Section V-A (q̄ = ρ·round(q/ρ)), and every impact time exactly.
 
-use crate::error::{Error, Result};
+use crate::error::{num, Error, Result};
 use crate::hybrid::examples::{example, Example, ExampleName, ObserverKind};
 use crate::hybrid::LinearPlant;
 use crate::hybrid::{
@@ -20,6 +20,9 @@ use rand_chacha::ChaCha8Rng;
 
 /// The default seed of the random observer initialisation ("initialised at random", ERRATA E10).
 pub const DEFAULT_SEED: u64 = 1;
+
+/// The most samples a sampled simulation keeps in memory (its time series is held whole).
+const MAX_SAMPLES: f64 = 5e6;
 
 /// Rows of the time series written for continuous-time measurements.
 const CONTINUOUS_ROWS: usize = 3000;
@@ -62,22 +65,30 @@ impl SimulateOptions {
             if !(rate.is_finite() && rate > 0.0) {
                 return Err(Error::invalid(
                     "rate",
-                    rate,
+                    num(rate),
                     "the sample rate must be a positive number of hertz",
+                ));
+            }
+            let samples = rate * self.duration_s.unwrap_or(ex.duration_s);
+            if samples > MAX_SAMPLES {
+                return Err(Error::invalid(
+                "rate",
+                num(rate),
+                    format!("{samples:.0} samples would be kept in memory; at most {MAX_SAMPLES:.0}: lower --rate or --duration"),
                 ));
             }
         }
         if !(self.quantize_m.is_finite() && self.quantize_m >= 0.0) {
             return Err(Error::invalid(
                 "quantize",
-                self.quantize_m,
+                num(self.quantize_m),
                 "the quantisation step must be ≥ 0 m",
             ));
         }
         if self.quantize_m > 0.0 && self.rate_hz.is_none() {
             return Err(Error::invalid(
                 "quantize",
-                self.quantize_m,
+                num(self.quantize_m),
                 "quantisation applies to samples: give --rate too",
             ));
         }
@@ -85,7 +96,7 @@ impl SimulateOptions {
             if !(d.is_finite() && d > 0.0) {
                 return Err(Error::invalid(
                     "duration",
-                    d,
+                    num(d),
                     "the duration must be a positive number of seconds",
                 ));
             }
@@ -102,8 +113,8 @@ impl SimulateOptions {
             let limit = cfg.euler_stability_limit_s();
             if dt >= limit {
                 return Err(Error::invalid(
-                    "rate",
-                    rate,
+                "rate",
+                num(rate),
                     format!(
                         "the euler scheme is unstable for dt/ε ≥ {:.3} (here dt/ε = {:.3}); use a rate above {:.3} Hz, a larger --eps, or --scheme exact",
                         limit / eps,

@@ -54,8 +54,10 @@ fn max_abs_diff(a: &State, b: &State) -> f64 {
 
 /// Checks `arc` against `plant`.
 pub fn check_arc(plant: &LinearPlant, arc: &HybridArc, tol: &CheckTolerances) -> CheckReport {
-    let mut rep = CheckReport::default();
-    rep.max_violation_m = plant.violation(&arc.x0.q);
+    let mut rep = CheckReport {
+        max_violation_m: plant.violation(&arc.x0.q),
+        ..CheckReport::default()
+    };
     for jmp in &arc.jumps {
         rep.jumps_checked += 1;
         let expected = plant.jump_map(&jmp.before, jmp.constraint);

@@ -41,6 +41,27 @@ pub enum StopReason {
     InitialStateOutside { distance_m: f64 },
 }
 
+impl std::fmt::Display for StopReason {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            StopReason::EndTime => write!(f, "reached the end time"),
+            StopReason::Zeno { accumulation_t } => {
+                write!(
+                    f,
+                    "impacts accumulate (Zeno) at ≈{accumulation_t:.3} s; shorten --duration"
+                )
+            }
+            StopReason::MaxJumps => write!(f, "reached the maximum number of impacts"),
+            StopReason::InitialStateOutside { distance_m } => {
+                write!(
+                    f,
+                    "the initial state is {distance_m:e} m outside the domain"
+                )
+            }
+        }
+    }
+}
+
 /// A hybrid arc: the initial state and every jump; the flow between them is the plant's exact flow.
 #[derive(Debug, Clone)]
 pub struct HybridArc {
@@ -306,6 +327,10 @@ impl Scanner {
             }
             if let Some((tr, k)) = best {
                 return Some((t + tr, k));
+            }
+            if t + h <= t {
+                // The horizon is closer than rounding can step: nothing more to find.
+                break;
             }
             t += h;
             x = x1;

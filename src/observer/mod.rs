@@ -27,7 +27,7 @@
 pub mod flow;
 pub mod impact_map;
 
-use crate::error::{Error, Result};
+use crate::error::{num, Error, Result};
 use flow::{euler_step, ExactFlow, FlowState};
 pub use flow::{Gains, ObserverModel, Signal, SignalKind};
 use impact_map::{default_impact_matrix, e_bar, line_angle, restitution};
@@ -66,6 +66,10 @@ impl std::str::FromStr for Scheme {
     }
 }
 
+/// The smallest ε accepted (s): below it the gain 1/ε² leaves the range where the flow's matrix
+/// exponential is meaningful in double precision.
+pub const MIN_EPS_S: f64 = 1e-6;
+
 /// The tuning of an observer.
 #[derive(Debug, Clone, Copy)]
 pub struct ObserverConfig {
@@ -78,11 +82,11 @@ pub struct ObserverConfig {
 
 impl ObserverConfig {
     pub fn new(eps: f64, scheme: Scheme) -> Result<Self> {
-        if !(eps.is_finite() && eps > 0.0) {
+        if !(eps.is_finite() && eps >= MIN_EPS_S) {
             return Err(Error::invalid(
                 "eps",
-                eps,
-                "ε must be a positive number of seconds",
+                num(eps),
+                format!("ε must be a positive number of seconds, at least {MIN_EPS_S} s (the gain 1/ε² must stay finite)"),
             ));
         }
         Ok(ObserverConfig {
@@ -567,7 +571,7 @@ impl Observer {
                 self.slots()
             )));
         }
-        if !(t >= self.t) {
+        if t.is_nan() || t < self.t {
             return Err(Error::OutOfOrder {
                 what: "impact",
                 t_s: t,

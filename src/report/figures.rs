@@ -5,6 +5,7 @@
 
 use super::{commit, temp_path};
 use crate::error::{Error, Result};
+use crate::observer::impact_map::wrap_half_turn;
 use crate::report::tables::velocity_name;
 use crate::simulate::Simulation;
 use plotters::coord::Shift;
@@ -178,9 +179,34 @@ fn split_at(points: &[(f64, f64)], impact_times: &[f64]) -> Vec<Vec<(f64, f64)>>
     out
 }
 
+/// The truth (thin) and the estimate (thick) of one quantity, labelled "NAME (true)" and
+/// "NAME estimate"; an empty truth is left out.
+fn truth_and_estimate(
+    name: &str,
+    truth: Vec<(f64, f64)>,
+    estimate: Vec<(f64, f64)>,
+    color: RGBColor,
+) -> Vec<Curve> {
+    let mut out = Vec::with_capacity(2);
+    if !truth.is_empty() {
+        out.push(Curve {
+            label: format!("{name} (true)"),
+            points: truth,
+            color,
+            truth: true,
+        });
+    }
+    out.push(Curve {
+        label: format!("{name} estimate"),
+        points: estimate,
+        color,
+        truth: false,
+    });
+    out
+}
+
 fn estimate_panels(sim: &Simulation) -> Vec<Panel> {
     let names = &sim.example.plant.coord_names;
-    let d = names.len();
     let rows = &sim.rows;
     let mut q = Panel {
         y_desc: "q [m]".into(),
@@ -194,33 +220,20 @@ fn estimate_panels(sim: &Simulation) -> Vec<Panel> {
         markers: vec![],
         y_range: None,
     };
-    for i in 0..d {
+    for (i, name) in names.iter().enumerate() {
         let col = palette(i);
-        q.curves.push(Curve {
-            label: format!("{} (true)", names[i]),
-            points: rows.iter().map(|r| (r.t_s, r.truth.q[i])).collect(),
-            color: col,
-            truth: true,
-        });
-        q.curves.push(Curve {
-            label: format!("{} estimate", names[i]),
-            points: rows.iter().map(|r| (r.t_s, r.estimate.q_hat[i])).collect(),
-            color: col,
-            truth: false,
-        });
-        let vn = velocity_name(&names[i]);
-        v.curves.push(Curve {
-            label: format!("{vn} (true)"),
-            points: rows.iter().map(|r| (r.t_s, r.truth.v[i])).collect(),
-            color: col,
-            truth: true,
-        });
-        v.curves.push(Curve {
-            label: format!("{vn} estimate"),
-            points: rows.iter().map(|r| (r.t_s, r.estimate.v_hat[i])).collect(),
-            color: col,
-            truth: false,
-        });
+        q.curves.extend(truth_and_estimate(
+            name,
+            rows.iter().map(|r| (r.t_s, r.truth.q[i])).collect(),
+            rows.iter().map(|r| (r.t_s, r.estimate.q_hat[i])).collect(),
+            col,
+        ));
+        v.curves.extend(truth_and_estimate(
+            &velocity_name(name),
+            rows.iter().map(|r| (r.t_s, r.truth.v[i])).collect(),
+            rows.iter().map(|r| (r.t_s, r.estimate.v_hat[i])).collect(),
+            col,
+        ));
     }
     // Fit q and v to the truth, so that an estimate's initial transient does not flatten the plot.
     for p in [&mut q, &mut v] {
@@ -260,36 +273,23 @@ fn estimate_panels(sim: &Simulation) -> Vec<Panel> {
                     .filter_map(|row| f(&row.estimate.slots[k]).map(|y| (row.t_s, y)))
                     .collect()
             };
-        r.curves.push(Curve {
-            label: format!("r {name} (true)"),
-            points: vec![
-                (0.0, constraints[k].restitution),
-                (t_end, constraints[k].restitution),
-            ],
-            color: col,
-            truth: true,
-        });
-        r.curves.push(Curve {
-            label: format!("r estimate {name}"),
-            points: series(&|s| s.r_hat),
-            color: col,
-            truth: false,
-        });
-        if let Some(a) = constraints[k].alpha_rad {
-            let a = crate::observer::impact_map::wrap_half_turn(a);
-            alpha.curves.push(Curve {
-                label: format!("α {name} (true)"),
-                points: vec![(0.0, a), (t_end, a)],
-                color: col,
-                truth: true,
-            });
-        }
-        alpha.curves.push(Curve {
-            label: format!("α estimate {name}"),
-            points: series(&|s| s.alpha_hat_rad),
-            color: col,
-            truth: false,
-        });
+        let constant = |y: f64| vec![(0.0, y), (t_end, y)];
+        r.curves.extend(truth_and_estimate(
+            &format!("r {name}"),
+            constant(constraints[k].restitution),
+            series(&|s| s.r_hat),
+            col,
+        ));
+        let alpha_true = constraints[k]
+            .alpha_rad
+            .map(wrap_half_turn)
+            .map_or_else(Vec::new, constant);
+        alpha.curves.extend(truth_and_estimate(
+            &format!("α {name}"),
+            alpha_true,
+            series(&|s| s.alpha_hat_rad),
+            col,
+        ));
         for imp in sim.impacts.iter().filter(|i| i.slot == k) {
             if let Some(y) = imp.r_hat {
                 r.markers.push((imp.time_s, y, col));

@@ -141,7 +141,7 @@ pub fn write_summary(sim: &Simulation, mut w: impl Write) -> std::io::Result<()>
     )?;
     writeln!(
         w,
-        "{} impacts in {:.3} s; stopped: {:?}",
+        "{} impacts in {:.3} s; the solution {}",
         sim.arc.jumps.len(),
         sim.arc.t_end,
         sim.arc.stop

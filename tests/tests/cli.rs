@@ -53,7 +53,8 @@ fn simulate_writes_tables_and_figures_with_units() {
         "α [rad]",
         "r [-]",
         "q1 estimate",
-        "r estimate line1",
+        "r line1 estimate",
+        "α line1 (true)",
         "v2 (true)",
     ] {
         assert!(svg.contains(label), "estimates.svg lacks {label:?}");
@@ -160,6 +161,18 @@ fn bad_input_is_a_one_line_error_with_exit_code_2() {
     );
     bad(&["simulate", "va", "--scheme", "euler"], "give --rate");
     bad(&["simulate", "va", "--duration", "0"], "invalid duration");
+    bad(&["simulate", "va", "--eps", "nan"], "invalid eps = NaN");
+    bad(
+        &["simulate", "va", "--eps", "1e-300"],
+        "at least 0.000001 s",
+    );
+    bad(
+        &["simulate", "va", "--rate", "1e9"],
+        "lower --rate or --duration",
+    );
+    bad(&["simulate", "va", "--rate", "abc"], "invalid value 'abc'");
+    bad(&["simulate"], "required");
+    bad(&["simulate", "va", "--bogus"], "unexpected argument");
 }
 
 #[test]
