@@ -14,7 +14,9 @@ use std::ops::Range;
 use std::path::Path;
 
 /// Width of a figure in pixels.
-const WIDTH: u32 = 1000;
+const WIDTH: u32 = 1150;
+/// Width of the legend column at the right of each time-history panel, in pixels.
+const LEGEND_WIDTH: u32 = 200;
 /// Height of one panel of the time-history figure in pixels.
 const PANEL_HEIGHT: u32 = 280;
 
@@ -84,7 +86,10 @@ fn draw_panel<DB: DrawingBackend>(
         padded(lo, hi)
     });
     let clamp = |y: f64| y.clamp(y_range.start, y_range.end);
-    let mut builder = ChartBuilder::on(area);
+    // The legend goes in its own column at the right, so that it hides no data.
+    let width = area.dim_in_pixel().0;
+    let (plot_area, legend_area) = area.split_horizontally(width.saturating_sub(LEGEND_WIDTH));
+    let mut builder = ChartBuilder::on(&plot_area);
     builder
         .margin(8)
         .x_label_area_size(36)
@@ -130,16 +135,10 @@ fn draw_panel<DB: DrawingBackend>(
         };
         // One polyline per flow interval: the jumps are discontinuities, and a thick polyline
         // folding back on itself draws miter spikes.
-        let segments = split_at(&pts, impact_times);
-        for (i, seg) in segments.into_iter().enumerate() {
-            let drawn = chart
+        for seg in split_at(&pts, impact_times) {
+            chart
                 .draw_series(LineSeries::new(seg, style))
                 .map_err(|e| e.to_string())?;
-            if i == 0 {
-                drawn
-                    .label(c.label.as_str())
-                    .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], style));
-            }
         }
     }
     chart
@@ -150,14 +149,31 @@ fn draw_panel<DB: DrawingBackend>(
                 .map(|&(t, y, col)| Circle::new((t, clamp(y)), 4, col.stroke_width(2))),
         )
         .map_err(|e| e.to_string())?;
-    chart
-        .configure_series_labels()
-        .position(SeriesLabelPosition::UpperRight)
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK.mix(0.3))
-        .label_font(("sans-serif", 13))
-        .draw()
-        .map_err(|e| e.to_string())?;
+    draw_legend(&legend_area, panel)
+}
+
+/// A legend drawn by hand in its own area: a line sample and the label per curve, and the marker.
+fn draw_legend<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, panel: &Panel) -> DrawResult<()> {
+    let font = ("sans-serif", 13).into_font().color(&BLACK);
+    let mut y = 16;
+    for c in &panel.curves {
+        let style = if c.truth {
+            c.color.mix(0.55).stroke_width(1)
+        } else {
+            c.color.stroke_width(2)
+        };
+        area.draw(&PathElement::new(vec![(6, y), (30, y)], style))
+            .map_err(|e| e.to_string())?;
+        area.draw(&Text::new(c.label.clone(), (36, y - 7), font.clone()))
+            .map_err(|e| e.to_string())?;
+        y += 17;
+    }
+    if let Some(&(_, _, col)) = panel.markers.first() {
+        area.draw(&Circle::new((18, y), 4, col.stroke_width(2)))
+            .map_err(|e| e.to_string())?;
+        area.draw(&Text::new("estimate used at an impact", (36, y - 7), font))
+            .map_err(|e| e.to_string())?;
+    }
     Ok(())
 }
 
