@@ -25,6 +25,9 @@ pub enum Error {
     /// A measurement or impact that does not fit the observer it was given to.
     #[error("{0}")]
     Mismatch(String),
+    /// An audio file or stream that cannot be used.
+    #[error("{path}: {message}")]
+    Audio { path: String, message: String },
     /// A file could not be written.
     #[error("cannot write {path}: {source}")]
     Write {

@@ -21,6 +21,7 @@
 //! assert!(last.r_error().unwrap() < 1e-6);
 //! ```
 
+pub mod audio;
 pub mod cli;
 pub mod error;
 pub mod hybrid;

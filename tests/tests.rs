@@ -1,5 +1,7 @@
 //! Integration tests, one binary with a module per area (tests/tests/*.rs).
 
+#[path = "tests/audio.rs"]
+mod audio;
 #[path = "tests/cli.rs"]
 mod cli;
 #[path = "tests/examples.rs"]

@@ -23,6 +23,38 @@ pub enum Command {
     /// Writes timeseries.csv, impacts.csv and the figures estimates.png|svg and (for planar
     /// masses) trajectory.png|svg into the output directory.
     Simulate(SimulateArgs),
+    /// Find the impact times in a recording's sound, and the acoustic restitution coefficient.
+    ///
+    /// FILE is a video with an audio track (.mp4, .mov, .mkv) or a sound file (.wav, .flac,
+    /// .mp3, .ogg). Writes impacts.csv (time_s, strength in dB above the noise floor, score 0–1,
+    /// in_rhythm, peak_time_s), flights.csv and audio.png|svg into the output directory.
+    Impacts(ImpactsArgs),
+}
+
+#[derive(Debug, clap::Args)]
+pub struct ImpactsArgs {
+    /// The recording.
+    pub file: PathBuf,
+    /// Output directory [default: FILE's stem + .ricochet, beside FILE].
+    #[arg(long, value_name = "DIR")]
+    pub out: Option<PathBuf>,
+}
+
+impl ImpactsArgs {
+    pub fn out_dir(&self) -> PathBuf {
+        self.out
+            .clone()
+            .unwrap_or_else(|| default_out_dir(&self.file))
+    }
+}
+
+/// `<stem>.ricochet/` beside `input`.
+pub fn default_out_dir(input: &std::path::Path) -> PathBuf {
+    let stem = input
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_else(|| "out".into());
+    input.with_file_name(format!("{stem}.ricochet"))
 }
 
 #[derive(Debug, clap::Args)]
@@ -83,10 +115,13 @@ impl SimulateArgs {
 }
 
 /// The exit code of an error: 2 for input the user can correct, 1 for the rest.
+pub mod commands;
+
 pub fn exit_code(err: &Error) -> i32 {
     match err {
         Error::InvalidSetting { .. }
         | Error::UnknownExample(_)
+        | Error::Audio { .. }
         | Error::Mismatch(_)
         | Error::OutOfOrder { .. } => 2,
         _ => 1,

@@ -187,3 +187,68 @@ fn an_unwritable_output_directory_is_an_error() {
         .code(1)
         .stderr(predicate::str::contains("cannot write").and(predicate::str::contains("--out")));
 }
+
+#[test]
+fn impacts_writes_the_table_the_flights_and_the_figure() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("pp");
+    let wav =
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("fixtures/real/pingpong_bounces_erickson.wav");
+    ricochet()
+        .arg("impacts")
+        .arg(&wav)
+        .arg("--out")
+        .arg(&out)
+        .assert()
+        .success()
+        .stderr(predicate::str::contains("acoustic restitution r = 0.94"));
+    let csv = read(&out.join("impacts.csv"));
+    assert!(csv.starts_with("time_s,strength,score,in_rhythm,peak_time_s\n"));
+    let in_rhythm = csv.lines().filter(|l| l.contains(",true,")).count();
+    assert!(in_rhythm >= 30, "{in_rhythm} impacts in rhythm");
+    assert!(read(&out.join("flights.csv")).starts_with("flight,flight_time_s,ratio_to_previous\n"));
+    let svg = read(&out.join("audio.svg"));
+    for label in [
+        "t [s]",
+        "amplitude [full scale]",
+        "detection function [dB above noise floor]",
+        "impact (bounce rhythm)",
+    ] {
+        assert!(svg.contains(label), "audio.svg lacks {label:?}");
+    }
+    assert_eq!(&std::fs::read(out.join("audio.png")).unwrap()[1..4], b"PNG");
+}
+
+#[test]
+fn impacts_on_a_file_without_usable_sound_is_an_error() {
+    let dir = tempfile::tempdir().unwrap();
+    let video = Path::new(env!("CARGO_MANIFEST_DIR")).join("fixtures/audio/video_only.mp4");
+    let out = dir.path().join("o");
+    ricochet()
+        .arg("impacts")
+        .arg(&video)
+        .arg("--out")
+        .arg(&out)
+        .assert()
+        .code(2)
+        .stderr(predicate::str::contains(
+            "video_only.mp4: the file has no audio stream",
+        ));
+    assert!(!out.exists());
+    let silent = dir.path().join("silent.wav");
+    ricochet::audio::synth::write_wav(&silent, &vec![0.0; 22050], 44100).unwrap();
+    ricochet()
+        .arg("impacts")
+        .arg(&silent)
+        .arg("--out")
+        .arg(&out)
+        .assert()
+        .code(2)
+        .stderr(predicate::str::contains("the audio is silent"));
+    assert!(!out.exists());
+    ricochet()
+        .args(["impacts", "/nonexistent/x.wav"])
+        .assert()
+        .code(2)
+        .stderr(predicate::str::contains("no such file"));
+}

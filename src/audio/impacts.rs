@@ -1,0 +1,349 @@
+//! Impact detection on mono samples (pure): onset times to a fraction of a millisecond, each with
+//! a strength and a score.
+//!
+//! The detection function is a short-time energy envelope of the first difference of the signal
+//! in decibels above an adaptive noise floor:
+//! - the first difference y[n] = x[n] − x[n−1] keeps a ball's click (a few kHz) and suppresses the
+//!   hum and rumble of a room (it attenuates 50 Hz by 43 dB relative to 4 kHz);
+//! - the envelope e is the mean of y² over a centred 1 ms window;
+//! - the floor is a low percentile of 10 ms block energies over ±0.5 s, so that it follows a
+//!   changing background and is not raised by the clicks and their ringing;
+//! - a candidate is a run where e exceeds the floor by [`DetectorConfig::on_db`] (and continues
+//!   while it stays above `off_db`); runs closer than `merge_gap_s` are one impact (ringing), and
+//!   a fresh rise of `rise_db` within a run starts a new one (an impact in the last one's ringing).
+//!
+//! The energy envelope was chosen over spectral flux because the impact time must be the onset
+//! of the click, to a fraction of a millisecond: an STFT's hop and window blur the onset by
+//! their length (several ms at the resolution a flux needs), while the envelope is only used to
+//! find the click and the onset is then read off the raw samples: going back from the click's
+//! peak to the first sample of its first half-wave above max(4σ, 10 % of the peak), with no quiet
+//! stretch (0.5 ms below that level) in between, and interpolating the crossing between samples.
+//!
+//! Scores: each candidate's level score rises from 0 at 10 dB to 1 at 25 dB above the floor; the
+//! candidates that form the longest consistent bounce rhythm (each flight time 50–105 % of the
+//! previous one, the "minimum gap" that follows the shrinking intervals) keep it, the others are
+//! scored a quarter of it, so a hand clap off the rhythm is reported with a low score.
+
+/// The fraction of the click's peak (of the first difference) that marks its onset: high enough to
+/// stay above an AAC encoder's pre-echo (about −20 dB before a transient), low enough to catch the
+/// first half-wave of a click.
+pub const ONSET_FRACTION: f64 = 0.25;
+
+/// Tuning of the detector.
+#[derive(Debug, Clone)]
+pub struct DetectorConfig {
+    /// Energy window (s).
+    pub window_s: f64,
+    /// Noise-floor block (s) and half-width of its percentile window (s).
+    pub floor_block_s: f64,
+    pub floor_span_s: f64,
+    /// Percentile of block energies taken as the floor.
+    pub floor_percentile: f64,
+    /// A candidate starts this far above the floor (dB) and lasts while it stays `off_db` above.
+    pub on_db: f64,
+    pub off_db: f64,
+    /// Runs closer than this are one impact (s).
+    pub merge_gap_s: f64,
+    /// A rise of this much (dB) above the quietest point since a run's peak starts a new impact
+    /// within the run (an impact arriving in the ringing of the previous one).
+    pub rise_db: f64,
+    /// Bounds of the ratio of successive flight times in a bounce rhythm.
+    pub min_ratio: f64,
+    pub max_ratio: f64,
+}
+
+impl Default for DetectorConfig {
+    fn default() -> Self {
+        DetectorConfig {
+            window_s: 0.001,
+            floor_block_s: 0.01,
+            floor_span_s: 0.5,
+            floor_percentile: 0.2,
+            on_db: 12.0,
+            off_db: 6.0,
+            merge_gap_s: 0.004,
+            rise_db: 12.0,
+            min_ratio: 0.5,
+            max_ratio: 1.05,
+        }
+    }
+}
+
+/// One detected impact candidate.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Impact {
+    /// Onset time (s from the first sample): the start of the click.
+    pub time_s: f64,
+    /// Energy of the first 5 ms after the onset above the noise floor (dB).
+    pub strength_db: f64,
+    /// 0–1: the level score, kept in full when the impact fits the bounce rhythm.
+    pub score: f64,
+    /// Whether the impact belongs to the detected bounce rhythm.
+    pub in_rhythm: bool,
+    /// Time of the envelope's maximum (s).
+    pub peak_time_s: f64,
+}
+
+/// The detection function alongside the impacts, for figures.
+#[derive(Debug, Clone)]
+pub struct Detection {
+    pub impacts: Vec<Impact>,
+    /// Detection function (dB above the floor), decimated to `df_rate_hz`.
+    pub function_db: Vec<f32>,
+    pub function_rate_hz: f64,
+    /// Noise floor of y² (mean square of the first difference).
+    pub noise_floor: f64,
+}
+
+fn prefix_sums(v: &[f64]) -> Vec<f64> {
+    let mut p = Vec::with_capacity(v.len() + 1);
+    p.push(0.0);
+    let mut s = 0.0;
+    for x in v {
+        s += x;
+        p.push(s);
+    }
+    p
+}
+
+/// Low-percentile floor of the block energies, per block.
+fn block_floor(y2: &[f64], block: usize, span_blocks: usize, pct: f64) -> Vec<f64> {
+    let means: Vec<f64> = y2
+        .chunks(block.max(1))
+        .map(|c| c.iter().sum::<f64>() / c.len() as f64)
+        .collect();
+    let mut out = Vec::with_capacity(means.len());
+    let mut window: Vec<f64> = Vec::new();
+    for j in 0..means.len() {
+        let lo = j.saturating_sub(span_blocks);
+        let hi = (j + span_blocks + 1).min(means.len());
+        window.clear();
+        window.extend_from_slice(&means[lo..hi]);
+        let k = ((window.len() - 1) as f64 * pct).round() as usize;
+        let (_, v, _) = window.select_nth_unstable_by(k, |a, b| a.total_cmp(b));
+        out.push(*v);
+    }
+    out
+}
+
+/// Detects impacts in `x` sampled at `sr` Hz.
+pub fn detect(x: &[f32], sr: f64, cfg: &DetectorConfig) -> Detection {
+    let n = x.len();
+    if n < 2 || sr <= 0.0 {
+        return Detection {
+            impacts: Vec::new(),
+            function_db: Vec::new(),
+            function_rate_hz: 1000.0,
+            noise_floor: 0.0,
+        };
+    }
+    let y: Vec<f64> = (0..n)
+        .map(|i| {
+            if i == 0 {
+                0.0
+            } else {
+                x[i] as f64 - x[i - 1] as f64
+            }
+        })
+        .collect();
+    let y2: Vec<f64> = y.iter().map(|v| v * v).collect();
+    let ps = prefix_sums(&y2);
+    let half = ((cfg.window_s * sr / 2.0).round() as usize).max(1);
+    let energy = |i: usize| {
+        let lo = i.saturating_sub(half);
+        let hi = (i + half + 1).min(n);
+        (ps[hi] - ps[lo]) / (hi - lo) as f64
+    };
+    let block = ((cfg.floor_block_s * sr).round() as usize).max(1);
+    let span = ((cfg.floor_span_s / cfg.floor_block_s).round() as usize).max(1);
+    let floors = block_floor(&y2, block, span, cfg.floor_percentile);
+    // A digital-silence floor would make every dither bit an impact: never below −140 dBFS².
+    let tiny = 1e-14;
+    let floor_at = |i: usize| floors[(i / block).min(floors.len() - 1)].max(tiny);
+    let db = |i: usize| 10.0 * ((energy(i) + tiny) / floor_at(i)).log10();
+
+    // Runs above the threshold.
+    let mut runs: Vec<(usize, usize, usize)> = Vec::new(); // (start, end, peak)
+    let merge = (cfg.merge_gap_s * sr) as usize;
+    let mut i = 0;
+    while i < n {
+        if db(i) >= cfg.on_db {
+            let start = i;
+            let mut peak = i;
+            let mut peak_e = energy(i);
+            // The quietest point since the peak: a fresh rise of rise_db above it is a new
+            // impact arriving in the ringing of the last one.
+            let mut min_since_peak = db(i);
+            i += 1;
+            while i < n && db(i) >= cfg.off_db {
+                let d = db(i);
+                if d >= cfg.on_db && d >= min_since_peak + cfg.rise_db && i >= peak + merge {
+                    break;
+                }
+                let e = energy(i);
+                if e > peak_e {
+                    peak_e = e;
+                    peak = i;
+                    min_since_peak = d;
+                } else {
+                    min_since_peak = min_since_peak.min(d);
+                }
+                i += 1;
+            }
+            match runs.last_mut() {
+                Some(last) if start <= last.1 + merge && start < last.2 + merge => {
+                    if peak_e > energy(last.2) {
+                        last.2 = peak;
+                    }
+                    last.1 = i;
+                }
+                _ => runs.push((start, i, peak)),
+            }
+            // A run cut by a fresh rise continues from here as the next candidate.
+            continue;
+        }
+        i += 1;
+    }
+
+    let quiet = ((0.0005 * sr).round() as usize).max(2);
+    let look_back = (0.005 * sr) as usize;
+    let five_ms = (0.005 * sr) as usize;
+    let mut impacts: Vec<Impact> =
+        runs.iter()
+            .map(|&(start, _end, peak)| {
+                let sigma = floor_at(peak).sqrt();
+                // The largest |y| near the envelope peak, and the level that marks the click.
+                let lo = peak.saturating_sub(half);
+                let hi = (peak + half + 1).min(n);
+                let (p_abs, peak_abs) = (lo..hi)
+                    .map(|k| (k, y[k].abs()))
+                    .fold((peak, 0.0), |m, c| if c.1 > m.1 { c } else { m });
+                let theta = (4.0 * sigma).max(ONSET_FRACTION * peak_abs);
+                // Back from the peak to the first sample above θ with no quiet stretch in between.
+                let limit = start.saturating_sub(look_back).max(1);
+                let mut onset = p_abs;
+                let mut below = 0;
+                let mut k = p_abs;
+                while k > limit {
+                    k -= 1;
+                    if y[k].abs() >= theta {
+                        onset = k;
+                        below = 0;
+                    } else {
+                        below += 1;
+                        if below >= quiet {
+                            break;
+                        }
+                    }
+                }
+                // Sub-sample: where |y| crosses θ between onset−1 and onset.
+                let (a, b) = (y[onset - 1].abs(), y[onset].abs());
+                let frac = if b > a {
+                    ((theta - a) / (b - a)).clamp(0.0, 1.0)
+                } else {
+                    1.0
+                };
+                let t_on = (onset as f64 - 1.0 + frac) / sr;
+                let e5 = (ps[(onset + five_ms).min(n)] - ps[onset]) / five_ms.max(1) as f64;
+                let strength_db = 10.0 * ((e5 + tiny) / floor_at(onset)).log10();
+                Impact {
+                    time_s: t_on,
+                    strength_db,
+                    score: level_score(strength_db),
+                    in_rhythm: false,
+                    peak_time_s: peak as f64 / sr,
+                }
+            })
+            .collect();
+    mark_rhythm(&mut impacts, cfg);
+
+    // The detection function at 1 kHz for figures.
+    let step = ((sr / 1000.0).round() as usize).max(1);
+    let function_db = (0..n).step_by(step).map(|i| db(i) as f32).collect();
+    let noise_floor = {
+        let mut f = floors.clone();
+        f.sort_by(|a, b| a.total_cmp(b));
+        f.get(f.len() / 2).copied().unwrap_or(0.0)
+    };
+    Detection {
+        impacts,
+        function_db,
+        function_rate_hz: sr / step as f64,
+        noise_floor,
+    }
+}
+
+/// 0 at 10 dB above the floor, 1 at 25 dB.
+fn level_score(strength_db: f64) -> f64 {
+    ((strength_db - 10.0) / 15.0).clamp(0.0, 1.0)
+}
+
+/// Finds the heaviest chain of candidates whose successive flight times shrink by a ratio in
+/// [min_ratio, max_ratio] (dynamic programming over the last two members), marks its members
+/// and scores the others down.
+fn mark_rhythm(impacts: &mut [Impact], cfg: &DetectorConfig) {
+    let n = impacts.len();
+    if n == 0 {
+        return;
+    }
+    // Bound the cubic search: keep the strongest candidates when there are very many.
+    const MAX_CANDIDATES: usize = 400;
+    let mut idx: Vec<usize> = (0..n).collect();
+    if n > MAX_CANDIDATES {
+        idx.sort_by(|&a, &b| impacts[b].strength_db.total_cmp(&impacts[a].strength_db));
+        idx.truncate(MAX_CANDIDATES);
+        idx.sort();
+    }
+    let m = idx.len();
+    let t: Vec<f64> = idx.iter().map(|&i| impacts[i].time_s).collect();
+    let w: Vec<f64> = idx
+        .iter()
+        .map(|&i| 0.1 + level_score(impacts[i].strength_db))
+        .collect();
+    // best[i][j]: weight of the best chain ending …, i, j (i < j); prev for back-tracking.
+    let mut best = vec![f64::NEG_INFINITY; m * m];
+    let mut prev = vec![usize::MAX; m * m];
+    let mut top = (w[0], usize::MAX, 0usize);
+    for j in 0..m {
+        if w[j] > top.0 {
+            top = (w[j], usize::MAX, j);
+        }
+        for i in 0..j {
+            let mut b = w[i] + w[j];
+            let mut p = usize::MAX;
+            let tij = t[j] - t[i];
+            for h in 0..i {
+                let v = best[h * m + i];
+                if v == f64::NEG_INFINITY {
+                    continue;
+                }
+                let ratio = tij / (t[i] - t[h]);
+                if ratio >= cfg.min_ratio && ratio <= cfg.max_ratio && v + w[j] > b {
+                    b = v + w[j];
+                    p = h;
+                }
+            }
+            best[i * m + j] = b;
+            prev[i * m + j] = p;
+            if b > top.0 {
+                top = (b, i, j);
+            }
+        }
+    }
+    let mut members = vec![top.2];
+    let (mut i, mut j) = (top.1, top.2);
+    while i != usize::MAX {
+        members.push(i);
+        let h = prev[i * m + j];
+        j = i;
+        i = h;
+    }
+    for &k in &members {
+        impacts[idx[k]].in_rhythm = true;
+    }
+    for imp in impacts.iter_mut() {
+        if !imp.in_rhythm {
+            imp.score *= 0.25;
+        }
+    }
+}

@@ -1,0 +1,103 @@
+//! The acoustic restitution coefficient: for a vertical bounce on a level floor without drag the
+//! flight time is T = 2v/g, so r = T_{n+1}/T_n (the method of phyphox's "(In)elastic collision").
+//!
+//! The robust estimate fits log Tₙ = a + n·log r by least squares over all flight times of the
+//! bounce rhythm, drops the points whose residual exceeds 3 robust standard deviations (a missed
+//! or an extra impact) and fits again; its uncertainty is the standard error of the slope.
+
+/// The estimate with its spread and the per-bounce values.
+#[derive(Debug, Clone, PartialEq)]
+pub struct AcousticRestitution {
+    pub r: f64,
+    /// Standard error of r from the fit.
+    pub r_std: f64,
+    /// Flight times used (s), in order.
+    pub flight_times_s: Vec<f64>,
+    /// T_{n+1}/T_n for each consecutive pair.
+    pub per_bounce: Vec<f64>,
+    /// Number of flight times kept by the robust fit.
+    pub used: usize,
+}
+
+fn fit(points: &[(f64, f64)]) -> Option<(f64, f64, f64)> {
+    let n = points.len() as f64;
+    if points.len() < 3 {
+        return None;
+    }
+    let mx = points.iter().map(|p| p.0).sum::<f64>() / n;
+    let my = points.iter().map(|p| p.1).sum::<f64>() / n;
+    let sxx: f64 = points.iter().map(|p| (p.0 - mx).powi(2)).sum();
+    if sxx == 0.0 {
+        return None;
+    }
+    let sxy: f64 = points.iter().map(|p| (p.0 - mx) * (p.1 - my)).sum();
+    let b = sxy / sxx;
+    let a = my - b * mx;
+    let rss: f64 = points.iter().map(|p| (p.1 - a - b * p.0).powi(2)).sum();
+    let se = (rss / (n - 2.0) / sxx).sqrt();
+    Some((a, b, se))
+}
+
+/// Estimates r from impact onset times (s) of one bounce sequence. None with fewer than four
+/// impacts (three flight times).
+pub fn acoustic_restitution(times_s: &[f64]) -> Option<AcousticRestitution> {
+    let flights: Vec<f64> = times_s
+        .windows(2)
+        .map(|w| w[1] - w[0])
+        .filter(|d| *d > 0.0)
+        .collect();
+    let points: Vec<(f64, f64)> = flights
+        .iter()
+        .enumerate()
+        .map(|(i, t)| (i as f64, t.ln()))
+        .collect();
+    let (a, b, _) = fit(&points)?;
+    let mut resid: Vec<f64> = points.iter().map(|p| (p.1 - a - b * p.0).abs()).collect();
+    resid.sort_by(|x, y| x.total_cmp(y));
+    let mad = resid[resid.len() / 2] * 1.4826;
+    let keep: Vec<(f64, f64)> = points
+        .iter()
+        .copied()
+        .filter(|p| (p.1 - a - b * p.0).abs() <= (3.0 * mad).max(0.02))
+        .collect();
+    let (_, b, se) = fit(&keep).or(fit(&points))?;
+    let r = b.exp();
+    Some(AcousticRestitution {
+        r,
+        r_std: r * se,
+        per_bounce: flights.windows(2).map(|w| w[1] / w[0]).collect(),
+        used: keep.len(),
+        flight_times_s: flights,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn exact_geometric_sequence() {
+        let t = crate::audio::synth::bounce_times(0.1, 0.5, 0.9, 12);
+        let a = acoustic_restitution(&t).unwrap();
+        assert!((a.r - 0.9).abs() < 1e-12);
+        assert!(a.r_std < 1e-10);
+        assert_eq!(a.per_bounce.len(), 10);
+        assert!(a.per_bounce.iter().all(|r| (r - 0.9).abs() < 1e-9));
+    }
+
+    #[test]
+    fn a_misplaced_impact_is_an_outlier() {
+        let mut t = crate::audio::synth::bounce_times(0.1, 0.5, 0.9, 14);
+        // An onset 30 % of a flight time late: one flight longer, the next shorter.
+        t[6] += 0.3 * (t[7] - t[6]);
+        let a = acoustic_restitution(&t).unwrap();
+        assert!((a.r - 0.9).abs() < 1e-9, "r = {}", a.r);
+        assert_eq!(a.used, a.flight_times_s.len() - 2);
+    }
+
+    #[test]
+    fn too_few_impacts() {
+        assert!(acoustic_restitution(&[0.1, 0.5, 0.8]).is_none());
+        assert!(acoustic_restitution(&[]).is_none());
+    }
+}

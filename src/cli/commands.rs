@@ -1,0 +1,119 @@
+//! The body of each subcommand: library calls, outputs, and the human-readable summary on stderr.
+
+use super::{ImpactsArgs, SimulateArgs};
+use crate::audio::impacts::{detect, DetectorConfig};
+use crate::audio::restitution::acoustic_restitution;
+use crate::error::{Error, Result};
+use crate::report::{audio as audio_report, ensure_dir, figures, tables};
+use std::io::Write;
+
+/// `ricochet simulate`.
+pub fn simulate(args: &SimulateArgs) -> Result<()> {
+    let opts = args.to_options()?;
+    let dir = args.out_dir();
+    let sim = crate::simulate::run(&opts)?;
+    ensure_dir(&dir)?;
+    tables::write_timeseries(&sim, &dir.join("timeseries.csv"))?;
+    tables::write_impacts(&sim, &dir.join("impacts.csv"))?;
+    let figs = figures::write_figures(&sim, &dir)?;
+    let mut err = std::io::stderr().lock();
+    let _ = tables::write_summary(&sim, &mut err);
+    let _ = writeln!(
+        err,
+        "wrote {}/timeseries.csv, {}/impacts.csv",
+        dir.display(),
+        dir.display()
+    );
+    for f in figs {
+        let _ = writeln!(err, "wrote {}", f.display());
+    }
+    Ok(())
+}
+
+/// `ricochet impacts`.
+pub fn impacts(args: &ImpactsArgs) -> Result<()> {
+    let track = crate::audio::decode::decode(&args.file)?;
+    let mut err = std::io::stderr().lock();
+    if track.is_silent() {
+        return Err(Error::Audio {
+            path: args.file.display().to_string(),
+            message: track
+                .warnings
+                .first()
+                .cloned()
+                .unwrap_or_else(|| "the audio is silent".into()),
+        });
+    }
+    let det = detect(
+        &track.samples,
+        track.sample_rate as f64,
+        &DetectorConfig::default(),
+    );
+    let dir = args.out_dir();
+    ensure_dir(&dir)?;
+    audio_report::write_impacts_csv(&track, &det, &dir.join("impacts.csv"))?;
+    let rhythm: Vec<f64> = det
+        .impacts
+        .iter()
+        .filter(|i| i.in_rhythm)
+        .map(|i| i.time_s + track.t0_s)
+        .collect();
+    let acoustic = acoustic_restitution(&rhythm);
+    if let Some(a) = &acoustic {
+        audio_report::write_flights_csv(a, &dir.join("flights.csv"))?;
+    }
+    let figs = audio_report::write_audio_figure(&track, &det, &dir)?;
+    let _ = writeln!(
+        err,
+        "{}: {} Hz, {} channel(s), {}, {:.3} s, audio time 0 at {:+.6} s of the movie",
+        track.source,
+        track.sample_rate,
+        track.channels,
+        track.codec,
+        track.duration_s(),
+        track.t0_s
+    );
+    let off = det.impacts.len() - rhythm.len();
+    let _ = writeln!(
+        err,
+        "{} impacts in the bounce rhythm{}",
+        rhythm.len(),
+        if off > 0 {
+            format!(", {off} weaker candidates off it (kept with low scores)")
+        } else {
+            String::new()
+        }
+    );
+    match &acoustic {
+        Some(a) => {
+            let _ = writeln!(
+                err,
+                "acoustic restitution r = {:.4} ± {:.4} (from {} of {} flight times, r = T(n+1)/T(n))",
+                a.r,
+                a.r_std,
+                a.used,
+                a.flight_times_s.len()
+            );
+        }
+        None => {
+            let _ = writeln!(
+                err,
+                "acoustic restitution: needs at least 4 impacts in the rhythm"
+            );
+        }
+    }
+    if det.impacts.is_empty() {
+        let _ = writeln!(err, "warning: no impact found in the sound");
+    }
+    for w in &track.warnings {
+        let _ = writeln!(err, "warning: {w}");
+    }
+    let _ = writeln!(err, "wrote {}", dir.join("impacts.csv").display());
+    if acoustic.is_some() {
+        let _ = writeln!(err, "wrote {}", dir.join("flights.csv").display());
+    }
+    for f in figs {
+        let _ = writeln!(err, "wrote {}", f.display());
+    }
+    Ok(())
+}

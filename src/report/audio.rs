@@ -1,0 +1,242 @@
+//! Outputs of `ricochet impacts`: `impacts.csv`, `flights.csv` and the figure `audio.png|svg`
+//! (waveform, detection function, impacts in and out of the bounce rhythm).
+
+use super::{commit, temp_path, write_atomic};
+use crate::audio::impacts::Detection;
+use crate::audio::restitution::AcousticRestitution;
+use crate::audio::AudioTrack;
+use crate::error::{Error, Result};
+use plotters::coord::Shift;
+use plotters::prelude::*;
+use std::path::Path;
+
+/// Writes `impacts.csv`: `time_s,strength,score,in_rhythm,peak_time_s`, times on the movie's
+/// timeline (s), strength in dB above the noise floor, score 0–1.
+pub fn write_impacts_csv(track: &AudioTrack, det: &Detection, path: &Path) -> Result<()> {
+    write_atomic(path, |w| {
+        let mut out = csv::Writer::from_writer(w);
+        out.write_record(["time_s", "strength", "score", "in_rhythm", "peak_time_s"])?;
+        for i in &det.impacts {
+            out.write_record([
+                format!("{:.6}", i.time_s + track.t0_s),
+                format!("{:.2}", i.strength_db),
+                format!("{:.3}", i.score),
+                i.in_rhythm.to_string(),
+                format!("{:.6}", i.peak_time_s + track.t0_s),
+            ])?;
+        }
+        out.flush()
+    })
+}
+
+/// Writes `flights.csv`: per flight of the bounce rhythm its time (s) and the ratio to the
+/// previous one (the per-bounce acoustic restitution).
+pub fn write_flights_csv(acoustic: &AcousticRestitution, path: &Path) -> Result<()> {
+    write_atomic(path, |w| {
+        let mut out = csv::Writer::from_writer(w);
+        out.write_record(["flight", "flight_time_s", "ratio_to_previous"])?;
+        for (k, t) in acoustic.flight_times_s.iter().enumerate() {
+            let ratio = if k == 0 {
+                String::new()
+            } else {
+                format!("{:.5}", acoustic.per_bounce[k - 1])
+            };
+            out.write_record([(k + 1).to_string(), format!("{t:.6}"), ratio])?;
+        }
+        out.flush()
+    })
+}
+
+type DrawResult = std::result::Result<(), String>;
+
+fn draw<DB: DrawingBackend>(
+    root: DrawingArea<DB, Shift>,
+    track: &AudioTrack,
+    det: &Detection,
+) -> DrawResult {
+    root.fill(&WHITE).map_err(|e| e.to_string())?;
+    let (top, bottom) = root.split_vertically(root.dim_in_pixel().1 / 2);
+    let t0 = track.t0_s;
+    let t1 = t0 + track.duration_s().max(1e-3);
+    let accepted: Vec<f64> = det
+        .impacts
+        .iter()
+        .filter(|i| i.in_rhythm)
+        .map(|i| i.time_s + t0)
+        .collect();
+    let rejected: Vec<f64> = det
+        .impacts
+        .iter()
+        .filter(|i| !i.in_rhythm)
+        .map(|i| i.time_s + t0)
+        .collect();
+    let green = RGBColor(0, 150, 70);
+    let red = RGBColor(220, 50, 32);
+    // Waveform: min and max per pixel column, so that no click is lost to decimation.
+    let peak = track.peak().max(1e-6) as f64;
+    let mut chart = ChartBuilder::on(&top)
+        .caption(
+            format!("{} — sound and detected impacts", track.source),
+            ("sans-serif", 18),
+        )
+        .margin(10)
+        .x_label_area_size(36)
+        .y_label_area_size(70)
+        .build_cartesian_2d(t0..t1, -1.05 * peak..1.05 * peak)
+        .map_err(|e| e.to_string())?;
+    chart
+        .configure_mesh()
+        .x_desc("t [s]")
+        .y_desc("amplitude [full scale]")
+        .draw()
+        .map_err(|e| e.to_string())?;
+    let cols = 1400usize;
+    let per = (track.samples.len() / cols).max(1);
+    let sr = track.sample_rate as f64;
+    let bars: Vec<(f64, f64, f64)> = track
+        .samples
+        .chunks(per)
+        .enumerate()
+        .map(|(k, c)| {
+            let (lo, hi) = c
+                .iter()
+                .fold((f32::MAX, f32::MIN), |(a, b), &v| (a.min(v), b.max(v)));
+            (t0 + (k * per) as f64 / sr, lo as f64, hi as f64)
+        })
+        .collect();
+    chart
+        .draw_series(
+            bars.iter()
+                .map(|&(t, lo, hi)| PathElement::new(vec![(t, lo), (t, hi)], RGBColor(0, 90, 181))),
+        )
+        .map_err(|e| e.to_string())?
+        .label("waveform")
+        .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], RGBColor(0, 90, 181)));
+    let marks = |chart: &mut ChartContext<
+        '_,
+        DB,
+        Cartesian2d<plotters::coord::types::RangedCoordf64, plotters::coord::types::RangedCoordf64>,
+    >,
+                 times: &[f64],
+                 lo: f64,
+                 hi: f64,
+                 color: RGBColor,
+                 label: &str|
+     -> DrawResult {
+        chart
+            .draw_series(
+                times
+                    .iter()
+                    .map(|&t| PathElement::new(vec![(t, lo), (t, hi)], color.stroke_width(1))),
+            )
+            .map_err(|e| e.to_string())?
+            .label(label.to_string())
+            .legend(move |(x, y)| {
+                PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2))
+            });
+        Ok(())
+    };
+    marks(
+        &mut chart,
+        &accepted,
+        -1.05 * peak,
+        1.05 * peak,
+        green,
+        "impact (bounce rhythm)",
+    )?;
+    marks(
+        &mut chart,
+        &rejected,
+        -1.05 * peak,
+        -0.6 * peak,
+        red,
+        "candidate off the rhythm (low score)",
+    )?;
+    chart
+        .configure_series_labels()
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK.mix(0.3))
+        .draw()
+        .map_err(|e| e.to_string())?;
+
+    let hi_db = det.function_db.iter().fold(30.0f32, |m, v| m.max(*v)) as f64 + 5.0;
+    let mut chart = ChartBuilder::on(&bottom)
+        .margin(10)
+        .x_label_area_size(36)
+        .y_label_area_size(70)
+        .build_cartesian_2d(t0..t1, -10.0..hi_db)
+        .map_err(|e| e.to_string())?;
+    chart
+        .configure_mesh()
+        .x_desc("t [s]")
+        .y_desc("detection function [dB above noise floor]")
+        .draw()
+        .map_err(|e| e.to_string())?;
+    let fr = det.function_rate_hz;
+    chart
+        .draw_series(LineSeries::new(
+            det.function_db
+                .iter()
+                .enumerate()
+                .map(|(k, v)| (t0 + k as f64 / fr, *v as f64)),
+            BLACK.stroke_width(1),
+        ))
+        .map_err(|e| e.to_string())?
+        .label("energy of the first difference, 1 ms window")
+        .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLACK));
+    marks(
+        &mut chart,
+        &accepted,
+        -10.0,
+        hi_db,
+        green,
+        "impact (bounce rhythm)",
+    )?;
+    marks(
+        &mut chart,
+        &rejected,
+        -10.0,
+        0.0,
+        red,
+        "candidate off the rhythm (low score)",
+    )?;
+    chart
+        .configure_series_labels()
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK.mix(0.3))
+        .draw()
+        .map_err(|e| e.to_string())?;
+    root.present().map_err(|e| e.to_string())
+}
+
+/// Writes `audio.png` and `audio.svg` into `dir`; returns their paths.
+pub fn write_audio_figure(
+    track: &AudioTrack,
+    det: &Detection,
+    dir: &Path,
+) -> Result<Vec<std::path::PathBuf>> {
+    let size = (1400, 800);
+    let png = dir.join("audio.png");
+    let svg = dir.join("audio.svg");
+    let fail = |p: &Path, m: String| Error::Figure {
+        path: p.display().to_string(),
+        message: m,
+    };
+    let png_tmp = dir.join(".partial.audio.png");
+    draw(
+        BitMapBackend::new(&png_tmp, size).into_drawing_area(),
+        track,
+        det,
+    )
+    .map_err(|m| fail(&png, m))?;
+    commit(&png_tmp, &png)?;
+    let svg_tmp = temp_path(&svg);
+    draw(
+        SVGBackend::new(&svg_tmp, size).into_drawing_area(),
+        track,
+        det,
+    )
+    .map_err(|m| fail(&svg, m))?;
+    commit(&svg_tmp, &svg)?;
+    Ok(vec![png, svg])
+}

@@ -1,0 +1,285 @@
+//! Sound in, impact times out: decoding and alignment, detection against exact truth, the real
+//! ping-pong recording against its author's table, and the acoustic restitution.
+
+use ricochet::audio::decode::decode;
+use ricochet::audio::impacts::{detect, DetectorConfig, Impact};
+use ricochet::audio::restitution::acoustic_restitution;
+use ricochet::audio::synth::bouncing_ball;
+use std::path::{Path, PathBuf};
+
+fn fixture(rel: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("fixtures")
+        .join(rel)
+}
+
+fn median(mut v: Vec<f64>) -> f64 {
+    v.sort_by(|a, b| a.total_cmp(b));
+    v[v.len() / 2]
+}
+
+fn rhythm(impacts: &[Impact]) -> Vec<&Impact> {
+    impacts.iter().filter(|i| i.in_rhythm).collect()
+}
+
+/// Truth onset times from a fixture's `.truth.csv`.
+fn truth(rel: &str) -> Vec<f64> {
+    std::fs::read_to_string(fixture(rel))
+        .unwrap()
+        .lines()
+        .skip(1)
+        .filter(|l| l.starts_with("impact,"))
+        .map(|l| l[7..].parse().unwrap())
+        .collect()
+}
+
+/// Detected onsets of a file on the movie's timeline.
+fn onsets(rel: &str) -> Vec<f64> {
+    let track = decode(&fixture(rel)).unwrap_or_else(|e| panic!("{rel}: {e}"));
+    let det = detect(
+        &track.samples,
+        track.sample_rate as f64,
+        &DetectorConfig::default(),
+    );
+    rhythm(&det.impacts)
+        .iter()
+        .map(|i| i.time_s + track.t0_s)
+        .collect()
+}
+
+#[test]
+fn synthetic_click_trains_are_timed_to_a_fraction_of_a_millisecond() {
+    // Issue 4: SNR 20 dB (the weakest click's 5 ms RMS against the room noise), with and without
+    // a hand clap: every impact found, timing error < 0.2 ms median and < 1 ms max.
+    for (sr, clap, seed) in [
+        (44100, false, 11),
+        (44100, true, 12),
+        (48000, false, 13),
+        (48000, true, 14),
+        (96000, true, 15),
+    ] {
+        let s = bouncing_ball(sr, 0.9, 15, 20.0, clap, seed);
+        let det = detect(&s.samples, sr as f64, &DetectorConfig::default());
+        let found = rhythm(&det.impacts);
+        assert_eq!(
+            found.len(),
+            s.impact_times.len(),
+            "{sr} Hz clap {clap}: {} in rhythm",
+            found.len()
+        );
+        let errs: Vec<f64> = s
+            .impact_times
+            .iter()
+            .zip(&found)
+            .map(|(t, i)| (i.time_s - t).abs())
+            .collect();
+        let (med, max) = (
+            median(errs.clone()),
+            errs.iter().cloned().fold(0.0, f64::max),
+        );
+        assert!(
+            med < 0.2e-3 && max < 1e-3,
+            "{sr} Hz clap {clap}: median {med:e} s, max {max:e} s"
+        );
+        if let Some(tc) = s.clap_time {
+            // The clap: not in the rhythm and scored below every impact, or not reported at all.
+            let min_impact = found.iter().map(|i| i.score).fold(1.0, f64::min);
+            for c in det.impacts.iter().filter(|i| (i.time_s - tc).abs() < 0.02) {
+                assert!(
+                    !c.in_rhythm && c.score < 0.5 && c.score < min_impact,
+                    "clap scored {}",
+                    c.score
+                );
+            }
+        }
+    }
+}
+
+#[test]
+fn weaker_candidates_are_kept_with_low_scores() {
+    let s = bouncing_ball(44100, 0.9, 12, 20.0, true, 3);
+    let det = detect(&s.samples, 44100.0, &DetectorConfig::default());
+    let off: Vec<&Impact> = det.impacts.iter().filter(|i| !i.in_rhythm).collect();
+    assert!(!off.is_empty(), "the clap should be kept as a candidate");
+    assert!(off.iter().all(|i| i.score <= 0.25 + 1e-12));
+}
+
+#[test]
+fn real_pingpong_recording_matches_its_authors_table() {
+    // The author's times are the peaks of a 1 kHz smoothed copy of the WAV, so they are compared
+    // with the same feature of ours (the envelope's peak); our onsets precede it, as the start of a
+    // click must.
+    let track = decode(&fixture("real/pingpong_bounces_erickson.wav")).unwrap();
+    assert_eq!((track.sample_rate, track.channels), (44100, 1));
+    let det = detect(&track.samples, 44100.0, &DetectorConfig::default());
+    let found = rhythm(&det.impacts);
+    let table: Vec<f64> =
+        std::fs::read_to_string(fixture("real/pingpong_bounces_erickson_30bounces.csv"))
+            .unwrap()
+            .lines()
+            .skip(1)
+            .map(|l| l.split(',').next().unwrap().parse::<f64>().unwrap() / 1000.0)
+            .collect();
+    assert_eq!(table.len(), 30);
+    // No extra detection among the first 25 bounces: the rhythm's first 25 members are them.
+    for (k, (imp, t)) in found.iter().zip(&table).take(25).enumerate() {
+        let d = (imp.peak_time_s - t).abs();
+        assert!(
+            d < 3e-3,
+            "bounce {k}: peak {:.4} s vs table {t:.3} s",
+            imp.peak_time_s
+        );
+        assert!(imp.time_s <= imp.peak_time_s && t - imp.time_s < 4.5e-3 && t - imp.time_s > -1e-3);
+    }
+    let first_25_end = table[24] + 0.01;
+    assert_eq!(found.iter().filter(|i| i.time_s < first_25_end).count(), 25);
+    // Acoustic restitution 0.945 ± 0.005 (issue 4; the author's ratios average 0.946).
+    let times: Vec<f64> = found.iter().map(|i| i.time_s).collect();
+    let a = acoustic_restitution(&times).unwrap();
+    assert!((a.r - 0.945).abs() < 0.005, "r = {} ± {}", a.r, a.r_std);
+    assert!(a.r_std < 0.005);
+}
+
+#[test]
+fn aac_in_mp4_and_mov_is_aligned_to_the_movie_within_a_millisecond() {
+    // Issue 4: clicks at known times, muxed as AAC: alignment error < 1 ms at 44.1 and 48 kHz,
+    // and the same impact times as the source WAV within 1 ms.
+    for rate in [44100, 48000] {
+        let truth = truth(&format!("audio/clicks{rate}.truth.csv"));
+        let wav = onsets(&format!("audio/clicks{rate}.wav"));
+        assert_eq!(wav.len(), truth.len());
+        for ext in ["mp4", "mov"] {
+            let name = format!("audio/clicks{rate}.{ext}");
+            let coded = onsets(&name);
+            assert_eq!(coded.len(), truth.len(), "{name}");
+            for k in 0..truth.len() {
+                assert!(
+                    (coded[k] - truth[k]).abs() < 1e-3,
+                    "{name} impact {k}: {} vs truth {}",
+                    coded[k],
+                    truth[k]
+                );
+                assert!(
+                    (coded[k] - wav[k]).abs() < 1e-3,
+                    "{name} impact {k}: {} vs wav {}",
+                    coded[k],
+                    wav[k]
+                );
+            }
+        }
+    }
+}
+
+#[test]
+fn the_aac_priming_is_read_from_the_edit_list() {
+    let track = decode(&fixture("audio/clicks48000.mp4")).unwrap();
+    assert_eq!(track.codec, "aac");
+    // ffmpeg's AAC encoder primes 1024 samples; the edit list says so.
+    assert!(
+        (track.t0_s + 1024.0 / 48000.0).abs() < 1e-9,
+        "t0 = {}",
+        track.t0_s
+    );
+    assert!(track.warnings.is_empty(), "{:?}", track.warnings);
+}
+
+#[test]
+fn a_leading_empty_edit_delays_the_audio() {
+    let truth = truth("audio/clicks48000.truth.csv");
+    let delayed = onsets("audio/clicks48000_delayed.mp4");
+    assert_eq!(delayed.len(), truth.len());
+    // ffmpeg rounds the requested 0.5 s delay to its 1 ms movie timescale: ffprobe reports the
+    // audio stream's start_time as 0.478 s, the primed stream's first sample. The WAV's first
+    // sample follows the 1024 priming samples, at 0.478 + 1024/48000 s.
+    let stated_delay = 0.478 + 1024.0 / 48000.0;
+    for (d, t) in delayed.iter().zip(&truth) {
+        assert!(
+            (d - (t + stated_delay)).abs() < 1e-3,
+            "{d} vs {}",
+            t + stated_delay
+        );
+    }
+}
+
+#[test]
+fn bad_audio_inputs_are_errors_that_name_the_file() {
+    let dir = tempfile::tempdir().unwrap();
+    let bad_wav = dir.path().join("bad.wav");
+    std::fs::write(&bad_wav, b"RIFF\x10\0\0\0WAVEjunkjunkjunk").unwrap();
+    let e = decode(&bad_wav).unwrap_err().to_string();
+    assert!(
+        e.contains("bad.wav") && e.contains("not a readable WAV"),
+        "{e}"
+    );
+    let not_media = dir.path().join("notes.mp4");
+    std::fs::write(&not_media, b"these are not the bytes of a movie").unwrap();
+    let e = decode(&not_media).unwrap_err().to_string();
+    assert!(
+        e.contains("notes.mp4") && e.contains("not a media file"),
+        "{e}"
+    );
+    let missing = decode(&dir.path().join("missing.wav"))
+        .unwrap_err()
+        .to_string();
+    assert!(missing.contains("no such file"), "{missing}");
+    // A truncated movie.
+    let bytes = std::fs::read(fixture("audio/clicks48000.mp4")).unwrap();
+    let cut = dir.path().join("cut.mp4");
+    std::fs::write(&cut, &bytes[..bytes.len() / 3]).unwrap();
+    let _ = decode(&cut); // an error or a shorter track, never a panic
+}
+
+#[test]
+fn silence_and_clipping_are_reported() {
+    let dir = tempfile::tempdir().unwrap();
+    let silent = dir.path().join("silent.wav");
+    ricochet::audio::synth::write_wav(&silent, &vec![0.0; 44100], 44100).unwrap();
+    let t = decode(&silent).unwrap();
+    assert!(t.is_silent() && t.warnings.iter().any(|w| w.contains("silent")));
+    let mut s = bouncing_ball(44100, 0.9, 8, 20.0, false, 5);
+    for v in s.samples.iter_mut() {
+        *v = (*v * 20.0).clamp(-1.0, 1.0);
+    }
+    let clipped = dir.path().join("clipped.wav");
+    ricochet::audio::synth::write_wav(&clipped, &s.samples, 44100).unwrap();
+    let t = decode(&clipped).unwrap();
+    assert!(
+        t.warnings.iter().any(|w| w.contains("clipped")),
+        "{:?}",
+        t.warnings
+    );
+    // The onsets survive the clipping.
+    let det = detect(&t.samples, 44100.0, &DetectorConfig::default());
+    let found = rhythm(&det.impacts);
+    assert_eq!(found.len(), s.impact_times.len());
+    for (i, tt) in found.iter().zip(&s.impact_times) {
+        assert!((i.time_s - tt).abs() < 1e-3);
+    }
+}
+
+#[test]
+fn a_video_without_sound_and_a_silent_track() {
+    let real = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/data/real");
+    let no_audio = real.join("tracker_balltoss_noBounce.mp4");
+    if no_audio.exists() {
+        let e = decode(&no_audio).unwrap_err().to_string();
+        assert!(e.contains("no audio stream"), "{e}");
+    }
+    let silent = real.join("tennisball_toss_noBounce_divita.mp4");
+    if silent.exists() {
+        let t = decode(&silent).unwrap();
+        assert_eq!((t.sample_rate, t.channels), (48000, 2));
+        assert!(t.is_silent());
+    }
+}
+
+#[test]
+fn detection_on_degenerate_buffers_is_empty_not_a_panic() {
+    for x in [vec![], vec![0.0f32], vec![0.0f32; 1000], vec![1.0f32; 5000]] {
+        let det = detect(&x, 44100.0, &DetectorConfig::default());
+        assert!(det.impacts.is_empty());
+    }
+    assert!(detect(&[0.1, 0.2], 0.0, &DetectorConfig::default())
+        .impacts
+        .is_empty());
+}
