@@ -101,5 +101,16 @@ fn bench_solver(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, bench_observer, bench_solver);
+fn bench_impacts(c: &mut Criterion) {
+    use ricochet::audio::impacts::{detect, DetectorConfig};
+    let s = ricochet::audio::synth::bouncing_ball(48000, 0.9, 20, 20.0, true, 1);
+    let mut g = c.benchmark_group("impacts");
+    g.throughput(Throughput::Elements(s.samples.len() as u64));
+    g.bench_function("detect_48k", |b| {
+        b.iter(|| black_box(detect(&s.samples, 48000.0, &DetectorConfig::default())))
+    });
+    g.finish();
+}
+
+criterion_group!(benches, bench_observer, bench_solver, bench_impacts);
 criterion_main!(benches);

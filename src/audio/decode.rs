@@ -130,7 +130,7 @@ fn decode_symphonia(path: &Path, ext: &str) -> Result<AudioTrack> {
     let mut buf: Vec<f32> = Vec::new();
     let mut sample_rate = params.sample_rate.unwrap_or(0);
     let mut channels = params.channels.as_ref().map_or(0, |c| c.count());
-    let mut first_pts: Option<i64> = None;
+    let mut first_pts: Option<(i64, usize, u32)> = None;
     let mut decode_errors = 0usize;
     loop {
         let packet = match format.next_packet() {
@@ -151,8 +151,10 @@ fn decode_symphonia(path: &Path, ext: &str) -> Result<AudioTrack> {
                 let frames = buf.len() / channels;
                 let skip = (packet.trim_start.get() as usize).min(frames);
                 let keep = frames.saturating_sub(skip + packet.trim_end.get() as usize);
-                if first_pts.is_none() {
-                    first_pts = Some(packet.pts.get());
+                if first_pts.is_none() && keep > 0 {
+                    // The first kept sample: the packet's timestamp plus the frames trimmed
+                    // from its start (encoder delay that the demuxer signals, e.g. MP3, Vorbis).
+                    first_pts = Some((packet.pts.get(), skip, sample_rate));
                 }
                 interleaved.extend_from_slice(&buf[skip * channels..(skip + keep) * channels]);
             }
@@ -170,7 +172,10 @@ fn decode_symphonia(path: &Path, ext: &str) -> Result<AudioTrack> {
         ));
     }
     let pts_s = match (first_pts, time_base) {
-        (Some(p), Some(tb)) => p as f64 * tb.numer.get() as f64 / tb.denom.get() as f64,
+        (Some((p, skip, rate)), Some(tb)) => {
+            p as f64 * tb.numer.get() as f64 / tb.denom.get() as f64
+                + skip as f64 / rate.max(1) as f64
+        }
         _ => 0.0,
     };
     let t0_s = match audio_timing_of_file(path) {

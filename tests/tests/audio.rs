@@ -171,6 +171,37 @@ fn aac_in_mp4_and_mov_is_aligned_to_the_movie_within_a_millisecond() {
 }
 
 #[test]
+fn flac_mp3_and_vorbis_decode_to_the_same_times() {
+    let truth = truth("audio/clicks44100.truth.csv");
+    for ext in ["flac", "mp3", "ogg"] {
+        let name = format!("audio/clicks44100.{ext}");
+        let got = onsets(&name);
+        assert_eq!(got.len(), truth.len(), "{name}");
+        for (g, t) in got.iter().zip(&truth) {
+            assert!((g - t).abs() < 1e-3, "{name}: {g} vs {t}");
+        }
+    }
+}
+
+#[test]
+fn aac_in_matroska_without_a_stated_delay_is_warned_about() {
+    let track = decode(&fixture("audio/clicks44100.mkv")).unwrap();
+    assert!(
+        track
+            .warnings
+            .iter()
+            .any(|w| w.contains("no AAC encoder delay")),
+        "{:?}",
+        track.warnings
+    );
+    // What the warning says: one AAC frame late.
+    let truth = truth("audio/clicks44100.truth.csv");
+    let got = onsets("audio/clicks44100.mkv");
+    let late = got[0] - truth[0];
+    assert!((late - 1024.0 / 44100.0).abs() < 1e-3, "late by {late}");
+}
+
+#[test]
 fn the_aac_priming_is_read_from_the_edit_list() {
     let track = decode(&fixture("audio/clicks48000.mp4")).unwrap();
     assert_eq!(track.codec, "aac");
