@@ -28,6 +28,9 @@ pub enum Error {
     /// An audio file or stream that cannot be used.
     #[error("{path}: {message}")]
     Audio { path: String, message: String },
+    /// A video file or stream that cannot be used.
+    #[error("{path}: {message}")]
+    Video { path: String, message: String },
     /// A file could not be written.
     #[error("cannot write {path}: {source}")]
     Write {

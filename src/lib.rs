@@ -25,8 +25,12 @@ pub mod audio;
 pub mod cli;
 pub mod error;
 pub mod hybrid;
+pub mod isobmff;
 pub mod observer;
 pub mod report;
 pub mod simulate;
+pub mod track;
+#[cfg(feature = "video")]
+pub mod video;
 
 pub use error::{Error, Result};

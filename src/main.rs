@@ -8,6 +8,7 @@ fn run(cli: Cli) -> ricochet::Result<()> {
     match &cli.command {
         Command::Simulate(args) => commands::simulate(args),
         Command::Impacts(args) => commands::impacts(args),
+        Command::Track(args) => commands::track(args),
     }
 }
 

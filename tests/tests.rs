@@ -14,3 +14,7 @@ mod observer_api;
 mod properties;
 #[path = "tests/sampled.rs"]
 mod sampled;
+#[path = "tests/track.rs"]
+mod track;
+#[path = "tests/video.rs"]
+mod video;

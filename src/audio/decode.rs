@@ -2,12 +2,12 @@
 //! FLAC, Ogg Vorbis) with symphonia; several channels are averaged to mono.
 //!
 //! Time 0 of the audio is time 0 of the movie: for ISO-BMFF files the audio track's edit list is
-//! applied (its leading empty edits and the encoder priming it skips, see [`super::isobmff`]);
+//! applied (its leading empty edits and the encoder priming it skips, see [`crate::isobmff`]);
 //! elsewhere the first packet's timestamp and the decoder's trim fields.
 
-use super::isobmff::audio_timing_of_file;
 use super::AudioTrack;
 use crate::error::{Error, Result};
+use crate::isobmff::audio_timing_of_file;
 use std::path::Path;
 use symphonia::core::codecs::audio::AudioDecoderOptions;
 use symphonia::core::errors::Error as SymError;

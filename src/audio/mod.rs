@@ -7,7 +7,6 @@
 
 pub mod decode;
 pub mod impacts;
-pub mod isobmff;
 pub mod restitution;
 pub mod synth;
 

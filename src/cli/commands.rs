@@ -1,6 +1,6 @@
 //! The body of each subcommand: library calls, outputs, and the human-readable summary on stderr.
 
-use super::{ImpactsArgs, SimulateArgs};
+use super::{ImpactsArgs, SimulateArgs, TrackArgs};
 use crate::audio::impacts::{detect, DetectorConfig};
 use crate::audio::restitution::acoustic_restitution;
 use crate::error::{Error, Result};
@@ -116,4 +116,84 @@ pub fn impacts(args: &ImpactsArgs) -> Result<()> {
         let _ = writeln!(err, "wrote {}", f.display());
     }
     Ok(())
+}
+
+/// A progress bar on stderr for decoding (indicatif hides it when stderr is not a terminal).
+#[cfg(feature = "video")]
+struct Bar(Option<indicatif::ProgressBar>);
+
+#[cfg(feature = "video")]
+impl crate::video::track::Progress for Bar {
+    fn start(&mut self, total: usize) {
+        let bar = indicatif::ProgressBar::new(total as u64);
+        if let Ok(style) = indicatif::ProgressStyle::with_template(
+            "{prefix} [{bar:40}] {pos}/{len} frames ({per_sec}, {eta})",
+        ) {
+            bar.set_style(style.progress_chars("=> "));
+        }
+        bar.set_prefix("tracking");
+        self.0 = Some(bar);
+    }
+    fn advance(&mut self, n: usize) {
+        if let Some(b) = &self.0 {
+            b.inc(n as u64);
+        }
+    }
+    fn finish(&mut self) {
+        if let Some(b) = self.0.take() {
+            b.finish_and_clear();
+        }
+    }
+}
+
+/// `ricochet track`.
+#[cfg(feature = "video")]
+pub fn track(args: &TrackArgs) -> Result<()> {
+    use crate::track::tracker::TrackerConfig;
+    let mut cfg = TrackerConfig::default();
+    if let Some(c) = &args.ball_color {
+        cfg.hsv_range = Some(crate::track::parse_ball_color(c)?);
+    }
+    let result = crate::video::track::track_video(&args.video, cfg, &mut Bar(None))?;
+    let dir = args.out_dir();
+    ensure_dir(&dir)?;
+    crate::video::track::write_track_csv(&result, &dir.join("track.csv"))?;
+    crate::video::track::write_track_png(&result, &dir.join("track.png"))?;
+    let found = result.rows.iter().filter(|r| r.detection.is_some()).count();
+    let mut err = std::io::stderr().lock();
+    let i = &result.info;
+    let _ = writeln!(
+        err,
+        "{}: {}×{} px, {:.3} fps nominal, {:.3} fps effective, {} frames ({} duplicated), times from {}",
+        i.path, i.width, i.height, i.nominal_fps, result.effective_fps, result.frames, result.duplicates, i.timestamps
+    );
+    let _ = writeln!(
+        err,
+        "ball found in {found} of {} frames{}",
+        result.frames,
+        result.color_bgr.map_or(String::new(), |c| format!(
+            ", colour BGR ({:.0}, {:.0}, {:.0})",
+            c[0], c[1], c[2]
+        ))
+    );
+    if result.repaired_timestamps > 0 {
+        let _ = writeln!(
+            err,
+            "warning: {} frame times were repaired (OpenCV gave none)",
+            result.repaired_timestamps
+        );
+    }
+    let _ = writeln!(err, "wrote {}", dir.join("track.csv").display());
+    let _ = writeln!(err, "wrote {}", dir.join("track.png").display());
+    Ok(())
+}
+
+/// `ricochet track` without the video feature.
+#[cfg(not(feature = "video"))]
+pub fn track(_args: &TrackArgs) -> Result<()> {
+    Err(Error::invalid(
+        "command",
+        "track",
+        "this ricochet was built without the video feature; rebuild with default features",
+    ))
 }

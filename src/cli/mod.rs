@@ -29,6 +29,33 @@ pub enum Command {
     /// .mp3, .ogg). Writes impacts.csv (time_s, strength in dB above the noise floor, score 0–1,
     /// in_rhythm, peak_time_s), flights.csv and audio.png|svg into the output directory.
     Impacts(ImpactsArgs),
+    /// Track the ball through a video (needs the `video` feature, on by default).
+    ///
+    /// Writes track.csv (t_s, frame, x_px, y_px, diameter_px, score; gaps as empty fields; image
+    /// x right, y down) and track.png (the track drawn over the background) into the output
+    /// directory.
+    Track(TrackArgs),
+}
+
+#[derive(Debug, clap::Args)]
+pub struct TrackArgs {
+    /// The video (.mp4, .mov, .avi, .mkv).
+    pub video: PathBuf,
+    /// Output directory [default: VIDEO's stem + .ricochet, beside VIDEO].
+    #[arg(long, value_name = "DIR")]
+    pub out: Option<PathBuf>,
+    /// Narrow the search to a colour: orange, yellow, yellow-green, green, blue, red, pink, white,
+    /// or an HSV range H1,S1,V1:H2,S2,V2 (H 0–180, S and V 0–255).
+    #[arg(long, value_name = "NAME|HSV:HSV")]
+    pub ball_color: Option<String>,
+}
+
+impl TrackArgs {
+    pub fn out_dir(&self) -> PathBuf {
+        self.out
+            .clone()
+            .unwrap_or_else(|| default_out_dir(&self.video))
+    }
 }
 
 #[derive(Debug, clap::Args)]
@@ -122,6 +149,7 @@ pub fn exit_code(err: &Error) -> i32 {
         Error::InvalidSetting { .. }
         | Error::UnknownExample(_)
         | Error::Audio { .. }
+        | Error::Video { .. }
         | Error::Mismatch(_)
         | Error::OutOfOrder { .. } => 2,
         _ => 1,

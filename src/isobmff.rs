@@ -1,5 +1,7 @@
-//! The few ISO-BMFF (.mp4, .mov, .m4a) boxes that place an audio track on the movie's timeline:
-//! the movie and media timescales and the audio track's edit list (`elst`).
+//! The few ISO-BMFF (.mp4, .mov, .m4a) boxes that place a track on the movie's timeline: the movie
+//! and media timescales, a track's edit list (`elst`) and, for video, its sample times (`stts`,
+//! `ctts`), which give every frame's exact presentation time (a phone's variable frame rate
+//! included).
 //!
 //! Why: symphonia applies neither the edit list nor the AAC encoder priming (BUILD-NOTES), so an
 //! AAC track decoded by it starts early by the priming (typically 1024 or 2112 samples). The edit
@@ -117,6 +119,11 @@ fn parse_elst(body: &[u8]) -> Option<Vec<Edit>> {
 /// None when the bytes are not ISO-BMFF or hold no sound track. A track without an edit list
 /// gets an empty list (presented from media time 0 at movie time 0).
 pub fn audio_timing(file: &[u8]) -> Option<AudioTiming> {
+    track_timing(file, b"soun").map(|(t, _)| t)
+}
+
+/// The timing of the first track with handler `handler` and its `stbl` box.
+fn track_timing<'a>(file: &'a [u8], handler: &[u8; 4]) -> Option<(AudioTiming, Option<&'a [u8]>)> {
     let moov = child(file, b"moov")?;
     let movie_timescale = timescale(child(moov, b"mvhd")?)?;
     for (kind, trak) in boxes(moov) {
@@ -126,8 +133,8 @@ pub fn audio_timing(file: &[u8]) -> Option<AudioTiming> {
         let Some(mdia) = child(trak, b"mdia") else {
             continue;
         };
-        let is_sound = child(mdia, b"hdlr").and_then(|h| h.get(8..12)) == Some(b"soun".as_slice());
-        if !is_sound {
+        let matches = child(mdia, b"hdlr").and_then(|h| h.get(8..12)) == Some(handler.as_slice());
+        if !matches {
             continue;
         }
         let media_timescale = child(mdia, b"mdhd").and_then(timescale)?;
@@ -135,18 +142,74 @@ pub fn audio_timing(file: &[u8]) -> Option<AudioTiming> {
             .and_then(|e| child(e, b"elst"))
             .and_then(parse_elst)
             .unwrap_or_default();
-        return Some(AudioTiming {
-            movie_timescale,
-            media_timescale,
-            edits,
-        });
+        let stbl = child(mdia, b"minf").and_then(|m| child(m, b"stbl"));
+        return Some((
+            AudioTiming {
+                movie_timescale,
+                media_timescale,
+                edits,
+            },
+            stbl,
+        ));
     }
     None
 }
 
-/// Reads the audio timing of an ISO-BMFF file by walking its top-level boxes and reading only
-/// `moov` (a video's media data is never loaded).
-pub fn audio_timing_of_file(path: &std::path::Path) -> Option<AudioTiming> {
+/// Presentation times (s, on the movie's timeline, ascending) of the frames of the first video
+/// track: decode times from `stts`, composition offsets from `ctts`, the edit list applied;
+/// frames before the edit's start (which decoders drop) are left out.
+pub fn video_frame_times(file: &[u8]) -> Option<Vec<f64>> {
+    let (timing, stbl) = track_timing(file, b"vide")?;
+    let stbl = stbl?;
+    let stts = child(stbl, b"stts")?;
+    let n_entries = be_u32(stts, 4)? as usize;
+    let mut pts: Vec<i64> = Vec::new();
+    let mut dts: i64 = 0;
+    for e in 0..n_entries {
+        let count = be_u32(stts, 8 + 8 * e)? as usize;
+        let delta = be_u32(stts, 12 + 8 * e)? as i64;
+        if pts.len() + count > 50_000_000 {
+            return None;
+        }
+        for _ in 0..count {
+            pts.push(dts);
+            dts += delta;
+        }
+    }
+    if let Some(ctts) = child(stbl, b"ctts") {
+        let version = *ctts.first()?;
+        let n = be_u32(ctts, 4)? as usize;
+        let mut k = 0usize;
+        for e in 0..n {
+            let count = be_u32(ctts, 8 + 8 * e)? as usize;
+            let raw = be_u32(ctts, 12 + 8 * e)?;
+            let off = if version == 1 {
+                raw as i32 as i64
+            } else {
+                raw as i64
+            };
+            for _ in 0..count {
+                if let Some(p) = pts.get_mut(k) {
+                    *p += off;
+                }
+                k += 1;
+            }
+        }
+    }
+    let ts = timing.media_timescale.max(1) as f64;
+    let offset = timing.presentation_offset_s();
+    let mut times: Vec<f64> = pts
+        .iter()
+        .map(|&p| p as f64 / ts + offset)
+        .filter(|t| *t > -1e-9)
+        .collect();
+    times.sort_by(|a, b| a.total_cmp(b));
+    Some(times)
+}
+
+/// Reads `moov` of an ISO-BMFF file (walking the top-level boxes; a video's media data is never
+/// loaded) and returns it wrapped as a box, ready for [`audio_timing`] or [`video_frame_times`].
+pub fn read_moov(path: &std::path::Path) -> Option<Vec<u8>> {
     use std::io::{Read, Seek, SeekFrom};
     let mut f = std::fs::File::open(path).ok()?;
     let len = f.metadata().ok()?.len();
@@ -177,11 +240,16 @@ pub fn audio_timing_of_file(path: &std::path::Path) -> Option<AudioTiming> {
             let mut wrapped = (body.len() as u32 + 8).to_be_bytes().to_vec();
             wrapped.extend_from_slice(b"moov");
             wrapped.extend_from_slice(&body);
-            return audio_timing(&wrapped);
+            return Some(wrapped);
         }
         at = at.checked_add(size)?;
     }
     None
+}
+
+/// The audio timing of an ISO-BMFF file, read from its `moov` only.
+pub fn audio_timing_of_file(path: &std::path::Path) -> Option<AudioTiming> {
+    audio_timing(&read_moov(path)?)
 }
 
 #[cfg(test)]

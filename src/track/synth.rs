@@ -1,0 +1,108 @@
+//! Synthetic frames with exact truth (pure): a textured wall, static clutter, and a ball drawn
+//! with exact anti-aliased coverage and motion blur (the average over sub-frame positions).
+//! The seed of `ricochet render`; the tracking tests draw their scenes with it.
+
+/// A wall: a smooth gradient with a faint texture, BGR.
+pub fn wall(width: usize, height: usize) -> Vec<u8> {
+    let mut v = vec![0u8; width * height * 3];
+    for y in 0..height {
+        for x in 0..width {
+            let t = ((x * 7 + y * 13) % 17) as f64 / 17.0;
+            let g = 150.0 + 30.0 * (y as f64 / height as f64) + 6.0 * t;
+            let i = 3 * (y * width + x);
+            v[i] = (g - 10.0) as u8;
+            v[i + 1] = g as u8;
+            v[i + 2] = (g + 8.0) as u8;
+        }
+    }
+    v
+}
+
+/// Fills a rectangle with a colour (static clutter such as a box the colour of the ball).
+pub fn fill_rect(
+    buf: &mut [u8],
+    width: usize,
+    x0: usize,
+    y0: usize,
+    x1: usize,
+    y1: usize,
+    bgr: [u8; 3],
+) {
+    let height = buf.len() / (3 * width);
+    for y in y0..y1.min(height) {
+        for x in x0..x1.min(width) {
+            let i = 3 * (y * width + x);
+            buf[i..i + 3].copy_from_slice(&bgr);
+        }
+    }
+}
+
+/// Exact-ish coverage of pixel (x, y) by a disk (4×4 supersampling).
+fn disk_coverage(x: usize, y: usize, cx: f64, cy: f64, r: f64) -> f64 {
+    let mut n = 0;
+    for sy in 0..4 {
+        for sx in 0..4 {
+            let px = x as f64 + (sx as f64 + 0.5) / 4.0;
+            let py = y as f64 + (sy as f64 + 0.5) / 4.0;
+            if (px - cx).powi(2) + (py - cy).powi(2) <= r * r {
+                n += 1;
+            }
+        }
+    }
+    n as f64 / 16.0
+}
+
+/// Draws a ball of diameter `d` (px) whose centre moves from `from` to `to` during the exposure
+/// (equal positions: no blur), blending `bgr` over the frame by its time-averaged coverage.
+/// Returns the true centre of the streak (the mean position).
+pub fn draw_ball(
+    buf: &mut [u8],
+    width: usize,
+    from: (f64, f64),
+    to: (f64, f64),
+    d: f64,
+    bgr: [u8; 3],
+) -> (f64, f64) {
+    let height = buf.len() / (3 * width);
+    let r = d / 2.0;
+    let steps = {
+        let len = (to.0 - from.0).hypot(to.1 - from.1);
+        ((len * 2.0).ceil() as usize).clamp(1, 256)
+    };
+    let x0 = (from.0.min(to.0) - r - 1.0).floor().max(0.0) as usize;
+    let y0 = (from.1.min(to.1) - r - 1.0).floor().max(0.0) as usize;
+    let x1 = ((from.0.max(to.0) + r + 2.0).ceil().max(0.0) as usize).min(width);
+    let y1 = ((from.1.max(to.1) + r + 2.0).ceil().max(0.0) as usize).min(height);
+    for y in y0..y1 {
+        for x in x0..x1 {
+            let mut a = 0.0;
+            for k in 0..steps {
+                let f = if steps == 1 {
+                    0.5
+                } else {
+                    k as f64 / (steps - 1) as f64
+                };
+                let (cx, cy) = (from.0 + f * (to.0 - from.0), from.1 + f * (to.1 - from.1));
+                a += disk_coverage(x, y, cx, cy, r);
+            }
+            a /= steps as f64;
+            if a > 0.0 {
+                let i = 3 * (y * width + x);
+                for c in 0..3 {
+                    buf[i + c] = (a * bgr[c] as f64 + (1.0 - a) * buf[i + c] as f64).round() as u8;
+                }
+            }
+        }
+    }
+    ((from.0 + to.0) / 2.0, (from.1 + to.1) / 2.0)
+}
+
+/// Adds uniform noise of ±`amplitude` grey levels (deterministic from `seed`).
+pub fn add_noise(buf: &mut [u8], amplitude: f64, seed: u64) {
+    use rand::{Rng, SeedableRng};
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+    for v in buf.iter_mut() {
+        let n: f64 = rng.gen_range(-amplitude..=amplitude);
+        *v = (*v as f64 + n).round().clamp(0.0, 255.0) as u8;
+    }
+}

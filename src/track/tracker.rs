@@ -1,0 +1,537 @@
+//! The tracker: find the moving round object, learn its colour, then follow it in a window
+//! around the position predicted from the recent track, falling back to the whole frame when it
+//! is lost.
+//!
+//! - *Searching*: foreground blobs against the background model (so a static look-alike, part
+//!   of the background, is never a candidate), kept when their coverage is shaped like a ball or
+//!   a ball's blur streak ([`Moments::mask_likeness`]); candidates are linked frame to frame, and
+//!   a chain of three that moves and keeps its size is the ball. Its colour is learnt then.
+//! - *Tracking*: the coverage α of the learnt colour in a window around the prediction
+//!   (quadratic extrapolation of the last three positions); the blob nearest the prediction with
+//!   a consistent size is the ball, measured by its α moments to a fraction of a pixel.
+//! - A frame without a confident detection is a gap: no position is ever invented.
+
+use super::background::Background;
+use super::blobs::{components, coverage, fg_diff, foreground_blobs, moments, Moments, Rect};
+use super::{Detection, Image};
+use std::collections::VecDeque;
+
+/// Tuning of the tracker.
+#[derive(Debug, Clone)]
+pub struct TrackerConfig {
+    /// A colour the user gave (BGR), or None to learn it.
+    pub color_bgr: Option<[f64; 3]>,
+    /// An HSV range the user gave (OpenCV scale: H 0–180, S and V 0–255).
+    pub hsv_range: Option<([f64; 3], [f64; 3])>,
+    /// Least channel difference from the background that counts as foreground.
+    pub min_fg_threshold: u8,
+    /// Least |C − B| where coverage is read (grey levels).
+    pub min_contrast: f64,
+    /// Frames of misses before the whole frame is searched again.
+    pub window_misses: usize,
+}
+
+impl Default for TrackerConfig {
+    fn default() -> Self {
+        TrackerConfig {
+            color_bgr: None,
+            hsv_range: None,
+            min_fg_threshold: 25,
+            min_contrast: 30.0,
+            window_misses: 2,
+        }
+    }
+}
+
+/// Frames a candidate must be followed, moving steadily, before it is taken for the ball.
+const CHAIN: usize = 4;
+
+#[derive(Debug, Clone, Copy)]
+struct Candidate {
+    index: usize,
+    t: f64,
+    m: Moments,
+    color: [f64; 3],
+}
+
+#[derive(Debug, Clone, Copy)]
+struct Point {
+    t: f64,
+    x: f64,
+    y: f64,
+    d: f64,
+}
+
+/// The tracker's state across frames.
+#[derive(Debug, Clone)]
+pub struct Tracker {
+    cfg: TrackerConfig,
+    bg: Background,
+    threshold: u8,
+    color: Option<[f64; 3]>,
+    /// Candidate chains while searching.
+    chains: Vec<Vec<Candidate>>,
+    recent: VecDeque<Point>,
+    misses: usize,
+    /// Search grid step for whole-frame searches (px).
+    step: usize,
+}
+
+/// BGR → HSV on OpenCV's scale (H 0–180).
+pub fn bgr_to_hsv(c: [f64; 3]) -> [f64; 3] {
+    let (b, g, r) = (c[0] / 255.0, c[1] / 255.0, c[2] / 255.0);
+    let max = r.max(g).max(b);
+    let min = r.min(g).min(b);
+    let d = max - min;
+    let h = if d == 0.0 {
+        0.0
+    } else if max == r {
+        60.0 * (((g - b) / d).rem_euclid(6.0))
+    } else if max == g {
+        60.0 * ((b - r) / d + 2.0)
+    } else {
+        60.0 * ((r - g) / d + 4.0)
+    };
+    let s = if max == 0.0 { 0.0 } else { d / max };
+    [h / 2.0, s * 255.0, max * 255.0]
+}
+
+fn hsv_in(hsv: [f64; 3], lo: [f64; 3], hi: [f64; 3]) -> bool {
+    let h_ok = if lo[0] <= hi[0] {
+        hsv[0] >= lo[0] && hsv[0] <= hi[0]
+    } else {
+        hsv[0] >= lo[0] || hsv[0] <= hi[0]
+    };
+    h_ok && hsv[1] >= lo[1] && hsv[1] <= hi[1] && hsv[2] >= lo[2] && hsv[2] <= hi[2]
+}
+
+impl Tracker {
+    pub fn new(bg: Background, cfg: TrackerConfig) -> Self {
+        let threshold = ((4.0 * bg.noise + 12.0).round() as u8).max(cfg.min_fg_threshold);
+        let step = (bg.width / 640).max(1);
+        Tracker {
+            color: cfg.color_bgr,
+            cfg,
+            threshold,
+            chains: Vec::new(),
+            recent: VecDeque::new(),
+            misses: 0,
+            step,
+            bg,
+        }
+    }
+
+    /// The learnt (or given) colour of the ball, BGR.
+    pub fn color(&self) -> Option<[f64; 3]> {
+        self.color
+    }
+
+    pub fn background(&self) -> &Background {
+        &self.bg
+    }
+
+    fn typical_diameter(&self) -> Option<f64> {
+        let mut d: Vec<f64> = self.recent.iter().map(|p| p.d).collect();
+        if d.is_empty() {
+            return None;
+        }
+        d.sort_by(|a, b| a.total_cmp(b));
+        Some(d[d.len() / 2])
+    }
+
+    fn predict(&self, t: f64) -> Option<(f64, f64, f64)> {
+        let n = self.recent.len();
+        let last = *self.recent.back()?;
+        if n == 1 {
+            return Some((last.x, last.y, 0.0));
+        }
+        let p1 = self.recent[n - 2];
+        let step = ((last.x - p1.x).powi(2) + (last.y - p1.y).powi(2)).sqrt();
+        if n >= 3 {
+            // Quadratic through the last three points (Lagrange in time).
+            let p0 = self.recent[n - 3];
+            let (t0, t1, t2) = (p0.t, p1.t, last.t);
+            if t0 < t1 && t1 < t2 {
+                let l0 = (t - t1) * (t - t2) / ((t0 - t1) * (t0 - t2));
+                let l1 = (t - t0) * (t - t2) / ((t1 - t0) * (t1 - t2));
+                let l2 = (t - t0) * (t - t1) / ((t2 - t0) * (t2 - t1));
+                return Some((
+                    l0 * p0.x + l1 * p1.x + l2 * last.x,
+                    l0 * p0.y + l1 * p1.y + l2 * last.y,
+                    step,
+                ));
+            }
+        }
+        let k = if last.t > p1.t {
+            (t - last.t) / (last.t - p1.t)
+        } else {
+            1.0
+        };
+        Some((
+            last.x + k * (last.x - p1.x),
+            last.y + k * (last.y - p1.y),
+            step,
+        ))
+    }
+
+    /// Binary-foreground moments of a blob (used before the colour is known).
+    fn fg_moments(&self, img: &Image<'_>, rect: Rect) -> Option<(Moments, [f64; 3])> {
+        let thr = self.threshold;
+        let m = moments(rect, |x, y| {
+            if fg_diff(img, &self.bg, x, y) > thr {
+                1.0
+            } else {
+                0.0
+            }
+        })?;
+        // The colour of the core: pixels that differ most from the background.
+        let mut maxd = 0u8;
+        for y in rect.y0..rect.y1 {
+            for x in rect.x0..rect.x1 {
+                maxd = maxd.max(fg_diff(img, &self.bg, x, y));
+            }
+        }
+        let core = (maxd as f64 * 0.7) as u8;
+        let (mut sum, mut n) = ([0.0; 3], 0.0);
+        for y in rect.y0..rect.y1 {
+            for x in rect.x0..rect.x1 {
+                if fg_diff(img, &self.bg, x, y) >= core.max(thr) {
+                    let p = img.px(x, y);
+                    for k in 0..3 {
+                        sum[k] += p[k] as f64;
+                    }
+                    n += 1.0;
+                }
+            }
+        }
+        if n == 0.0 {
+            return None;
+        }
+        Some((m, [sum[0] / n, sum[1] / n, sum[2] / n]))
+    }
+
+    fn plausible(m: &Moments, likeness: f64) -> bool {
+        m.diameter >= 1.5
+            && m.area >= 2.5
+            && (0.55..=1.6).contains(&likeness)
+            && m.streak <= 10.0 * m.diameter
+    }
+
+    fn color_allowed(&self, c: [f64; 3]) -> bool {
+        match self.cfg.hsv_range {
+            Some((lo, hi)) => hsv_in(bgr_to_hsv(c), lo, hi),
+            None => true,
+        }
+    }
+
+    /// Measures the ball by its coverage in `rect`, keeping the connected blob of α > 0.3 nearest
+    /// to (px, py) whose size is consistent with `d_expected`.
+    fn measure_in(
+        &self,
+        img: &Image<'_>,
+        rect: Rect,
+        color: [f64; 3],
+        near: (f64, f64),
+        d_expected: Option<f64>,
+    ) -> Option<(Moments, f64)> {
+        let (w, h) = (rect.width(), rect.height());
+        let mut alpha = vec![0.0f64; w * h];
+        let mut mask = vec![false; w * h];
+        for y in 0..h {
+            for x in 0..w {
+                let (gx, gy) = (rect.x0 + x, rect.y0 + y);
+                if fg_diff(img, &self.bg, gx, gy) <= self.threshold / 2 {
+                    continue;
+                }
+                if let Some(a) = coverage(img, &self.bg, color, gx, gy, self.cfg.min_contrast) {
+                    alpha[y * w + x] = a;
+                    mask[y * w + x] = a > 0.3;
+                }
+            }
+        }
+        let comps = components(&mask, w, h);
+        let mut best: Option<(Moments, f64, f64)> = None;
+        for c in comps {
+            // The blob's coverage including its soft edge: α > 0.08 within 2 px of it.
+            let r = Rect {
+                x0: c.rect.x0.saturating_sub(2),
+                y0: c.rect.y0.saturating_sub(2),
+                x1: (c.rect.x1 + 2).min(w),
+                y1: (c.rect.y1 + 2).min(h),
+            };
+            let Some(m) = moments(r, |x, y| {
+                let a = alpha[y * w + x];
+                if a > 0.08 {
+                    a
+                } else {
+                    0.0
+                }
+            }) else {
+                continue;
+            };
+            let m = Moments {
+                cx: m.cx + rect.x0 as f64,
+                cy: m.cy + rect.y0 as f64,
+                ..m
+            };
+            if !Self::plausible(&m, m.coverage_likeness()) {
+                continue;
+            }
+            let size_ok = d_expected.map_or(1.0, |d| {
+                let q = m.diameter / d;
+                if (0.6..=1.6).contains(&q) {
+                    1.0 - (q.ln().abs() / 0.47).min(1.0) * 0.5
+                } else {
+                    0.0
+                }
+            });
+            if size_ok == 0.0 {
+                continue;
+            }
+            let dist = ((m.cx - near.0).powi(2) + (m.cy - near.1).powi(2)).sqrt();
+            let shape = 1.0 - ((m.coverage_likeness() - 1.0).abs() / 0.6).min(1.0) * 0.5;
+            let score = size_ok * shape;
+            if best.as_ref().is_none_or(|b| dist < b.2) {
+                best = Some((m, score, dist));
+            }
+        }
+        best.map(|(m, s, _)| (m, s))
+    }
+
+    /// Processes one frame. Returns the detections it makes: for this frame, and for up to two
+    /// earlier frames when this frame confirms the ball (their index, detection).
+    pub fn process(&mut self, index: usize, t: f64, img: &Image<'_>) -> Vec<(usize, Detection)> {
+        if img.width != self.bg.width || img.height != self.bg.height {
+            return Vec::new();
+        }
+        match self.color {
+            Some(color) if !self.recent.is_empty() => self.track(index, t, img, color),
+            _ => self.search(index, t, img),
+        }
+    }
+
+    /// True when the last eight positions lie within a quarter diameter of each other.
+    fn stalled(&self) -> bool {
+        if self.recent.len() < 8 {
+            return false;
+        }
+        let (x0, y0) = (self.recent[0].x, self.recent[0].y);
+        let d = self.typical_diameter().unwrap_or(1.0);
+        self.recent
+            .iter()
+            .all(|p| (p.x - x0).hypot(p.y - y0) < 0.25 * d.max(2.0))
+    }
+
+    fn accept(&mut self, t: f64, m: &Moments) {
+        self.recent.push_back(Point {
+            t,
+            x: m.cx,
+            y: m.cy,
+            d: m.diameter,
+        });
+        if self.recent.len() > 8 {
+            self.recent.pop_front();
+        }
+        self.misses = 0;
+    }
+
+    fn track(
+        &mut self,
+        index: usize,
+        t: f64,
+        img: &Image<'_>,
+        color: [f64; 3],
+    ) -> Vec<(usize, Detection)> {
+        let d = self.typical_diameter().unwrap_or(10.0);
+        let (px, py, step) = self.predict(t).unwrap_or((0.0, 0.0, 0.0));
+        let r = 1.5 * d + 2.0 * step * (1 + self.misses) as f64 + 6.0;
+        let found = Rect::around(px, py, r, img.width, img.height)
+            .and_then(|rect| self.measure_in(img, rect, color, (px, py), Some(d)))
+            .or_else(|| {
+                // Lost in the window: the whole frame, by colour and motion.
+                if self.misses + 1 < self.cfg.window_misses {
+                    return None;
+                }
+                self.search_by_color(img, color, (px, py), d)
+            });
+        match found {
+            Some((m, score)) => {
+                self.accept(t, &m);
+                if self.stalled() {
+                    // Followed something that has stopped for eight frames: a static object, or
+                    // the ball come to rest; either way no flight to measure. Search afresh.
+                    self.recent.clear();
+                    self.chains.clear();
+                    return Vec::new();
+                }
+                vec![(index, detection(&m, score))]
+            }
+            None => {
+                self.misses += 1;
+                if self.misses > 30 {
+                    self.recent.clear();
+                    self.chains.clear();
+                }
+                Vec::new()
+            }
+        }
+    }
+
+    fn search_by_color(
+        &self,
+        img: &Image<'_>,
+        color: [f64; 3],
+        near: (f64, f64),
+        d: f64,
+    ) -> Option<(Moments, f64)> {
+        let step = ((d / 3.0).floor() as usize).clamp(1, self.step.max(1) * 2);
+        foreground_blobs(img, &self.bg, step, self.threshold)
+            .into_iter()
+            .filter(|c| c.rect.width() < img.width / 3 && c.rect.height() < img.height / 3)
+            .filter_map(|c| {
+                let rect = c.rect.grow(step + 3, img.width, img.height);
+                self.measure_in(img, rect, color, near, Some(d))
+            })
+            .min_by(|a, b| {
+                let da = (a.0.cx - near.0).powi(2) + (a.0.cy - near.1).powi(2);
+                let db = (b.0.cx - near.0).powi(2) + (b.0.cy - near.1).powi(2);
+                da.total_cmp(&db)
+            })
+    }
+
+    fn search(&mut self, index: usize, t: f64, img: &Image<'_>) -> Vec<(usize, Detection)> {
+        let blobs = foreground_blobs(img, &self.bg, self.step, self.threshold);
+        let mut cands: Vec<Candidate> = Vec::new();
+        // A blob cut by the frame's edge (a hand coming in, a ball half out) is no candidate yet.
+        let edge = self.step + 1;
+        let inside = |c: &&super::blobs::Component| {
+            c.rect.x0 > edge
+                && c.rect.y0 > edge
+                && c.rect.x1 + edge < img.width
+                && c.rect.y1 + edge < img.height
+        };
+        for c in blobs
+            .iter()
+            .filter(|c| c.rect.width() < img.width / 3 && c.rect.height() < img.height / 3)
+            .filter(inside)
+        {
+            let rect = c.rect.grow(self.step + 2, img.width, img.height);
+            if let Some((m, color)) = self.fg_moments(img, rect) {
+                let likeness = m.mask_likeness();
+                if Self::plausible(&m, likeness)
+                    && (0.7..=1.35).contains(&likeness)
+                    && self.color_allowed(color)
+                {
+                    cands.push(Candidate { index, t, m, color });
+                }
+            }
+        }
+        // Link to the chains of the last frame.
+        let mut next: Vec<Vec<Candidate>> = Vec::new();
+        for c in cands {
+            let mut best: Option<(usize, f64)> = None;
+            for (k, ch) in self.chains.iter().enumerate() {
+                let last = ch.last().expect("chains are never empty");
+                if index != last.index + 1 {
+                    continue;
+                }
+                let q = c.m.diameter / last.m.diameter;
+                let dist = ((c.m.cx - last.m.cx).powi(2) + (c.m.cy - last.m.cy).powi(2)).sqrt();
+                if (0.6..=1.6).contains(&q)
+                    && dist < 4.0 * last.m.diameter + 0.08 * img.width as f64
+                    && best.is_none_or(|b| dist < b.1)
+                {
+                    best = Some((k, dist));
+                }
+            }
+            let mut ch = best.map_or_else(Vec::new, |(k, _)| self.chains[k].clone());
+            ch.push(c);
+            if ch.len() > CHAIN {
+                ch.remove(0);
+            }
+            next.push(ch);
+        }
+        self.chains = next;
+        // A chain of three that moves is the ball.
+        // It must really move, and steadily: the flicker of a static edge, or an edge of a
+        // shaking scene, jitters or hops; a thrown ball's successive displacements nearly agree,
+        // and its size holds.
+        let ball = self
+            .chains
+            .iter()
+            .filter(|ch| ch.len() == CHAIN)
+            .filter(|ch| {
+                let moves: Vec<(f64, f64)> = ch
+                    .windows(2)
+                    .map(|w| (w[1].m.cx - w[0].m.cx, w[1].m.cy - w[0].m.cy))
+                    .collect();
+                let norms: Vec<f64> = moves.iter().map(|d| d.0.hypot(d.1)).collect();
+                let total: f64 = norms.iter().sum();
+                let d_last = ch[CHAIN - 1].m.diameter;
+                let steady = moves.windows(2).zip(norms.windows(2)).all(|(m, n)| {
+                    (m[1].0 - m[0].0).hypot(m[1].1 - m[0].1) < 0.35 * n[0].max(n[1]) + 1.0
+                });
+                let (dmin, dmax) = ch.iter().fold((f64::MAX, 0.0f64), |(a, b), c| {
+                    (a.min(c.m.diameter), b.max(c.m.diameter))
+                });
+                total > (0.5 * d_last).max(3.0) && steady && dmax < 1.5 * dmin
+            })
+            .max_by(|a, b| {
+                let la = a
+                    .iter()
+                    .map(|c| (c.m.mask_likeness() - 1.0).abs())
+                    .sum::<f64>();
+                let lb = b
+                    .iter()
+                    .map(|c| (c.m.mask_likeness() - 1.0).abs())
+                    .sum::<f64>();
+                lb.total_cmp(&la)
+            });
+        let Some(ch) = ball.cloned() else {
+            return Vec::new();
+        };
+        let c = ch[CHAIN - 1];
+        let color = self.color.unwrap_or(c.color);
+        self.color = Some(color);
+        self.recent.clear();
+        let mut out = Vec::new();
+        for cand in &ch {
+            self.accept(cand.t, &cand.m);
+            out.push((cand.index, detection(&cand.m, 0.5)));
+        }
+        // Re-measure this frame with the colour's coverage for sub-pixel accuracy.
+        if let Some(rect) = Rect::around(
+            c.m.cx,
+            c.m.cy,
+            1.5 * c.m.diameter + 6.0,
+            img.width,
+            img.height,
+        ) {
+            if let Some((m, s)) =
+                self.measure_in(img, rect, color, (c.m.cx, c.m.cy), Some(c.m.diameter))
+            {
+                if let Some(p) = self.recent.back_mut() {
+                    *p = Point {
+                        t: c.t,
+                        x: m.cx,
+                        y: m.cy,
+                        d: m.diameter,
+                    };
+                }
+                if let Some(last) = out.last_mut() {
+                    *last = (c.index, detection(&m, s));
+                }
+            }
+        }
+        out
+    }
+}
+
+fn detection(m: &Moments, score: f64) -> Detection {
+    Detection {
+        x_px: m.cx,
+        y_px: m.cy,
+        diameter_px: m.diameter,
+        score: score.clamp(0.0, 1.0),
+    }
+}
