@@ -27,6 +27,7 @@ pub mod error;
 pub mod hybrid;
 pub mod isobmff;
 pub mod observer;
+pub mod render;
 pub mod report;
 pub mod simulate;
 pub mod track;

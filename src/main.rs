@@ -9,6 +9,7 @@ fn run(cli: Cli) -> ricochet::Result<()> {
         Command::Simulate(args) => commands::simulate(args),
         Command::Impacts(args) => commands::impacts(args),
         Command::Track(args) => commands::track(args),
+        Command::Render(args) => commands::render(args),
     }
 }
 

@@ -1,6 +1,6 @@
 //! The body of each subcommand: library calls, outputs, and the human-readable summary on stderr.
 
-use super::{ImpactsArgs, SimulateArgs, TrackArgs};
+use super::{ImpactsArgs, RenderArgs, SimulateArgs, TrackArgs};
 use crate::audio::impacts::{detect, DetectorConfig};
 use crate::audio::restitution::acoustic_restitution;
 use crate::error::{Error, Result};
@@ -196,4 +196,35 @@ pub fn track(_args: &TrackArgs) -> Result<()> {
         "track",
         "this ricochet was built without the video feature; rebuild with default features",
     ))
+}
+
+/// `ricochet render`.
+#[cfg(feature = "video")]
+pub fn render(args: &RenderArgs) -> Result<()> {
+    let opts = args.to_options()?;
+    let scene = crate::render::Scene::new(opts)?;
+    let written = crate::video::render::write_recording(&scene, &args.out, &mut Bar(None))?;
+    let mut err = std::io::stderr().lock();
+    let _ = writeln!(
+        err,
+        "{}: {} frames at {} fps, {}×{} px, {:.1} px/m, ball {:.1} px, {} impacts",
+        args.out.display(),
+        scene.frames(),
+        scene.opts.fps,
+        scene.opts.width,
+        scene.opts.height,
+        scene.px_per_m,
+        scene.diameter_px(),
+        scene.arc.jumps.len()
+    );
+    for p in written {
+        let _ = writeln!(err, "wrote {}", p.display());
+    }
+    Ok(())
+}
+
+/// `ricochet render` without the video feature.
+#[cfg(not(feature = "video"))]
+pub fn render(_args: &RenderArgs) -> Result<()> {
+    Err(Error::invalid("command", "render", "this ricochet was built without the video feature; rebuild with default features"))
 }

@@ -35,6 +35,79 @@ pub enum Command {
     /// x right, y down) and track.png (the track drawn over the background) into the output
     /// directory.
     Track(TrackArgs),
+    /// Render a synthetic recording of an example with exact truth (needs the `video` feature).
+    ///
+    /// Writes OUT (H.264 .mp4), OUT's stem + .truth.csv (t_s, frame, x_px, y_px, diameter_px: the
+    /// ball's image centre averaged over the exposure) and + .impacts.csv (time_s, r, alpha_rad).
+    Render(RenderArgs),
+}
+
+#[derive(Debug, clap::Args)]
+pub struct RenderArgs {
+    /// The example (one planar ball): va, ex1, ex2, ex5, ex6.
+    #[arg(long, default_value = "va")]
+    pub example: String,
+    /// Frame rate (Hz).
+    #[arg(long, default_value_t = 240.0)]
+    pub fps: f64,
+    /// Frame size, WIDTHxHEIGHT (px).
+    #[arg(long, default_value = "1280x720")]
+    pub size: String,
+    /// Pixels per metre [default: fit the trajectory to the frame].
+    #[arg(long)]
+    pub px_per_m: Option<f64>,
+    /// Ball diameter (m).
+    #[arg(long, default_value_t = 0.04)]
+    pub ball_diameter: f64,
+    /// Ball colour: orange, white, yellow-green, yellow.
+    #[arg(long, default_value = "orange")]
+    pub ball_color: String,
+    /// Exposure as a fraction of the frame interval: 0 sharp, 1 full-shutter motion blur.
+    #[arg(long, default_value_t = 0.0)]
+    pub exposure: f64,
+    /// Sensor noise, ± grey levels.
+    #[arg(long, default_value_t = 0.0)]
+    pub noise: f64,
+    /// Put a static box the colour of the ball in view.
+    #[arg(long)]
+    pub clutter: bool,
+    /// Duration (s).
+    #[arg(long, default_value_t = 3.0)]
+    pub duration: f64,
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// The video to write (.mp4).
+    #[arg(long, value_name = "FILE")]
+    pub out: PathBuf,
+}
+
+impl RenderArgs {
+    pub fn to_options(&self) -> Result<crate::render::RenderOptions> {
+        let (w, h) = self
+            .size
+            .split_once('x')
+            .and_then(|(a, b)| Some((a.parse::<usize>().ok()?, b.parse::<usize>().ok()?)))
+            .ok_or_else(|| Error::invalid("size", &self.size, "WIDTHxHEIGHT in pixels, e.g. 1280x720"))?;
+        let color = crate::render::BALL_COLORS
+            .iter()
+            .find(|c| c.0 == self.ball_color.to_ascii_lowercase())
+            .map(|c| c.1)
+            .ok_or_else(|| Error::invalid("ball-color", &self.ball_color, "orange, white, yellow-green or yellow"))?;
+        Ok(crate::render::RenderOptions {
+            example: self.example.parse()?,
+            fps: self.fps,
+            width: w,
+            height: h,
+            px_per_m: self.px_per_m,
+            ball_diameter_m: self.ball_diameter,
+            ball_color: color,
+            exposure: self.exposure,
+            noise: self.noise,
+            clutter: self.clutter,
+            duration_s: self.duration,
+            seed: self.seed,
+        })
+    }
 }
 
 #[derive(Debug, clap::Args)]

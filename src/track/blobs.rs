@@ -59,6 +59,9 @@ pub struct Moments {
     pub diameter: f64,
     /// Length of the blur streak, √(12(λ_max − λ_min)) (px).
     pub streak: f64,
+    /// Diameter from the coverage mass, 2√(area/π) (px): blurring, by motion or by a codec,
+    /// spreads coverage without changing its mass.
+    pub mass_diameter: f64,
 }
 
 impl Moments {
@@ -123,6 +126,7 @@ pub fn moments(rect: Rect, mut alpha: impl FnMut(usize, usize) -> f64) -> Option
         cy,
         diameter: 4.0 * l2.sqrt(),
         streak: (12.0 * (l1 - l2)).max(0.0).sqrt(),
+        mass_diameter: 2.0 * (m0 / std::f64::consts::PI).sqrt(),
     })
 }
 

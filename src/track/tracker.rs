@@ -75,6 +75,9 @@ pub struct Tracker {
     misses: usize,
     /// Search grid step for whole-frame searches (px).
     step: usize,
+    /// Where and when the ball last moved by a quarter diameter.
+    moved_at: (f64, f64),
+    moved_t: f64,
 }
 
 /// BGR → HSV on OpenCV's scale (H 0–180).
@@ -118,6 +121,8 @@ impl Tracker {
             misses: 0,
             step,
             bg,
+            moved_at: (f64::NAN, f64::NAN),
+            moved_t: 0.0,
         }
     }
 
@@ -310,19 +315,19 @@ impl Tracker {
         }
     }
 
-    /// True when the last eight positions lie within a quarter diameter of each other.
+    /// True when the ball has not moved by a quarter of its diameter for half a second: a static
+    /// object followed by mistake, or the ball come to rest (an apex lasts far less).
     fn stalled(&self) -> bool {
-        if self.recent.len() < 8 {
-            return false;
-        }
-        let (x0, y0) = (self.recent[0].x, self.recent[0].y);
-        let d = self.typical_diameter().unwrap_or(1.0);
-        self.recent
-            .iter()
-            .all(|p| (p.x - x0).hypot(p.y - y0) < 0.25 * d.max(2.0))
+        let Some(last) = self.recent.back() else { return false };
+        last.t - self.moved_t > 0.5
     }
 
     fn accept(&mut self, t: f64, m: &Moments) {
+        let d = self.typical_diameter().unwrap_or(m.diameter).max(2.0);
+        if (m.cx - self.moved_at.0).hypot(m.cy - self.moved_at.1) > 0.25 * d || self.recent.is_empty() {
+            self.moved_at = (m.cx, m.cy);
+            self.moved_t = t;
+        }
         self.recent.push_back(Point {
             t,
             x: m.cx,
@@ -418,10 +423,10 @@ impl Tracker {
             let rect = c.rect.grow(self.step + 2, img.width, img.height);
             if let Some((m, color)) = self.fg_moments(img, rect) {
                 let likeness = m.mask_likeness();
-                if Self::plausible(&m, likeness)
-                    && (0.7..=1.35).contains(&likeness)
-                    && self.color_allowed(color)
-                {
+                // Stricter than when following: no thin streaks (the edges of a shaking scene)
+                // and no ragged shapes (a hand) start a track.
+                let acquirable = (0.6..=1.45).contains(&likeness) && m.streak <= 4.0 * m.diameter && m.diameter >= 2.0;
+                if Self::plausible(&m, likeness) && acquirable && self.color_allowed(color) {
                     cands.push(Candidate { index, t, m, color });
                 }
             }
@@ -452,8 +457,7 @@ impl Tracker {
             next.push(ch);
         }
         self.chains = next;
-        // A chain of three that moves is the ball.
-        // It must really move, and steadily: the flicker of a static edge, or an edge of a
+        // A chain of CHAIN candidates is the ball if it really moves, and steadily: the flicker of a static edge, or an edge of a
         // shaking scene, jitters or hops; a thrown ball's successive displacements nearly agree,
         // and its size holds.
         let ball = self
@@ -474,7 +478,7 @@ impl Tracker {
                 let (dmin, dmax) = ch.iter().fold((f64::MAX, 0.0f64), |(a, b), c| {
                     (a.min(c.m.diameter), b.max(c.m.diameter))
                 });
-                total > (0.5 * d_last).max(3.0) && steady && dmax < 1.5 * dmin
+                total > (0.25 * d_last).max(2.0) && steady && dmax < 1.5 * dmin
             })
             .max_by(|a, b| {
                 let la = a
@@ -531,7 +535,7 @@ fn detection(m: &Moments, score: f64) -> Detection {
     Detection {
         x_px: m.cx,
         y_px: m.cy,
-        diameter_px: m.diameter,
+        diameter_px: m.mass_diameter,
         score: score.clamp(0.0, 1.0),
     }
 }

@@ -14,6 +14,7 @@ use opencv::prelude::{VideoCaptureTrait, VideoCaptureTraitConst};
 use opencv::videoio;
 use std::path::{Path, PathBuf};
 
+pub mod render;
 pub mod track;
 
 /// What a video file says of itself.

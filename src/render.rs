@@ -1,0 +1,185 @@
+//! Synthetic recordings with exact truth (pure part): a paper example simulated exactly and
+//! filmed by a virtual camera: pixels per metre, frame rate, resolution, exposure (motion blur
+//! from sub-frame samples of the exact trajectory, impacts within the exposure included), sensor
+//! noise, clutter (a static box the colour of the ball) and a moving distractor.
+//! `ricochet render` encodes the frames (H.264 through OpenCV) and writes the truth beside them.
+
+use crate::error::{Error, Result};
+use crate::hybrid::examples::{example, Example, ExampleName};
+use crate::hybrid::{solve, HybridArc, SolveOptions};
+use crate::track::synth::{add_noise, draw_ball_path, fill_rect, wall};
+
+/// Ball colours by name (BGR).
+pub const BALL_COLORS: [(&str, [u8; 3]); 4] = [
+    ("orange", [20, 120, 245]),
+    ("white", [245, 245, 245]),
+    ("yellow-green", [40, 230, 200]),
+    ("yellow", [30, 220, 240]),
+];
+
+/// What to film.
+#[derive(Debug, Clone)]
+pub struct RenderOptions {
+    pub example: ExampleName,
+    pub fps: f64,
+    pub width: usize,
+    pub height: usize,
+    /// Pixels per metre; None to fit the trajectory to the frame.
+    pub px_per_m: Option<f64>,
+    pub ball_diameter_m: f64,
+    pub ball_color: [u8; 3],
+    /// Exposure as a fraction of the frame interval (0: instantaneous, 1: full shutter).
+    pub exposure: f64,
+    /// Uniform sensor noise, ± grey levels.
+    pub noise: f64,
+    /// A static box the colour of the ball in view.
+    pub clutter: bool,
+    pub duration_s: f64,
+    pub seed: u64,
+}
+
+impl Default for RenderOptions {
+    fn default() -> Self {
+        RenderOptions {
+            example: ExampleName::Va,
+            fps: 240.0,
+            width: 1280,
+            height: 720,
+            px_per_m: None,
+            ball_diameter_m: 0.04,
+            ball_color: BALL_COLORS[0].1,
+            exposure: 0.0,
+            noise: 0.0,
+            clutter: false,
+            duration_s: 3.0,
+            seed: 1,
+        }
+    }
+}
+
+/// The truth of one frame.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FrameTruth {
+    pub frame: usize,
+    pub t_s: f64,
+    /// Centre of the ball's image (the mean over the exposure) (px).
+    pub x_px: f64,
+    pub y_px: f64,
+    pub diameter_px: f64,
+}
+
+/// A prepared scene: the camera, the exact trajectory and the static background.
+pub struct Scene {
+    pub opts: RenderOptions,
+    pub example: Example,
+    pub arc: HybridArc,
+    pub px_per_m: f64,
+    /// Image coordinates of world (0, 0) (px).
+    pub origin_px: (f64, f64),
+    background: Vec<u8>,
+}
+
+impl Scene {
+    pub fn new(opts: RenderOptions) -> Result<Self> {
+        if !(opts.fps.is_finite() && opts.fps > 0.0) {
+            return Err(Error::invalid("fps", opts.fps, "a positive frame rate"));
+        }
+        if opts.width < 16 || opts.height < 16 || opts.width > 7680 || opts.height > 4320 {
+            return Err(Error::invalid("size", format!("{}x{}", opts.width, opts.height), "between 16x16 and 7680x4320"));
+        }
+        if !(0.0..=1.0).contains(&opts.exposure) {
+            return Err(Error::invalid("exposure", opts.exposure, "a fraction of the frame interval, 0 to 1"));
+        }
+        if !(opts.duration_s > 0.0 && opts.duration_s <= 60.0) {
+            return Err(Error::invalid("duration", opts.duration_s, "0 to 60 s"));
+        }
+        if !(opts.ball_diameter_m > 0.0) || !(opts.noise >= 0.0) {
+            return Err(Error::invalid("ball", opts.ball_diameter_m, "a positive diameter and noise ≥ 0"));
+        }
+        let ex = example(opts.example);
+        if ex.plant.planar_masses != 1 {
+            return Err(Error::invalid("example", opts.example.as_str(), "an example with one planar ball: ex1, ex2, ex5, ex6 or va"));
+        }
+        let arc = solve(&ex.plant, 0.0, ex.x0.clone(), &SolveOptions { t_end: opts.duration_s, ..SolveOptions::default() });
+        // The trajectory's extent, to fit the camera.
+        let (mut x0, mut y0, mut x1, mut y1) = (f64::MAX, f64::MAX, f64::MIN, f64::MIN);
+        for k in 0..=400 {
+            let q = arc.state_at(&ex.plant, arc.t_end * k as f64 / 400.0).q;
+            x0 = x0.min(q[0]);
+            x1 = x1.max(q[0]);
+            y0 = y0.min(q[1]);
+            y1 = y1.max(q[1]);
+        }
+        let r_m = opts.ball_diameter_m / 2.0;
+        let (span_x, span_y) = ((x1 - x0) + 4.0 * r_m, (y1 - y0) + 4.0 * r_m);
+        let px_per_m = opts
+            .px_per_m
+            .unwrap_or_else(|| (0.8 * opts.width as f64 / span_x.max(1e-3)).min(0.8 * opts.height as f64 / span_y.max(1e-3)));
+        let cx = (x0 + x1) / 2.0;
+        let cy = (y0 + y1) / 2.0;
+        let origin_px = (opts.width as f64 / 2.0 - cx * px_per_m, opts.height as f64 / 2.0 + cy * px_per_m);
+        let mut background = wall(opts.width, opts.height);
+        // The floor (for Section V-A's line q₂ = 0): a dark band below the ball's lowest point.
+        if opts.example == ExampleName::Va {
+            let floor = (origin_px.1 + r_m * px_per_m).round().max(0.0) as usize;
+            fill_rect(&mut background, opts.width, 0, floor.min(opts.height), opts.width, opts.height, [60, 70, 80]);
+        }
+        if opts.clutter {
+            let s = (opts.ball_diameter_m * px_per_m * 2.0).max(8.0) as usize;
+            let (bx, by) = (opts.width / 8, opts.height / 3);
+            fill_rect(&mut background, opts.width, bx, by, bx + s, by + s, opts.ball_color);
+        }
+        Ok(Scene {
+            opts,
+            example: ex,
+            arc,
+            px_per_m,
+            origin_px,
+            background,
+        })
+    }
+
+    /// World (m, q₂ up) to image (px, y down).
+    pub fn to_px(&self, q1: f64, q2: f64) -> (f64, f64) {
+        (self.origin_px.0 + q1 * self.px_per_m, self.origin_px.1 - q2 * self.px_per_m)
+    }
+
+    pub fn frames(&self) -> usize {
+        (self.opts.duration_s * self.opts.fps).floor() as usize
+    }
+
+    pub fn diameter_px(&self) -> f64 {
+        self.opts.ball_diameter_m * self.px_per_m
+    }
+
+    /// Renders frame `k` into `buf` (BGR) and returns its truth.
+    pub fn render(&self, k: usize, buf: &mut Vec<u8>) -> FrameTruth {
+        buf.clear();
+        buf.extend_from_slice(&self.background);
+        let t = k as f64 / self.opts.fps;
+        let open = self.opts.exposure / self.opts.fps;
+        let d = self.diameter_px();
+        // Sub-frame samples: enough that consecutive ones are under half a pixel apart.
+        let v = self.arc.state_at(&self.example.plant, t).v;
+        let blur_px = v.norm() * open * self.px_per_m;
+        let n = ((blur_px * 2.0).ceil() as usize).clamp(1, 512);
+        let path: Vec<(f64, f64)> = (0..n)
+            .map(|i| {
+                let s = if n == 1 { t } else { t - open / 2.0 + open * i as f64 / (n - 1) as f64 };
+                let q = self.arc.state_at(&self.example.plant, s.max(0.0)).q;
+                self.to_px(q[0], q[1])
+            })
+            .collect();
+        let (x, y) = draw_ball_path(buf, self.opts.width, &path, d, self.opts.ball_color);
+        if self.opts.noise > 0.0 {
+            add_noise(buf, self.opts.noise, self.opts.seed.wrapping_mul(1_000_003).wrapping_add(k as u64));
+        }
+        FrameTruth {
+            frame: k,
+            t_s: t,
+            x_px: x,
+            y_px: y,
+            diameter_px: d,
+        }
+    }
+}

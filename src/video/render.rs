@@ -1,0 +1,68 @@
+//! Encoding a rendered scene ([`crate::render::Scene`]) to H.264 with its truth files.
+
+use super::track::Progress;
+use super::VideoWriter;
+use crate::error::Result;
+use crate::render::Scene;
+use crate::report::{commit, write_atomic};
+use std::path::{Path, PathBuf};
+
+/// Writes the video and `<stem>.truth.csv`, `<stem>.impacts.csv`, `<stem>.camera.json` beside
+/// it; the video is written under a temporary name first.
+pub fn write_recording(scene: &Scene, out: &Path, progress: &mut dyn Progress) -> Result<Vec<PathBuf>> {
+    let stem = out.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_else(|| "render".into());
+    let ext = out.extension().map(|e| e.to_string_lossy().into_owned()).unwrap_or_else(|| "mp4".into());
+    let dir = out.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
+    crate::report::ensure_dir(dir)?;
+    let tmp = dir.join(format!(".partial.{stem}.{ext}"));
+    let (w, h) = (scene.opts.width, scene.opts.height);
+    let mut writer = VideoWriter::create(&tmp, "avc1", scene.opts.fps, w, h)?;
+    let mut buf = Vec::with_capacity(w * h * 3);
+    let mut truth = Vec::with_capacity(scene.frames());
+    progress.start(scene.frames());
+    for k in 0..scene.frames() {
+        truth.push(scene.render(k, &mut buf));
+        writer.write(&buf)?;
+        progress.advance(1);
+    }
+    progress.finish();
+    writer.finish()?;
+    commit(&tmp, out)?;
+    let truth_path = dir.join(format!("{stem}.truth.csv"));
+    write_atomic(&truth_path, |f| {
+        writeln!(f, "t_s,frame,x_px,y_px,diameter_px")?;
+        for t in &truth {
+            writeln!(f, "{:.9},{},{:.4},{:.4},{:.4}", t.t_s, t.frame, t.x_px, t.y_px, t.diameter_px)?;
+        }
+        Ok(())
+    })?;
+    let impacts_path = dir.join(format!("{stem}.impacts.csv"));
+    write_atomic(&impacts_path, |f| {
+        writeln!(f, "time_s,r,alpha_rad")?;
+        for j in &scene.arc.jumps {
+            let c = &scene.example.plant.constraints[j.constraint];
+            writeln!(f, "{:.9},{},{}", j.t, c.restitution, c.alpha_rad.unwrap_or(0.0))?;
+        }
+        Ok(())
+    })?;
+    let camera_path = dir.join(format!("{stem}.camera.json"));
+    let camera = serde_json::json!({
+        "example": scene.opts.example.as_str(),
+        "fps": scene.opts.fps,
+        "width_px": w,
+        "height_px": h,
+        "px_per_m": scene.px_per_m,
+        "origin_px": [scene.origin_px.0, scene.origin_px.1],
+        "ball_diameter_m": scene.opts.ball_diameter_m,
+        "ball_diameter_px": scene.diameter_px(),
+        "ball_color_bgr": scene.opts.ball_color,
+        "exposure_fraction": scene.opts.exposure,
+        "noise_grey_levels": scene.opts.noise,
+        "clutter": scene.opts.clutter,
+        "duration_s": scene.opts.duration_s,
+        "seed": scene.opts.seed,
+        "frames": scene.frames(),
+    });
+    write_atomic(&camera_path, |f| writeln!(f, "{}", serde_json::to_string_pretty(&camera).unwrap_or_default()))?;
+    Ok(vec![out.to_path_buf(), truth_path, impacts_path, camera_path])
+}
