@@ -85,22 +85,47 @@ impl Scene {
             return Err(Error::invalid("fps", opts.fps, "a positive frame rate"));
         }
         if opts.width < 16 || opts.height < 16 || opts.width > 7680 || opts.height > 4320 {
-            return Err(Error::invalid("size", format!("{}x{}", opts.width, opts.height), "between 16x16 and 7680x4320"));
+            return Err(Error::invalid(
+                "size",
+                format!("{}x{}", opts.width, opts.height),
+                "between 16x16 and 7680x4320",
+            ));
         }
         if !(0.0..=1.0).contains(&opts.exposure) {
-            return Err(Error::invalid("exposure", opts.exposure, "a fraction of the frame interval, 0 to 1"));
+            return Err(Error::invalid(
+                "exposure",
+                opts.exposure,
+                "a fraction of the frame interval, 0 to 1",
+            ));
         }
-        if !(opts.duration_s > 0.0 && opts.duration_s <= 60.0) {
+        if opts.duration_s.is_nan() || opts.duration_s <= 0.0 || opts.duration_s > 60.0 {
             return Err(Error::invalid("duration", opts.duration_s, "0 to 60 s"));
         }
-        if !(opts.ball_diameter_m > 0.0) || !(opts.noise >= 0.0) {
-            return Err(Error::invalid("ball", opts.ball_diameter_m, "a positive diameter and noise ≥ 0"));
+        let positive = opts.ball_diameter_m.is_finite() && opts.ball_diameter_m > 0.0;
+        if !positive || opts.noise.is_nan() || opts.noise < 0.0 {
+            return Err(Error::invalid(
+                "ball",
+                opts.ball_diameter_m,
+                "a positive diameter and noise ≥ 0",
+            ));
         }
         let ex = example(opts.example);
         if ex.plant.planar_masses != 1 {
-            return Err(Error::invalid("example", opts.example.as_str(), "an example with one planar ball: ex1, ex2, ex5, ex6 or va"));
+            return Err(Error::invalid(
+                "example",
+                opts.example.as_str(),
+                "an example with one planar ball: ex1, ex2, ex5, ex6 or va",
+            ));
         }
-        let arc = solve(&ex.plant, 0.0, ex.x0.clone(), &SolveOptions { t_end: opts.duration_s, ..SolveOptions::default() });
+        let arc = solve(
+            &ex.plant,
+            0.0,
+            ex.x0.clone(),
+            &SolveOptions {
+                t_end: opts.duration_s,
+                ..SolveOptions::default()
+            },
+        );
         // The trajectory's extent, to fit the camera.
         let (mut x0, mut y0, mut x1, mut y1) = (f64::MAX, f64::MAX, f64::MIN, f64::MIN);
         for k in 0..=400 {
@@ -112,22 +137,42 @@ impl Scene {
         }
         let r_m = opts.ball_diameter_m / 2.0;
         let (span_x, span_y) = ((x1 - x0) + 4.0 * r_m, (y1 - y0) + 4.0 * r_m);
-        let px_per_m = opts
-            .px_per_m
-            .unwrap_or_else(|| (0.8 * opts.width as f64 / span_x.max(1e-3)).min(0.8 * opts.height as f64 / span_y.max(1e-3)));
+        let px_per_m = opts.px_per_m.unwrap_or_else(|| {
+            (0.8 * opts.width as f64 / span_x.max(1e-3))
+                .min(0.8 * opts.height as f64 / span_y.max(1e-3))
+        });
         let cx = (x0 + x1) / 2.0;
         let cy = (y0 + y1) / 2.0;
-        let origin_px = (opts.width as f64 / 2.0 - cx * px_per_m, opts.height as f64 / 2.0 + cy * px_per_m);
+        let origin_px = (
+            opts.width as f64 / 2.0 - cx * px_per_m,
+            opts.height as f64 / 2.0 + cy * px_per_m,
+        );
         let mut background = wall(opts.width, opts.height);
         // The floor (for Section V-A's line q₂ = 0): a dark band below the ball's lowest point.
         if opts.example == ExampleName::Va {
             let floor = (origin_px.1 + r_m * px_per_m).round().max(0.0) as usize;
-            fill_rect(&mut background, opts.width, 0, floor.min(opts.height), opts.width, opts.height, [60, 70, 80]);
+            fill_rect(
+                &mut background,
+                opts.width,
+                0,
+                floor.min(opts.height),
+                opts.width,
+                opts.height,
+                [60, 70, 80],
+            );
         }
         if opts.clutter {
             let s = (opts.ball_diameter_m * px_per_m * 2.0).max(8.0) as usize;
             let (bx, by) = (opts.width / 8, opts.height / 3);
-            fill_rect(&mut background, opts.width, bx, by, bx + s, by + s, opts.ball_color);
+            fill_rect(
+                &mut background,
+                opts.width,
+                bx,
+                by,
+                bx + s,
+                by + s,
+                opts.ball_color,
+            );
         }
         Ok(Scene {
             opts,
@@ -141,7 +186,10 @@ impl Scene {
 
     /// World (m, q₂ up) to image (px, y down).
     pub fn to_px(&self, q1: f64, q2: f64) -> (f64, f64) {
-        (self.origin_px.0 + q1 * self.px_per_m, self.origin_px.1 - q2 * self.px_per_m)
+        (
+            self.origin_px.0 + q1 * self.px_per_m,
+            self.origin_px.1 - q2 * self.px_per_m,
+        )
     }
 
     pub fn frames(&self) -> usize {
@@ -165,14 +213,25 @@ impl Scene {
         let n = ((blur_px * 2.0).ceil() as usize).clamp(1, 512);
         let path: Vec<(f64, f64)> = (0..n)
             .map(|i| {
-                let s = if n == 1 { t } else { t - open / 2.0 + open * i as f64 / (n - 1) as f64 };
+                let s = if n == 1 {
+                    t
+                } else {
+                    t - open / 2.0 + open * i as f64 / (n - 1) as f64
+                };
                 let q = self.arc.state_at(&self.example.plant, s.max(0.0)).q;
                 self.to_px(q[0], q[1])
             })
             .collect();
         let (x, y) = draw_ball_path(buf, self.opts.width, &path, d, self.opts.ball_color);
         if self.opts.noise > 0.0 {
-            add_noise(buf, self.opts.noise, self.opts.seed.wrapping_mul(1_000_003).wrapping_add(k as u64));
+            add_noise(
+                buf,
+                self.opts.noise,
+                self.opts
+                    .seed
+                    .wrapping_mul(1_000_003)
+                    .wrapping_add(k as u64),
+            );
         }
         FrameTruth {
             frame: k,

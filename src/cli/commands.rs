@@ -226,5 +226,9 @@ pub fn render(args: &RenderArgs) -> Result<()> {
 /// `ricochet render` without the video feature.
 #[cfg(not(feature = "video"))]
 pub fn render(_args: &RenderArgs) -> Result<()> {
-    Err(Error::invalid("command", "render", "this ricochet was built without the video feature; rebuild with default features"))
+    Err(Error::invalid(
+        "command",
+        "render",
+        "this ricochet was built without the video feature; rebuild with default features",
+    ))
 }

@@ -87,12 +87,20 @@ impl RenderArgs {
             .size
             .split_once('x')
             .and_then(|(a, b)| Some((a.parse::<usize>().ok()?, b.parse::<usize>().ok()?)))
-            .ok_or_else(|| Error::invalid("size", &self.size, "WIDTHxHEIGHT in pixels, e.g. 1280x720"))?;
+            .ok_or_else(|| {
+                Error::invalid("size", &self.size, "WIDTHxHEIGHT in pixels, e.g. 1280x720")
+            })?;
         let color = crate::render::BALL_COLORS
             .iter()
             .find(|c| c.0 == self.ball_color.to_ascii_lowercase())
             .map(|c| c.1)
-            .ok_or_else(|| Error::invalid("ball-color", &self.ball_color, "orange, white, yellow-green or yellow"))?;
+            .ok_or_else(|| {
+                Error::invalid(
+                    "ball-color",
+                    &self.ball_color,
+                    "orange, white, yellow-green or yellow",
+                )
+            })?;
         Ok(crate::render::RenderOptions {
             example: self.example.parse()?,
             fps: self.fps,

@@ -55,7 +55,13 @@ fn disk_coverage(x: usize, y: usize, cx: f64, cy: f64, r: f64) -> f64 {
 /// Draws a ball of diameter `d` (px) along `path` (its centre at evenly spaced instants of the
 /// exposure), blending `bgr` over the frame by its time-averaged coverage. Returns the true
 /// centre of the streak (the mean position).
-pub fn draw_ball_path(buf: &mut [u8], width: usize, path: &[(f64, f64)], d: f64, bgr: [u8; 3]) -> (f64, f64) {
+pub fn draw_ball_path(
+    buf: &mut [u8],
+    width: usize,
+    path: &[(f64, f64)],
+    d: f64,
+    bgr: [u8; 3],
+) -> (f64, f64) {
     let height = buf.len() / (3 * width);
     let r = d / 2.0;
     if path.is_empty() {
@@ -74,7 +80,11 @@ pub fn draw_ball_path(buf: &mut [u8], width: usize, path: &[(f64, f64)], d: f64,
     let y1 = ((ymax + r + 2.0).ceil().max(0.0) as usize).min(height);
     for y in y0..y1 {
         for x in x0..x1 {
-            let a = path.iter().map(|&(cx, cy)| disk_coverage(x, y, cx, cy, r)).sum::<f64>() / path.len() as f64;
+            let a = path
+                .iter()
+                .map(|&(cx, cy)| disk_coverage(x, y, cx, cy, r))
+                .sum::<f64>()
+                / path.len() as f64;
             if a > 0.0 {
                 let i = 3 * (y * width + x);
                 for c in 0..3 {
@@ -84,17 +94,31 @@ pub fn draw_ball_path(buf: &mut [u8], width: usize, path: &[(f64, f64)], d: f64,
         }
     }
     let n = path.len() as f64;
-    (path.iter().map(|p| p.0).sum::<f64>() / n, path.iter().map(|p| p.1).sum::<f64>() / n)
+    (
+        path.iter().map(|p| p.0).sum::<f64>() / n,
+        path.iter().map(|p| p.1).sum::<f64>() / n,
+    )
 }
 
 /// Draws a ball of diameter `d` (px) whose centre moves from `from` to `to` during the exposure
 /// (equal positions: no blur). Returns the true centre of the streak (the mean position).
-pub fn draw_ball(buf: &mut [u8], width: usize, from: (f64, f64), to: (f64, f64), d: f64, bgr: [u8; 3]) -> (f64, f64) {
+pub fn draw_ball(
+    buf: &mut [u8],
+    width: usize,
+    from: (f64, f64),
+    to: (f64, f64),
+    d: f64,
+    bgr: [u8; 3],
+) -> (f64, f64) {
     let len = (to.0 - from.0).hypot(to.1 - from.1);
     let steps = ((len * 2.0).ceil() as usize).clamp(1, 256);
     let path: Vec<(f64, f64)> = (0..steps)
         .map(|k| {
-            let f = if steps == 1 { 0.5 } else { k as f64 / (steps - 1) as f64 };
+            let f = if steps == 1 {
+                0.5
+            } else {
+                k as f64 / (steps - 1) as f64
+            };
             (from.0 + f * (to.0 - from.0), from.1 + f * (to.1 - from.1))
         })
         .collect();

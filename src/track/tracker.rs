@@ -77,6 +77,8 @@ pub struct Tracker {
     step: usize,
     /// Where and when the ball last moved by a quarter diameter.
     moved_at: (f64, f64),
+    /// Length of the last measured blur streak (px).
+    last_streak: f64,
     moved_t: f64,
 }
 
@@ -122,6 +124,7 @@ impl Tracker {
             step,
             bg,
             moved_at: (f64::NAN, f64::NAN),
+            last_streak: 0.0,
             moved_t: 0.0,
         }
     }
@@ -229,7 +232,8 @@ impl Tracker {
         }
     }
 
-    /// Measures the ball by its coverage in `rect`, keeping the connected blob of α > 0.3 nearest
+    /// Measures the ball by its coverage in `rect`, keeping the connected blob (α above a seed level)
+    /// nearest
     /// to (px, py) whose size is consistent with `d_expected`.
     fn measure_in(
         &self,
@@ -239,6 +243,12 @@ impl Tracker {
         near: (f64, f64),
         d_expected: Option<f64>,
     ) -> Option<(Moments, f64)> {
+        // A fast ball in a long exposure spreads its coverage over its streak, α ≈ d/(d + L):
+        // seed the blob at half the coverage expected from the last streak.
+        let seed = match d_expected {
+            Some(d) => (0.5 * d / (d + self.last_streak)).clamp(0.06, 0.3),
+            None => 0.3,
+        };
         let (w, h) = (rect.width(), rect.height());
         let mut alpha = vec![0.0f64; w * h];
         let mut mask = vec![false; w * h];
@@ -250,7 +260,7 @@ impl Tracker {
                 }
                 if let Some(a) = coverage(img, &self.bg, color, gx, gy, self.cfg.min_contrast) {
                     alpha[y * w + x] = a;
-                    mask[y * w + x] = a > 0.3;
+                    mask[y * w + x] = a > seed;
                 }
             }
         }
@@ -266,7 +276,7 @@ impl Tracker {
             };
             let Some(m) = moments(r, |x, y| {
                 let a = alpha[y * w + x];
-                if a > 0.08 {
+                if a > seed / 4.0 {
                     a
                 } else {
                     0.0
@@ -318,13 +328,18 @@ impl Tracker {
     /// True when the ball has not moved by a quarter of its diameter for half a second: a static
     /// object followed by mistake, or the ball come to rest (an apex lasts far less).
     fn stalled(&self) -> bool {
-        let Some(last) = self.recent.back() else { return false };
+        let Some(last) = self.recent.back() else {
+            return false;
+        };
         last.t - self.moved_t > 0.5
     }
 
     fn accept(&mut self, t: f64, m: &Moments) {
+        self.last_streak = m.streak;
         let d = self.typical_diameter().unwrap_or(m.diameter).max(2.0);
-        if (m.cx - self.moved_at.0).hypot(m.cy - self.moved_at.1) > 0.25 * d || self.recent.is_empty() {
+        if (m.cx - self.moved_at.0).hypot(m.cy - self.moved_at.1) > 0.25 * d
+            || self.recent.is_empty()
+        {
             self.moved_at = (m.cx, m.cy);
             self.moved_t = t;
         }
@@ -425,7 +440,9 @@ impl Tracker {
                 let likeness = m.mask_likeness();
                 // Stricter than when following: no thin streaks (the edges of a shaking scene)
                 // and no ragged shapes (a hand) start a track.
-                let acquirable = (0.6..=1.45).contains(&likeness) && m.streak <= 4.0 * m.diameter && m.diameter >= 2.0;
+                let acquirable = (0.6..=1.45).contains(&likeness)
+                    && m.streak <= 4.0 * m.diameter
+                    && m.diameter >= 2.0;
                 if Self::plausible(&m, likeness) && acquirable && self.color_allowed(color) {
                     cands.push(Candidate { index, t, m, color });
                 }
@@ -535,7 +552,10 @@ fn detection(m: &Moments, score: f64) -> Detection {
     Detection {
         x_px: m.cx,
         y_px: m.cy,
-        diameter_px: m.mass_diameter,
+        // Both estimates of the diameter err upward, each under its own nuisance: the short-axis
+        // spread grows with the codec's blur of the edges (chroma is stored at half resolution),
+        // the coverage mass with the sensor noise it sums. The smaller is the better one.
+        diameter_px: m.diameter.min(m.mass_diameter),
         score: score.clamp(0.0, 1.0),
     }
 }

@@ -9,10 +9,23 @@ use std::path::{Path, PathBuf};
 
 /// Writes the video and `<stem>.truth.csv`, `<stem>.impacts.csv`, `<stem>.camera.json` beside
 /// it; the video is written under a temporary name first.
-pub fn write_recording(scene: &Scene, out: &Path, progress: &mut dyn Progress) -> Result<Vec<PathBuf>> {
-    let stem = out.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_else(|| "render".into());
-    let ext = out.extension().map(|e| e.to_string_lossy().into_owned()).unwrap_or_else(|| "mp4".into());
-    let dir = out.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
+pub fn write_recording(
+    scene: &Scene,
+    out: &Path,
+    progress: &mut dyn Progress,
+) -> Result<Vec<PathBuf>> {
+    let stem = out
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_else(|| "render".into());
+    let ext = out
+        .extension()
+        .map(|e| e.to_string_lossy().into_owned())
+        .unwrap_or_else(|| "mp4".into());
+    let dir = out
+        .parent()
+        .filter(|p| !p.as_os_str().is_empty())
+        .unwrap_or(Path::new("."));
     crate::report::ensure_dir(dir)?;
     let tmp = dir.join(format!(".partial.{stem}.{ext}"));
     let (w, h) = (scene.opts.width, scene.opts.height);
@@ -32,7 +45,11 @@ pub fn write_recording(scene: &Scene, out: &Path, progress: &mut dyn Progress) -
     write_atomic(&truth_path, |f| {
         writeln!(f, "t_s,frame,x_px,y_px,diameter_px")?;
         for t in &truth {
-            writeln!(f, "{:.9},{},{:.4},{:.4},{:.4}", t.t_s, t.frame, t.x_px, t.y_px, t.diameter_px)?;
+            writeln!(
+                f,
+                "{:.9},{},{:.4},{:.4},{:.4}",
+                t.t_s, t.frame, t.x_px, t.y_px, t.diameter_px
+            )?;
         }
         Ok(())
     })?;
@@ -41,7 +58,13 @@ pub fn write_recording(scene: &Scene, out: &Path, progress: &mut dyn Progress) -
         writeln!(f, "time_s,r,alpha_rad")?;
         for j in &scene.arc.jumps {
             let c = &scene.example.plant.constraints[j.constraint];
-            writeln!(f, "{:.9},{},{}", j.t, c.restitution, c.alpha_rad.unwrap_or(0.0))?;
+            writeln!(
+                f,
+                "{:.9},{},{}",
+                j.t,
+                c.restitution,
+                c.alpha_rad.unwrap_or(0.0)
+            )?;
         }
         Ok(())
     })?;
@@ -63,6 +86,17 @@ pub fn write_recording(scene: &Scene, out: &Path, progress: &mut dyn Progress) -
         "seed": scene.opts.seed,
         "frames": scene.frames(),
     });
-    write_atomic(&camera_path, |f| writeln!(f, "{}", serde_json::to_string_pretty(&camera).unwrap_or_default()))?;
-    Ok(vec![out.to_path_buf(), truth_path, impacts_path, camera_path])
+    write_atomic(&camera_path, |f| {
+        writeln!(
+            f,
+            "{}",
+            serde_json::to_string_pretty(&camera).unwrap_or_default()
+        )
+    })?;
+    Ok(vec![
+        out.to_path_buf(),
+        truth_path,
+        impacts_path,
+        camera_path,
+    ])
 }
