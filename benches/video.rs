@@ -1,6 +1,6 @@
-//! Tracking against the bare OpenCV read loop on the same 720p 240 fps clip (issue 3 asks for a
-//! ratio of at least 0.8): both measured in one run, frames per second from criterion's
-//! throughput.
+//! Tracking against the bare OpenCV read loop on the same 8 s 720p 240 fps clip (issue 3 asks for
+//! a ratio of at least 0.8): both measured in one run, frames per second from criterion's
+//! throughput. `cargo run --release --example bench_track -- CLIP` gives the ratio of any clip.
 
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
 use ricochet::track::tracker::TrackerConfig;
@@ -9,8 +9,7 @@ use ricochet::video::VideoReader;
 use std::path::Path;
 
 fn bench(c: &mut Criterion) {
-    let clip =
-        Path::new(env!("CARGO_MANIFEST_DIR")).join("fixtures/video/va_240fps_720p_clean.mp4");
+    let clip = Path::new(env!("CARGO_MANIFEST_DIR")).join("fixtures/video/va_240fps_720p_8s.mp4");
     let mut frames = 0u64;
     let mut r = VideoReader::open(&clip).unwrap();
     while r.next_frame().unwrap().is_some() {

@@ -6,7 +6,7 @@
 //! variable frame rate; elsewhere OpenCV's position property, whose failures (0 for the last
 //! frames that H.264 flushes from its B-frame decoder, BUILD-NOTES) are repaired by extending the
 //! recent frame interval. A frame identical to the previous one (a 30 fps clip re-encoded at
-//! 60 fps) is flagged as a duplicate: no new measurement.
+//! 60 fps, whose repeats decode bit for bit) is flagged as a duplicate: no new measurement.
 
 use crate::error::{Error, Result};
 use opencv::core::{Mat, MatTraitConst, MatTraitConstManual};
@@ -54,7 +54,7 @@ pub struct VideoReader {
     table: Option<Vec<f64>>,
     mat: Mat,
     buf: Vec<u8>,
-    prev: Vec<u8>,
+    prev_print: Option<u64>,
     index: usize,
     last_t: Option<f64>,
     recent_dt: Vec<f64>,
@@ -126,7 +126,7 @@ impl VideoReader {
             table,
             mat: Mat::default(),
             buf: Vec::new(),
-            prev: Vec::new(),
+            prev_print: None,
             index: 0,
             last_t: None,
             recent_dt: Vec::new(),
@@ -160,8 +160,8 @@ impl VideoReader {
 
     /// The next frame, or None at the end.
     pub fn next_frame(&mut self) -> Result<Option<Frame<'_>>> {
-        let path = self.path();
-        let ok = self.cap.read(&mut self.mat).map_err(cv(&path))?;
+        let path = Path::new(&self.info.path);
+        let ok = self.cap.read(&mut self.mat).map_err(cv(path))?;
         if !ok || self.mat.empty() {
             return Ok(None);
         }
@@ -169,22 +169,27 @@ impl VideoReader {
         let channels = self.mat.channels() as usize;
         if channels != 3 {
             return Err(fail(
-                &path,
+                path,
                 format!("frames have {channels} channels; expected BGR"),
             ));
         }
-        let pos_ms = self.cap.get(videoio::CAP_PROP_POS_MSEC).unwrap_or(0.0);
-        std::mem::swap(&mut self.buf, &mut self.prev);
-        self.buf.clear();
-        if self.mat.is_continuous() {
-            self.buf
-                .extend_from_slice(self.mat.data_bytes().map_err(cv(&path))?);
+        // With the container's table, OpenCV's position is only read for the first frames, to
+        // check the two agree (the query is not free on every frame).
+        let pos_ms = if self.table.is_none() || self.index < 30 {
+            self.cap.get(videoio::CAP_PROP_POS_MSEC).unwrap_or(0.0)
         } else {
+            0.0
+        };
+        // The frame is read in place from the decoder's buffer when it is continuous (it is,
+        // for FFmpeg's output); only a strided one is copied.
+        let continuous = self.mat.is_continuous();
+        if !continuous {
+            self.buf.clear();
             for r in 0..h as i32 {
-                let row = self.mat.row(r).map_err(cv(&path))?;
-                let row = row.try_clone().map_err(cv(&path))?;
+                let row = self.mat.row(r).map_err(cv(path))?;
+                let row = row.try_clone().map_err(cv(path))?;
                 self.buf
-                    .extend_from_slice(row.data_bytes().map_err(cv(&path))?);
+                    .extend_from_slice(row.data_bytes().map_err(cv(path))?);
             }
         }
         let from_cv = pos_ms / 1000.0;
@@ -214,33 +219,59 @@ impl VideoReader {
             }
         }
         self.last_t = Some(t);
-        let duplicate =
-            self.prev.len() == self.buf.len() && identical(&self.prev, &self.buf, w * 3);
+        let bgr: &[u8] = if continuous {
+            self.mat.data_bytes().map_err(cv(path))?
+        } else {
+            &self.buf
+        };
+        // Duplicates: a re-encoded repeat is decoded bit for bit (all its blocks are skipped), so
+        // equal fingerprints of sampled rows mark it; two real frames differ by noise or motion.
+        let print = fingerprint(bgr, w * 3);
+        let duplicate = self.prev_print == Some(print);
+        self.prev_print = Some(print);
         let index = self.index;
         self.index += 1;
         Ok(Some(Frame {
             index,
             t_s: t,
             duplicate,
-            bgr: &self.buf,
+            bgr,
             width: w,
             height: h,
         }))
     }
+
+    /// Skips one frame without converting it (cheaper than reading it); false at the end.
+    pub fn skip_frame(&mut self) -> Result<bool> {
+        let path = self.path();
+        let ok = self.cap.grab().map_err(cv(&path))?;
+        if ok {
+            self.index += 1;
+            self.prev_print = None;
+        }
+        Ok(ok)
+    }
 }
 
-/// Whether two frames are the same picture: no byte differs by more than 1 on a sparse grid of
-/// rows, which a re-encoded duplicate (all blocks skipped) meets and two real frames (sensor noise,
-/// any motion) do not.
-fn identical(a: &[u8], b: &[u8], row_bytes: usize) -> bool {
-    let rows = a.len() / row_bytes.max(1);
-    (0..rows).step_by(4).all(|r| {
-        let s = r * row_bytes;
-        a[s..s + row_bytes]
-            .iter()
-            .zip(&b[s..s + row_bytes])
-            .all(|(x, y)| x.abs_diff(*y) <= 1)
-    })
+/// Every eighth row of a frame goes into its fingerprint.
+const DUPLICATE_ROW_STEP: usize = 8;
+
+/// A 64-bit fingerprint of every eighth row (FNV-style mixing of 8-byte words).
+fn fingerprint(frame: &[u8], row_bytes: usize) -> u64 {
+    let rows = frame.len() / row_bytes.max(1);
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    for r in (0..rows).step_by(DUPLICATE_ROW_STEP) {
+        let row = &frame[r * row_bytes..(r + 1) * row_bytes];
+        let mut chunks = row.chunks_exact(8);
+        for c in &mut chunks {
+            let v = u64::from_le_bytes(c.try_into().unwrap_or([0; 8]));
+            h = (h ^ v).wrapping_mul(0x0100_0000_01b3).rotate_left(17);
+        }
+        for &b in chunks.remainder() {
+            h = (h ^ b as u64).wrapping_mul(0x0100_0000_01b3);
+        }
+    }
+    h
 }
 
 /// Writes BGR frames to a video file (H.264 in .mp4 by default).

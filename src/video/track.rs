@@ -45,12 +45,18 @@ fn build_background(path: &Path) -> Result<Background> {
     let (mut frames, mut w, mut h) = (Vec::new(), 0, 0);
     let mut k = 0usize;
     while frames.len() < BACKGROUND_FRAMES {
-        let Some(f) = reader.next_frame()? else { break };
-        if k % stride == 0 {
-            w = f.width;
-            h = f.height;
-            frames.push(f.bgr.to_vec());
+        if k % stride != 0 {
+            // Frames between the samples are decoded but not converted.
+            if !reader.skip_frame()? {
+                break;
+            }
+            k += 1;
+            continue;
         }
+        let Some(f) = reader.next_frame()? else { break };
+        w = f.width;
+        h = f.height;
+        frames.push(f.bgr.to_vec());
         k += 1;
     }
     if frames.is_empty() {
