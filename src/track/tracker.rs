@@ -79,6 +79,8 @@ pub struct Tracker {
     moved_at: (f64, f64),
     /// Length of the last measured blur streak (px).
     last_streak: f64,
+    /// The index of the last frame processed.
+    last_index: Option<usize>,
     moved_t: f64,
 }
 
@@ -125,6 +127,7 @@ impl Tracker {
             bg,
             moved_at: (f64::NAN, f64::NAN),
             last_streak: 0.0,
+            last_index: None,
             moved_t: 0.0,
         }
     }
@@ -319,10 +322,12 @@ impl Tracker {
         if img.width != self.bg.width || img.height != self.bg.height {
             return Vec::new();
         }
-        match self.color {
+        let out = match self.color {
             Some(color) if !self.recent.is_empty() => self.track(index, t, img, color),
             _ => self.search(index, t, img),
-        }
+        };
+        self.last_index = Some(index);
+        out
     }
 
     /// True when the ball has not moved by a quarter of its diameter for half a second: a static
@@ -454,7 +459,8 @@ impl Tracker {
             let mut best: Option<(usize, f64)> = None;
             for (k, ch) in self.chains.iter().enumerate() {
                 let last = ch.last().expect("chains are never empty");
-                if index != last.index + 1 {
+                // Linked to the last frame processed (duplicates are not fed to the tracker).
+                if Some(last.index) != self.last_index {
                     continue;
                 }
                 let q = c.m.diameter / last.m.diameter;

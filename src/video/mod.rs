@@ -5,8 +5,8 @@
 //! sample tables and edit list ([`crate::isobmff::video_frame_times`]), which holds for a phone's
 //! variable frame rate; elsewhere OpenCV's position property, whose failures (0 for the last
 //! frames that H.264 flushes from its B-frame decoder, BUILD-NOTES) are repaired by extending the
-//! recent frame interval. A frame identical to the previous one (a 30 fps clip re-encoded at
-//! 60 fps, whose repeats decode bit for bit) is flagged as a duplicate: no new measurement.
+//! recent frame interval. A frame that repeats the previous one (a 30 fps clip re-encoded at
+//! 60 fps) is flagged as a duplicate: no new measurement.
 
 use crate::error::{Error, Result};
 use opencv::core::{Mat, MatTraitConst, MatTraitConstManual};
@@ -54,7 +54,10 @@ pub struct VideoReader {
     table: Option<Vec<f64>>,
     mat: Mat,
     buf: Vec<u8>,
-    prev_print: Option<u64>,
+    /// The previous frame's sampled rows and the last four frames' changes, for the duplicate
+    /// test.
+    prev_rows: Vec<u8>,
+    changes: [Option<u64>; 4],
     index: usize,
     last_t: Option<f64>,
     recent_dt: Vec<f64>,
@@ -126,7 +129,8 @@ impl VideoReader {
             table,
             mat: Mat::default(),
             buf: Vec::new(),
-            prev_print: None,
+            prev_rows: Vec::new(),
+            changes: [None; 4],
             index: 0,
             last_t: None,
             recent_dt: Vec::new(),
@@ -224,11 +228,18 @@ impl VideoReader {
         } else {
             &self.buf
         };
-        // Duplicates: a re-encoded repeat is decoded bit for bit (all its blocks are skipped), so
-        // equal fingerprints of sampled rows mark it; two real frames differ by noise or motion.
-        let print = fingerprint(bgr, w * 3);
-        let duplicate = self.prev_print == Some(print);
-        self.prev_print = Some(print);
+        // Duplicates: a re-encoded repeat differs from its original only by the encoder's small
+        // residuals, and repeats come in a cadence (every other frame for 30 fps shown at 60):
+        // a frame is a repeat when its change is under a tenth of the frame before's, and the
+        // same held two frames earlier. One small change alone (after a keyframe, or as the ball
+        // slows) is no repeat.
+        let change = change_from(&self.prev_rows, bgr, w * 3);
+        let c = &mut self.changes;
+        c.rotate_left(1);
+        c[3] = change;
+        let small_after_big = |small: Option<u64>, big: Option<u64>| matches!((small, big), (Some(s), Some(b)) if b > MIN_CHANGE && s * 10 <= b);
+        let duplicate = small_after_big(c[3], c[2]) && small_after_big(c[1], c[0]);
+        keep_rows(&mut self.prev_rows, bgr, w * 3);
         let index = self.index;
         self.index += 1;
         Ok(Some(Frame {
@@ -247,31 +258,49 @@ impl VideoReader {
         let ok = self.cap.grab().map_err(cv(&path))?;
         if ok {
             self.index += 1;
-            self.prev_print = None;
+            self.prev_rows.clear();
+            self.changes = [None; 4];
         }
         Ok(ok)
     }
 }
 
-/// Every eighth row of a frame goes into its fingerprint.
+/// Every eighth row of a frame is compared with the previous frame's.
 const DUPLICATE_ROW_STEP: usize = 8;
 
-/// A 64-bit fingerprint of every eighth row (FNV-style mixing of 8-byte words).
-fn fingerprint(frame: &[u8], row_bytes: usize) -> u64 {
+/// Least change of the previous frame for the comparison to mean anything (a few pixels of a
+/// moving ball).
+const MIN_CHANGE: u64 = 200;
+
+/// Grey levels of difference that count as no change (decoder rounding).
+const CHANGE_FLOOR: u8 = 2;
+
+fn keep_rows(kept: &mut Vec<u8>, frame: &[u8], row_bytes: usize) {
+    kept.clear();
     let rows = frame.len() / row_bytes.max(1);
-    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
     for r in (0..rows).step_by(DUPLICATE_ROW_STEP) {
-        let row = &frame[r * row_bytes..(r + 1) * row_bytes];
-        let mut chunks = row.chunks_exact(8);
-        for c in &mut chunks {
-            let v = u64::from_le_bytes(c.try_into().unwrap_or([0; 8]));
-            h = (h ^ v).wrapping_mul(0x0100_0000_01b3).rotate_left(17);
-        }
-        for &b in chunks.remainder() {
-            h = (h ^ b as u64).wrapping_mul(0x0100_0000_01b3);
-        }
+        kept.extend_from_slice(&frame[r * row_bytes..(r + 1) * row_bytes]);
     }
-    h
+}
+
+/// How much a frame changed from the one whose rows were kept: the sum over the sampled rows of
+/// the byte differences beyond [`CHANGE_FLOOR`]; None when nothing was kept.
+fn change_from(kept: &[u8], frame: &[u8], row_bytes: usize) -> Option<u64> {
+    let rows = frame.len() / row_bytes.max(1);
+    if kept.is_empty() || kept.len() != rows.div_ceil(DUPLICATE_ROW_STEP) * row_bytes {
+        return None;
+    }
+    let mut total = 0u64;
+    for (k, r) in (0..rows).step_by(DUPLICATE_ROW_STEP).enumerate() {
+        let a = &kept[k * row_bytes..(k + 1) * row_bytes];
+        let b = &frame[r * row_bytes..(r + 1) * row_bytes];
+        total += a
+            .iter()
+            .zip(b)
+            .map(|(x, y)| x.abs_diff(*y).saturating_sub(CHANGE_FLOOR) as u64)
+            .sum::<u64>();
+    }
+    Some(total)
 }
 
 /// Writes BGR frames to a video file (H.264 in .mp4 by default).

@@ -40,8 +40,8 @@ fn frame_times_come_from_the_container_and_agree_with_opencv() {
         "OpenCV's positions differ by {} s",
         r.table_vs_opencv_s
     );
-    // A black video: every frame after the first repeats it.
-    assert_eq!(duplicates, 77);
+    // A still (black) scene has no pace to tell a repeat by: nothing is flagged.
+    assert_eq!(duplicates, 0);
 }
 
 #[test]
@@ -265,4 +265,48 @@ fn render_writes_what_it_says() {
         ..RenderOptions::default()
     })
     .is_err());
+}
+
+#[test]
+fn a_30fps_clip_re_encoded_at_60fps_shows_its_repeats_as_duplicates() {
+    let mut r = VideoReader::open(&fixture("video/va_30fps_reencoded_60fps.mp4")).unwrap();
+    let mut flags = Vec::new();
+    while let Some(f) = r.next_frame().unwrap() {
+        flags.push(f.duplicate);
+    }
+    assert_eq!(flags.len(), 180);
+    let dups = flags.iter().filter(|d| **d).count();
+    // Every other frame repeats; the cadence needs a few frames to establish.
+    assert!((80..=90).contains(&dups), "{dups} duplicates of 180");
+    assert!(
+        flags.windows(2).all(|w| !(w[0] && w[1])),
+        "two repeats in a row"
+    );
+    // And no native clip has any.
+    for name in [
+        "va_240fps_720p_clean",
+        "va_30fps_720p_blur_noise",
+        "va_120fps_white",
+        "va_60fps_1080p_yellow_green",
+    ] {
+        let mut r = VideoReader::open(&fixture(&format!("video/{name}.mp4"))).unwrap();
+        let mut n = 0;
+        while let Some(f) = r.next_frame().unwrap() {
+            n += f.duplicate as usize;
+        }
+        assert_eq!(n, 0, "{name}: {n} false duplicates");
+    }
+    // Tracking it: the repeats are gaps, the rest is the 30 fps clip's track.
+    let res = track_video(
+        &fixture("video/va_30fps_reencoded_60fps.mp4"),
+        TrackerConfig::default(),
+        &mut Silent,
+    )
+    .unwrap();
+    assert_eq!(res.duplicates, dups);
+    assert!(res
+        .rows
+        .iter()
+        .filter(|r| r.duplicate)
+        .all(|r| r.detection.is_none()));
 }
