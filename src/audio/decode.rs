@@ -125,7 +125,7 @@ fn decode_symphonia(path: &Path, ext: &str) -> Result<AudioTrack> {
         .unwrap_or_else(|| format!("{:?}", params.codec));
     let mut decoder = symphonia::default::get_codecs()
         .make_audio_decoder(&params, &AudioDecoderOptions::default())
-        .map_err(|e| fail(path, format!("the audio codec is not supported ({e}); convert the sound to WAV and give it with --audio")))?;
+        .map_err(|e| fail(path, format!("the audio codec is not supported ({e}); convert the sound to WAV (e.g. ffmpeg -i FILE sound.wav) and give that file")))?;
     let mut interleaved: Vec<f32> = Vec::new();
     let mut buf: Vec<f32> = Vec::new();
     let mut sample_rate = params.sample_rate.unwrap_or(0);
