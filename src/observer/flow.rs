@@ -141,12 +141,6 @@ impl Signal {
             one: 2 * d,
         }
     }
-
-    /// q(s) at s seconds into the interval.
-    pub fn position_at(&self, s: f64, d: usize) -> DVector<f64> {
-        let z = (&self.generator * s).exp() * &self.z0;
-        z.rows(self.q_offset, d).into_owned()
-    }
 }
 
 /// Exact flow of the observer driven by a [`Signal`], with a cache of transition matrices.

@@ -12,14 +12,6 @@ pub struct TrackRow {
     pub duplicate: bool,
 }
 
-/// Fraction of rows with a detection among `rows[lo..hi]`.
-pub fn coverage_fraction(rows: &[TrackRow]) -> f64 {
-    if rows.is_empty() {
-        return 0.0;
-    }
-    rows.iter().filter(|r| r.detection.is_some()).count() as f64 / rows.len() as f64
-}
-
 /// RMS residual (px) of a least-squares parabola x(t), y(t) (each quadratic in t) through the
 /// detections: how smooth a flight's track is.
 pub fn parabola_rms_px(rows: &[TrackRow]) -> Option<f64> {

@@ -253,8 +253,15 @@ fn bad_audio_inputs_are_errors_that_name_the_file() {
         .unwrap_err()
         .to_string();
     assert!(missing.contains("no such file"), "{missing}");
-    let e = decode(&fixture("audio/clicks48000_opus.ogg")).unwrap_err().to_string();
-    assert!(e.contains("clicks48000_opus.ogg") && e.contains("codec is not supported") && e.contains("WAV"), "{e}");
+    let e = decode(&fixture("audio/clicks48000_opus.ogg"))
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("clicks48000_opus.ogg")
+            && e.contains("codec is not supported")
+            && e.contains("WAV"),
+        "{e}"
+    );
     // A truncated movie.
     let bytes = std::fs::read(fixture("audio/clicks48000.mp4")).unwrap();
     let cut = dir.path().join("cut.mp4");
