@@ -294,11 +294,13 @@ fn change_from(kept: &[u8], frame: &[u8], row_bytes: usize) -> Option<u64> {
     for (k, r) in (0..rows).step_by(DUPLICATE_ROW_STEP).enumerate() {
         let a = &kept[k * row_bytes..(k + 1) * row_bytes];
         let b = &frame[r * row_bytes..(r + 1) * row_bytes];
-        total += a
+        // Per row in u32, which the compiler vectorises (a row sums to at most 255 × 23 040).
+        let row: u32 = a
             .iter()
             .zip(b)
-            .map(|(x, y)| x.abs_diff(*y).saturating_sub(CHANGE_FLOOR) as u64)
-            .sum::<u64>();
+            .map(|(x, y)| x.abs_diff(*y).saturating_sub(CHANGE_FLOOR) as u32)
+            .sum();
+        total += row as u64;
     }
     Some(total)
 }
