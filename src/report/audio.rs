@@ -112,45 +112,43 @@ fn draw<DB: DrawingBackend>(
         .map_err(|e| e.to_string())?
         .label("waveform")
         .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], RGBColor(0, 90, 181)));
-    let marks = |chart: &mut ChartContext<
+    // The impacts in the rhythm (a full-height line) and the candidates off it (a short line at the
+    // bottom): the same on both panels.
+    let impact_marks = |chart: &mut ChartContext<
         '_,
         DB,
         Cartesian2d<plotters::coord::types::RangedCoordf64, plotters::coord::types::RangedCoordf64>,
     >,
-                 times: &[f64],
-                 lo: f64,
-                 hi: f64,
-                 color: RGBColor,
-                 label: &str|
+                        in_span: (f64, f64),
+                        off_span: (f64, f64)|
      -> DrawResult {
-        chart
-            .draw_series(
-                times
-                    .iter()
-                    .map(|&t| PathElement::new(vec![(t, lo), (t, hi)], color.stroke_width(1))),
-            )
-            .map_err(|e| e.to_string())?
-            .label(label.to_string())
-            .legend(move |(x, y)| {
-                PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2))
-            });
+        for (times, (lo, hi), color, label) in [
+            (&accepted, in_span, green, "impact (bounce rhythm)"),
+            (
+                &rejected,
+                off_span,
+                red,
+                "candidate off the rhythm (low score)",
+            ),
+        ] {
+            chart
+                .draw_series(
+                    times
+                        .iter()
+                        .map(|&t| PathElement::new(vec![(t, lo), (t, hi)], color.stroke_width(1))),
+                )
+                .map_err(|e| e.to_string())?
+                .label(label)
+                .legend(move |(x, y)| {
+                    PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2))
+                });
+        }
         Ok(())
     };
-    marks(
+    impact_marks(
         &mut chart,
-        &accepted,
-        -1.05 * peak,
-        1.05 * peak,
-        green,
-        "impact (bounce rhythm)",
-    )?;
-    marks(
-        &mut chart,
-        &rejected,
-        -1.05 * peak,
-        -0.6 * peak,
-        red,
-        "candidate off the rhythm (low score)",
+        (-1.05 * peak, 1.05 * peak),
+        (-1.05 * peak, -0.6 * peak),
     )?;
     chart
         .configure_series_labels()
@@ -184,22 +182,7 @@ fn draw<DB: DrawingBackend>(
         .map_err(|e| e.to_string())?
         .label("energy of the first difference, 1 ms window")
         .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLACK));
-    marks(
-        &mut chart,
-        &accepted,
-        -10.0,
-        hi_db,
-        green,
-        "impact (bounce rhythm)",
-    )?;
-    marks(
-        &mut chart,
-        &rejected,
-        -10.0,
-        0.0,
-        red,
-        "candidate off the rhythm (low score)",
-    )?;
+    impact_marks(&mut chart, (-10.0, hi_db), (-10.0, 0.0))?;
     chart
         .configure_series_labels()
         .background_style(WHITE.mix(0.85))
