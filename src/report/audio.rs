@@ -1,11 +1,12 @@
 //! Outputs of `ricochet impacts`: `impacts.csv`, `flights.csv` and the figure `audio.png|svg`
 //! (waveform, detection function, impacts in and out of the bounce rhythm).
 
-use super::{commit, temp_path, write_atomic};
+use super::figures::write_both;
+use super::write_atomic;
 use crate::audio::impacts::Detection;
 use crate::audio::restitution::AcousticRestitution;
 use crate::audio::AudioTrack;
-use crate::error::{Error, Result};
+use crate::error::Result;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use std::path::Path;
@@ -47,7 +48,7 @@ pub fn write_flights_csv(acoustic: &AcousticRestitution, path: &Path) -> Result<
     })
 }
 
-type DrawResult = std::result::Result<(), String>;
+type DrawResult = super::figures::DrawResult<()>;
 
 fn draw<DB: DrawingBackend>(
     root: DrawingArea<DB, Shift>,
@@ -198,28 +199,13 @@ pub fn write_audio_figure(
     det: &Detection,
     dir: &Path,
 ) -> Result<Vec<std::path::PathBuf>> {
-    let size = (1400, 800);
-    let png = dir.join("audio.png");
-    let svg = dir.join("audio.svg");
-    let fail = |p: &Path, m: String| Error::Figure {
-        path: p.display().to_string(),
-        message: m,
-    };
-    let png_tmp = dir.join(".partial.audio.png");
-    draw(
-        BitMapBackend::new(&png_tmp, size).into_drawing_area(),
-        track,
-        det,
-    )
-    .map_err(|m| fail(&png, m))?;
-    commit(&png_tmp, &png)?;
-    let svg_tmp = temp_path(&svg);
-    draw(
-        SVGBackend::new(&svg_tmp, size).into_drawing_area(),
-        track,
-        det,
-    )
-    .map_err(|m| fail(&svg, m))?;
-    commit(&svg_tmp, &svg)?;
+    let stem = dir.join("audio");
+    write_both(
+        &stem,
+        (1400, 800),
+        |a| draw(a, track, det),
+        |a| draw(a, track, det),
+    )?;
+    let (png, svg) = (stem.with_extension("png"), stem.with_extension("svg"));
     Ok(vec![png, svg])
 }

@@ -20,7 +20,7 @@ const LEGEND_WIDTH: u32 = 200;
 /// Height of one panel of the time-history figure in pixels.
 const PANEL_HEIGHT: u32 = 280;
 
-type DrawResult<T> = std::result::Result<T, String>;
+pub(crate) type DrawResult<T> = std::result::Result<T, String>;
 
 fn palette(i: usize) -> RGBColor {
     const COLORS: [RGBColor; 6] = [
@@ -325,9 +325,9 @@ fn estimate_panels(sim: &Simulation) -> Vec<Panel> {
 fn draw_estimates<DB: DrawingBackend>(
     root: DrawingArea<DB, Shift>,
     sim: &Simulation,
+    panels: &[Panel],
 ) -> DrawResult<()> {
     root.fill(&WHITE).map_err(|e| e.to_string())?;
-    let panels = estimate_panels(sim);
     let areas = root.split_evenly((panels.len(), 1));
     let t_end = sim.rows.last().map_or(1.0, |r| r.t_s).max(1e-6);
     let impact_times: Vec<f64> = sim.impacts.iter().map(|i| i.time_s).collect();
@@ -445,7 +445,7 @@ fn draw_trajectory<DB: DrawingBackend>(
 }
 
 /// Draws with `draw` into `stem.png` and `stem.svg`, each written under a temporary name first.
-fn write_both(
+pub(crate) fn write_both(
     stem: &Path,
     size: (u32, u32),
     draw_png: impl FnOnce(DrawingArea<BitMapBackend<'_>, Shift>) -> DrawResult<()>,
@@ -473,13 +473,14 @@ fn write_both(
 /// Returns the paths written.
 pub fn write_figures(sim: &Simulation, dir: &Path) -> Result<Vec<std::path::PathBuf>> {
     let mut written = Vec::new();
-    let panels = estimate_panels(sim).len() as u32;
+    // The panels' series are built once and drawn twice (PNG and SVG).
+    let panels = estimate_panels(sim);
     let stem = dir.join("estimates");
     write_both(
         &stem,
-        (WIDTH, PANEL_HEIGHT * panels),
-        |a| draw_estimates(a, sim),
-        |a| draw_estimates(a, sim),
+        (WIDTH, PANEL_HEIGHT * panels.len() as u32),
+        |a| draw_estimates(a, sim, &panels),
+        |a| draw_estimates(a, sim, &panels),
     )?;
     written.push(stem.with_extension("png"));
     written.push(stem.with_extension("svg"));
