@@ -38,6 +38,9 @@ pub enum Error {
         #[source]
         source: std::io::Error,
     },
+    /// A recording that cannot give an estimate (too few impacts, no ball, degenerate impacts).
+    #[error("{0}")]
+    Analysis(String),
     /// A figure could not be drawn.
     #[error("cannot draw figure {path}: {message}")]
     Figure { path: String, message: String },

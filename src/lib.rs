@@ -27,8 +27,10 @@ pub mod error;
 pub mod hybrid;
 pub mod isobmff;
 pub mod observer;
+pub mod pipeline;
 pub mod render;
 pub mod report;
+pub mod scale;
 pub mod simulate;
 pub mod track;
 #[cfg(feature = "video")]

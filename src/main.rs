@@ -10,6 +10,7 @@ fn run(cli: Cli) -> ricochet::Result<()> {
         Command::Impacts(args) => commands::impacts(args),
         Command::Track(args) => commands::track(args),
         Command::Render(args) => commands::render(args),
+        Command::Analyze(args) => commands::analyze(args),
     }
 }
 

@@ -5,7 +5,7 @@
 //! `ricochet render` encodes the frames (H.264 through OpenCV) and writes the truth beside them.
 
 use crate::error::{Error, Result};
-use crate::hybrid::examples::{example, Example, ExampleName};
+use crate::hybrid::examples::{drop_onto_line, example, Example, ExampleName};
 use crate::hybrid::{solve, HybridArc, SolveOptions};
 use crate::track::synth::{add_noise, draw_ball_path, fill_rect, wall};
 
@@ -36,6 +36,21 @@ pub struct RenderOptions {
     pub clutter: bool,
     pub duration_s: f64,
     pub seed: u64,
+    /// Film a ball dropped onto a surface instead of `example`.
+    pub drop: Option<DropScene>,
+    /// A hand clap in the sound at this time (s) (the sound is written when `write_audio`).
+    pub clap_at_s: Option<f64>,
+    /// Write the sound of the impacts (`<stem>.wav`, 48 kHz) beside the video.
+    pub write_audio: bool,
+}
+
+/// A ball dropped onto a straight surface ([`drop_onto_line`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct DropScene {
+    pub alpha_rad: f64,
+    pub restitution: f64,
+    pub height_m: f64,
+    pub vx_mps: f64,
 }
 
 impl Default for RenderOptions {
@@ -53,6 +68,9 @@ impl Default for RenderOptions {
             clutter: false,
             duration_s: 3.0,
             seed: 1,
+            drop: None,
+            clap_at_s: None,
+            write_audio: false,
         }
     }
 }
@@ -109,7 +127,24 @@ impl Scene {
                 "a positive diameter and noise ≥ 0",
             ));
         }
-        let ex = example(opts.example);
+        let ex = match opts.drop {
+            None => example(opts.example),
+            Some(d) => {
+                let ok = d.alpha_rad.abs() < 1.2
+                    && (0.05..=1.0).contains(&d.restitution)
+                    && d.height_m > 0.0
+                    && d.height_m < 20.0
+                    && d.vx_mps.abs() < 20.0;
+                if !ok {
+                    return Err(Error::invalid(
+                        "drop",
+                        format!("α {} rad, r {}, h {} m, vx {} m/s", d.alpha_rad, d.restitution, d.height_m, d.vx_mps),
+                        "|α| < 1.2 rad (69°), r in [0.05, 1], 0 < h < 20 m, |vx| < 20 m/s",
+                    ));
+                }
+                drop_onto_line(d.alpha_rad, d.restitution, d.height_m, d.vx_mps)
+            }
+        };
         if ex.plant.planar_masses != 1 {
             return Err(Error::invalid(
                 "example",
@@ -148,18 +183,22 @@ impl Scene {
             opts.height as f64 / 2.0 + cy * px_per_m,
         );
         let mut background = wall(opts.width, opts.height);
-        // The floor (for Section V-A's line q₂ = 0): a dark band below the ball's lowest point.
-        if opts.example == ExampleName::Va {
-            let floor = (origin_px.1 + r_m * px_per_m).round().max(0.0) as usize;
-            fill_rect(
-                &mut background,
-                opts.width,
-                0,
-                floor.min(opts.height),
-                opts.width,
-                opts.height,
-                [60, 70, 80],
-            );
+        // The surface (Section V-A's floor, a dropped ball's plate): everything more than a ball's
+        // radius beyond the line the centre touches, in a dark grey.
+        if opts.example == ExampleName::Va || opts.drop.is_some() {
+            for c in ex.plant.constraints.iter().filter(|c| c.alpha_rad.is_some()) {
+                let (n1, n2) = (c.normal[0], c.normal[1]);
+                for py in 0..opts.height {
+                    for px in 0..opts.width {
+                        let q1 = (px as f64 + 0.5 - origin_px.0) / px_per_m;
+                        let q2 = (origin_px.1 - py as f64 - 0.5) / px_per_m;
+                        if n1 * q1 + n2 * q2 + c.offset > r_m {
+                            let i = 3 * (py * opts.width + px);
+                            background[i..i + 3].copy_from_slice(&[60, 70, 80]);
+                        }
+                    }
+                }
+            }
         }
         if opts.clutter {
             let s = (opts.ball_diameter_m * px_per_m * 2.0).max(8.0) as usize;
@@ -198,6 +237,28 @@ impl Scene {
 
     pub fn diameter_px(&self) -> f64 {
         self.opts.ball_diameter_m * self.px_per_m
+    }
+
+    /// The sound of the scene at `sample_rate`: room noise (−54 dBFS RMS), a ball click at each
+    /// impact (amplitude ∝ the normal speed, the hardest at 0.8 of full scale, none under
+    /// 0.05 m/s) and the optional hand clap.
+    pub fn sound(&self, sample_rate: u32) -> Vec<f32> {
+        let sr = sample_rate as f64;
+        let n = (self.opts.duration_s * sr).ceil() as usize;
+        let mut x = crate::audio::synth::room_noise(n, sr, 0.002, self.opts.seed ^ 0xa0d1);
+        let plant = &self.example.plant;
+        let speed = |j: &crate::hybrid::Jump| plant.constraints[j.constraint].normal.dot(&j.before.v).abs();
+        let hardest = self.arc.jumps.iter().map(speed).fold(1e-9, f64::max);
+        for j in &self.arc.jumps {
+            let v = speed(j);
+            if v >= 0.05 {
+                crate::audio::synth::add_click(&mut x, sr, j.t, 0.8 * v / hardest);
+            }
+        }
+        if let Some(t) = self.opts.clap_at_s {
+            crate::audio::synth::add_clap(&mut x, sr, t, 0.5, self.opts.seed ^ 0xc1a9);
+        }
+        x
     }
 
     /// Renders frame `k` into `buf` (BGR) and returns its truth.

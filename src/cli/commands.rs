@@ -62,7 +62,7 @@ pub fn impacts(args: &ImpactsArgs) -> Result<()> {
     if let Some(a) = &acoustic {
         audio_report::write_flights_csv(a, &dir.join("flights.csv"))?;
     }
-    let figs = audio_report::write_audio_figure(&track, &det, &dir)?;
+    let figs = audio_report::write_audio_figure(&track, &det, &audio_report::AudioMarks::rhythm(&track, &det), &dir)?;
     let _ = writeln!(
         err,
         "{}: {} Hz, {} channel(s), {}, {:.3} s, audio time 0 at {:+.6} s of the movie",
@@ -120,7 +120,7 @@ pub fn impacts(args: &ImpactsArgs) -> Result<()> {
 
 /// A progress bar on stderr for decoding (indicatif hides it when stderr is not a terminal).
 #[cfg(feature = "video")]
-struct Bar(Option<indicatif::ProgressBar>);
+pub(super) struct Bar(pub(super) Option<indicatif::ProgressBar>);
 
 #[cfg(feature = "video")]
 impl crate::video::track::Progress for Bar {
@@ -197,6 +197,8 @@ pub fn track(_args: &TrackArgs) -> Result<()> {
         "this ricochet was built without the video feature; rebuild with default features",
     ))
 }
+
+pub use super::analyze::analyze;
 
 /// `ricochet render`.
 #[cfg(feature = "video")]

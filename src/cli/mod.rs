@@ -40,6 +40,99 @@ pub enum Command {
     /// Writes OUT (H.264 .mp4), OUT's stem + .truth.csv (t_s, frame, x_px, y_px, diameter_px: the
     /// ball's image centre averaged over the exposure) and + .impacts.csv (time_s, r, alpha_rad).
     Render(RenderArgs),
+    /// Analyse a recording: the ball's velocity, the restitution coefficient r and the surface
+    /// angle α, with the paper's figures (needs the `video` feature).
+    ///
+    /// Tracks the ball, finds the impacts in the sound (each checked against the track), scales
+    /// pixels to metres by the ball's diameter and runs the hybrid observer (11) (or (16) with
+    /// --known-alpha). Writes summary.json, timeseries.csv, track.csv, impacts.csv and the
+    /// figures estimates, trajectory and audio (PNG and SVG) into the output directory;
+    /// summary.json is written last, so a run that did not finish leaves none.
+    Analyze(AnalyzeArgs),
+}
+
+#[derive(Debug, clap::Args)]
+pub struct AnalyzeArgs {
+    /// The video (.mp4, .mov, .avi, .mkv).
+    pub video: PathBuf,
+    /// A separate sound file for the impacts (.wav, .flac, .mp3, .ogg, or a video's sound),
+    /// on the video's timeline.
+    #[arg(long, value_name = "FILE")]
+    pub audio: Option<PathBuf>,
+    /// The ball's real diameter (m); 0.04 is a table-tennis ball.
+    #[arg(long, value_name = "M", default_value_t = 0.04)]
+    pub ball_diameter: f64,
+    /// Narrow the search to a colour (as for `ricochet track`).
+    #[arg(long, value_name = "NAME|HSV:HSV")]
+    pub ball_color: Option<String>,
+    /// Output directory [default: VIDEO's stem + .ricochet, beside VIDEO].
+    #[arg(long, value_name = "DIR")]
+    pub out: Option<PathBuf>,
+    /// The observer's ε (s), or auto (a sixth of the median flight time, within 2 frame
+    /// intervals and 0.1 s).
+    #[arg(long, value_name = "E", default_value = "auto")]
+    pub eps: String,
+    /// exact (the default: exact flow between frames, jumps at the sub-frame impact time) or
+    /// euler (the paper's reference scheme, biased low at low frame rates: ERRATA E11).
+    #[arg(long, default_value = "exact")]
+    pub scheme: String,
+    /// The surface's known angle (deg): observer (16), which estimates r only.
+    #[arg(long, value_name = "DEG")]
+    pub known_alpha: Option<f64>,
+    /// Where the impact times come from: auto (sound checked against the track, the track where
+    /// there is no sound), audio, or video.
+    #[arg(long, default_value = "auto")]
+    pub impacts: String,
+    /// The audio–video offset to apply: none, auto (estimated from the track), or seconds
+    /// (audio − video). It is always estimated and reported.
+    #[arg(long, default_value = "none")]
+    pub sync: String,
+    /// The observer's gravity: track (the free fall the track shows, at the diameter's scale) or
+    /// standard (9.81 m/s² down the image).
+    #[arg(long, default_value = "track")]
+    pub gravity: String,
+    /// Print summary.json on stdout.
+    #[arg(long)]
+    pub json: bool,
+    /// No progress bar and no human-readable summary on stderr (errors are still printed).
+    #[arg(long)]
+    pub quiet: bool,
+}
+
+impl AnalyzeArgs {
+    pub fn out_dir(&self) -> PathBuf {
+        self.out
+            .clone()
+            .unwrap_or_else(|| default_out_dir(&self.video))
+    }
+
+    pub fn to_options(&self) -> Result<crate::pipeline::AnalyzeOptions> {
+        let eps: crate::pipeline::Eps = self.eps.parse()?;
+        if let crate::pipeline::Eps::Fixed(e) = eps {
+            crate::observer::ObserverConfig::new(e, Scheme::Exact)?;
+        }
+        if !(self.ball_diameter.is_finite() && self.ball_diameter > 0.0 && self.ball_diameter < 2.0) {
+            return Err(Error::invalid(
+                "ball-diameter",
+                self.ball_diameter,
+                "the ball's diameter in metres, e.g. 0.04 (table tennis), 0.067 (tennis)",
+            ));
+        }
+        let known_alpha_rad = match self.known_alpha {
+            Some(a) if a.is_finite() && a.abs() < 90.0 => Some(a.to_radians()),
+            Some(a) => return Err(Error::invalid("known-alpha", a, "an angle in degrees, |α| < 90")),
+            None => None,
+        };
+        Ok(crate::pipeline::AnalyzeOptions {
+            ball_diameter_m: self.ball_diameter,
+            eps,
+            scheme: self.scheme.parse()?,
+            known_alpha_rad,
+            impacts: self.impacts.parse()?,
+            sync: self.sync.parse()?,
+            gravity: self.gravity.parse()?,
+        })
+    }
 }
 
 #[derive(Debug, clap::Args)]
@@ -76,6 +169,24 @@ pub struct RenderArgs {
     pub duration: f64,
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
+    /// Film a ball dropped onto a surface at this angle (deg) instead of --example.
+    #[arg(long, value_name = "DEG")]
+    pub alpha_deg: Option<f64>,
+    /// The dropped ball's restitution coefficient (with --alpha-deg).
+    #[arg(long, default_value_t = 0.8)]
+    pub restitution: f64,
+    /// The dropped ball's starting height above the surface (m) (with --alpha-deg).
+    #[arg(long, default_value_t = 0.5)]
+    pub height: f64,
+    /// The dropped ball's horizontal speed (m/s) (with --alpha-deg).
+    #[arg(long, default_value_t = 0.0)]
+    pub vx: f64,
+    /// Write the impacts' sound beside the video (OUT's stem + .wav, 48 kHz).
+    #[arg(long)]
+    pub audio: bool,
+    /// Add a hand clap to the sound at this time (s).
+    #[arg(long, value_name = "S")]
+    pub clap_at: Option<f64>,
     /// The video to write (.mp4).
     #[arg(long, value_name = "FILE")]
     pub out: PathBuf,
@@ -114,6 +225,14 @@ impl RenderArgs {
             clutter: self.clutter,
             duration_s: self.duration,
             seed: self.seed,
+            drop: self.alpha_deg.map(|a| crate::render::DropScene {
+                alpha_rad: a.to_radians(),
+                restitution: self.restitution,
+                height_m: self.height,
+                vx_mps: self.vx,
+            }),
+            clap_at_s: self.clap_at,
+            write_audio: self.audio || self.clap_at.is_some(),
         })
     }
 }
@@ -223,6 +342,7 @@ impl SimulateArgs {
 }
 
 /// The exit code of an error: 2 for input the user can correct, 1 for the rest.
+pub mod analyze;
 pub mod commands;
 
 pub fn exit_code(err: &Error) -> i32 {
@@ -232,6 +352,7 @@ pub fn exit_code(err: &Error) -> i32 {
         | Error::Audio { .. }
         | Error::Video { .. }
         | Error::Mismatch(_)
+        | Error::Analysis(_)
         | Error::OutOfOrder { .. } => 2,
         _ => 1,
     }

@@ -50,27 +50,45 @@ pub fn write_flights_csv(acoustic: &AcousticRestitution, path: &Path) -> Result<
 
 type DrawResult = super::figures::DrawResult<()>;
 
+/// The impact marks of the audio figure: times on the movie's timeline (s) and what they mean.
+#[derive(Debug, Clone)]
+pub struct AudioMarks {
+    pub accepted: Vec<f64>,
+    pub rejected: Vec<f64>,
+    pub accepted_label: &'static str,
+    pub rejected_label: &'static str,
+}
+
+impl AudioMarks {
+    /// The detector's own verdict: in the bounce rhythm or off it (`ricochet impacts`).
+    pub fn rhythm(track: &AudioTrack, det: &Detection) -> Self {
+        let pick = |keep: bool| -> Vec<f64> {
+            det.impacts
+                .iter()
+                .filter(|i| i.in_rhythm == keep)
+                .map(|i| i.time_s + track.t0_s)
+                .collect()
+        };
+        AudioMarks {
+            accepted: pick(true),
+            rejected: pick(false),
+            accepted_label: "impact (bounce rhythm)",
+            rejected_label: "candidate off the rhythm (low score)",
+        }
+    }
+}
+
 fn draw<DB: DrawingBackend>(
     root: DrawingArea<DB, Shift>,
     track: &AudioTrack,
     det: &Detection,
+    marks: &AudioMarks,
 ) -> DrawResult {
     root.fill(&WHITE).map_err(|e| e.to_string())?;
     let (top, bottom) = root.split_vertically(root.dim_in_pixel().1 / 2);
     let t0 = track.t0_s;
     let t1 = t0 + track.duration_s().max(1e-3);
-    let accepted: Vec<f64> = det
-        .impacts
-        .iter()
-        .filter(|i| i.in_rhythm)
-        .map(|i| i.time_s + t0)
-        .collect();
-    let rejected: Vec<f64> = det
-        .impacts
-        .iter()
-        .filter(|i| !i.in_rhythm)
-        .map(|i| i.time_s + t0)
-        .collect();
+    let (accepted, rejected) = (&marks.accepted, &marks.rejected);
     let green = RGBColor(0, 150, 70);
     let red = RGBColor(220, 50, 32);
     // Waveform: min and max per pixel column, so that no click is lost to decimation.
@@ -124,13 +142,8 @@ fn draw<DB: DrawingBackend>(
                         off_span: (f64, f64)|
      -> DrawResult {
         for (times, (lo, hi), color, label) in [
-            (&accepted, in_span, green, "impact (bounce rhythm)"),
-            (
-                &rejected,
-                off_span,
-                red,
-                "candidate off the rhythm (low score)",
-            ),
+            (accepted, in_span, green, marks.accepted_label),
+            (rejected, off_span, red, marks.rejected_label),
         ] {
             chart
                 .draw_series(
@@ -197,14 +210,15 @@ fn draw<DB: DrawingBackend>(
 pub fn write_audio_figure(
     track: &AudioTrack,
     det: &Detection,
+    marks: &AudioMarks,
     dir: &Path,
 ) -> Result<Vec<std::path::PathBuf>> {
     let stem = dir.join("audio");
     write_both(
         &stem,
         (1400, 800),
-        |a| draw(a, track, det),
-        |a| draw(a, track, det),
+        |a| draw(a, track, det, marks),
+        |a| draw(a, track, det, marks),
     )?;
     let (png, svg) = (stem.with_extension("png"), stem.with_extension("svg"));
     Ok(vec![png, svg])

@@ -14,15 +14,15 @@ use std::ops::Range;
 use std::path::Path;
 
 /// Width of a figure in pixels.
-const WIDTH: u32 = 1150;
+pub(crate) const WIDTH: u32 = 1150;
 /// Width of the legend column at the right of each time-history panel, in pixels.
 const LEGEND_WIDTH: u32 = 200;
 /// Height of one panel of the time-history figure in pixels.
-const PANEL_HEIGHT: u32 = 280;
+pub(crate) const PANEL_HEIGHT: u32 = 280;
 
 pub(crate) type DrawResult<T> = std::result::Result<T, String>;
 
-fn palette(i: usize) -> RGBColor {
+pub(crate) fn palette(i: usize) -> RGBColor {
     const COLORS: [RGBColor; 6] = [
         RGBColor(0, 90, 181),
         RGBColor(220, 50, 32),
@@ -34,7 +34,7 @@ fn palette(i: usize) -> RGBColor {
     COLORS[i % COLORS.len()]
 }
 
-fn padded(lo: f64, hi: f64) -> Range<f64> {
+pub(crate) fn padded(lo: f64, hi: f64) -> Range<f64> {
     let (lo, hi) = if lo.is_finite() && hi.is_finite() {
         (lo, hi)
     } else {
@@ -44,7 +44,7 @@ fn padded(lo: f64, hi: f64) -> Range<f64> {
     (lo - 0.05 * span)..(hi + 0.05 * span)
 }
 
-fn bounds<'a>(values: impl Iterator<Item = &'a f64>) -> (f64, f64) {
+pub(crate) fn bounds<'a>(values: impl Iterator<Item = &'a f64>) -> (f64, f64) {
     values
         .filter(|v| v.is_finite())
         .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &v| {
@@ -53,21 +53,25 @@ fn bounds<'a>(values: impl Iterator<Item = &'a f64>) -> (f64, f64) {
 }
 
 /// One line of a panel: its label, its points and whether it is the truth (dashed, thin).
-struct Curve {
-    label: String,
-    points: Vec<(f64, f64)>,
-    color: RGBColor,
-    truth: bool,
+pub(crate) struct Curve {
+    pub label: String,
+    pub points: Vec<(f64, f64)>,
+    pub color: RGBColor,
+    pub truth: bool,
 }
 
-struct Panel {
-    y_desc: String,
-    curves: Vec<Curve>,
-    /// Markers (t, value) of the values used by the jumps.
-    markers: Vec<(f64, f64, RGBColor)>,
+pub(crate) struct Panel {
+    pub y_desc: String,
+    pub curves: Vec<Curve>,
+    /// Markers (t, value) of the values used by the jumps, and what they are.
+    pub markers: Vec<(f64, f64, RGBColor)>,
+    pub marker_label: &'static str,
     /// Fixed y range, or None to fit the data.
-    y_range: Option<Range<f64>>,
+    pub y_range: Option<Range<f64>>,
 }
+
+/// What the simulation's markers show.
+const USED_AT_IMPACT: &str = "estimate used at an impact";
 
 fn draw_panel<DB: DrawingBackend>(
     area: &DrawingArea<DB, Shift>,
@@ -171,14 +175,14 @@ fn draw_legend<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, panel: &Panel)
     if let Some(&(_, _, col)) = panel.markers.first() {
         area.draw(&Circle::new((18, y), 4, col.stroke_width(2)))
             .map_err(|e| e.to_string())?;
-        area.draw(&Text::new("estimate used at an impact", (36, y - 7), font))
+        area.draw(&Text::new(panel.marker_label, (36, y - 7), font))
             .map_err(|e| e.to_string())?;
     }
     Ok(())
 }
 
 /// Splits a time series into runs that do not straddle an impact time.
-fn split_at(points: &[(f64, f64)], impact_times: &[f64]) -> Vec<Vec<(f64, f64)>> {
+pub(crate) fn split_at(points: &[(f64, f64)], impact_times: &[f64]) -> Vec<Vec<(f64, f64)>> {
     let mut out: Vec<Vec<(f64, f64)>> = vec![Vec::new()];
     for (i, &p) in points.iter().enumerate() {
         if i > 0 {
@@ -228,12 +232,14 @@ fn estimate_panels(sim: &Simulation) -> Vec<Panel> {
         y_desc: "q [m]".into(),
         curves: vec![],
         markers: vec![],
+        marker_label: USED_AT_IMPACT,
         y_range: None,
     };
     let mut v = Panel {
         y_desc: "v [m/s]".into(),
         curves: vec![],
         markers: vec![],
+        marker_label: USED_AT_IMPACT,
         y_range: None,
     };
     for (i, name) in names.iter().enumerate() {
@@ -270,12 +276,14 @@ fn estimate_panels(sim: &Simulation) -> Vec<Panel> {
         y_desc: "α [rad]".into(),
         curves: vec![],
         markers: vec![],
+        marker_label: USED_AT_IMPACT,
         y_range: Some(-1.7..1.7),
     };
     let mut r = Panel {
         y_desc: "r [-]".into(),
         curves: vec![],
         markers: vec![],
+        marker_label: USED_AT_IMPACT,
         y_range: Some(0.0..1.5),
     };
     let estimates_alpha = rows
@@ -322,18 +330,20 @@ fn estimate_panels(sim: &Simulation) -> Vec<Panel> {
     panels
 }
 
-fn draw_estimates<DB: DrawingBackend>(
+/// The time-history figure: the panels one above the other on a shared time axis, the impact
+/// times as ticks on each, the title over the first.
+pub(crate) fn draw_estimates<DB: DrawingBackend>(
     root: DrawingArea<DB, Shift>,
-    sim: &Simulation,
+    title: &str,
+    t_range: Range<f64>,
+    impact_times: &[f64],
     panels: &[Panel],
 ) -> DrawResult<()> {
     root.fill(&WHITE).map_err(|e| e.to_string())?;
     let areas = root.split_evenly((panels.len(), 1));
-    let t_end = sim.rows.last().map_or(1.0, |r| r.t_s).max(1e-6);
-    let impact_times: Vec<f64> = sim.impacts.iter().map(|i| i.time_s).collect();
     for (i, (panel, area)) in panels.iter().zip(areas.iter()).enumerate() {
-        let caption = (i == 0).then_some(sim.example.title);
-        draw_panel(area, panel, 0.0..t_end, &impact_times, caption)?;
+        let caption = (i == 0).then_some(title);
+        draw_panel(area, panel, t_range.clone(), impact_times, caption)?;
     }
     root.present().map_err(|e| e.to_string())
 }
@@ -476,11 +486,14 @@ pub fn write_figures(sim: &Simulation, dir: &Path) -> Result<Vec<std::path::Path
     // The panels' series are built once and drawn twice (PNG and SVG).
     let panels = estimate_panels(sim);
     let stem = dir.join("estimates");
+    let t_end = sim.rows.last().map_or(1.0, |r| r.t_s).max(1e-6);
+    let impact_times: Vec<f64> = sim.impacts.iter().map(|i| i.time_s).collect();
+    let title = sim.example.title;
     write_both(
         &stem,
         (WIDTH, PANEL_HEIGHT * panels.len() as u32),
-        |a| draw_estimates(a, sim, &panels),
-        |a| draw_estimates(a, sim, &panels),
+        |a| draw_estimates(a, title, 0.0..t_end, &impact_times, &panels),
+        |a| draw_estimates(a, title, 0.0..t_end, &impact_times, &panels),
     )?;
     written.push(stem.with_extension("png"));
     written.push(stem.with_extension("svg"));

@@ -1,5 +1,6 @@
 //! Tables (CSV) and figures (PNG and SVG) of a simulation, written atomically.
 
+pub mod analysis;
 pub mod audio;
 pub mod figures;
 pub mod tables;

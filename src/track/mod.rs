@@ -8,6 +8,7 @@
 //! No OpenCV type appears here: frames are BGR byte slices, so the tracking is tested on images
 //! made in memory.
 
+pub mod arcs;
 pub mod background;
 pub mod blobs;
 pub mod clean;

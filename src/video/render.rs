@@ -68,6 +68,19 @@ pub fn write_recording(
         }
         Ok(())
     })?;
+    let mut written = vec![out.to_path_buf(), truth_path, impacts_path];
+    if scene.opts.write_audio {
+        let wav = dir.join(format!("{stem}.wav"));
+        let tmp = crate::report::temp_path(&wav);
+        crate::audio::synth::write_wav(&tmp, &scene.sound(48_000), 48_000).map_err(|e| {
+            crate::error::Error::Write {
+                path: wav.display().to_string(),
+                source: e,
+            }
+        })?;
+        commit(&tmp, &wav)?;
+        written.push(wav);
+    }
     let camera_path = dir.join(format!("{stem}.camera.json"));
     let camera = serde_json::json!({
         "example": scene.opts.example.as_str(),
@@ -85,6 +98,10 @@ pub fn write_recording(
         "duration_s": scene.opts.duration_s,
         "seed": scene.opts.seed,
         "frames": scene.frames(),
+        "surface_alpha_rad": scene.example.plant.constraints.first().and_then(|c| c.alpha_rad),
+        "restitution": scene.example.plant.constraints.first().map(|c| c.restitution),
+        "drop": scene.opts.drop.map(|d| serde_json::json!({"alpha_rad": d.alpha_rad, "restitution": d.restitution, "height_m": d.height_m, "vx_mps": d.vx_mps})),
+        "clap_at_s": scene.opts.clap_at_s,
     });
     write_atomic(&camera_path, |f| {
         writeln!(
@@ -93,10 +110,6 @@ pub fn write_recording(
             serde_json::to_string_pretty(&camera).unwrap_or_default()
         )
     })?;
-    Ok(vec![
-        out.to_path_buf(),
-        truth_path,
-        impacts_path,
-        camera_path,
-    ])
+    written.push(camera_path);
+    Ok(written)
 }

@@ -1,0 +1,415 @@
+//! Impact times for the observer: the audio's onsets, each checked against the track, and the
+//! track's own velocity jumps where the sound has none.
+//!
+//! A sound is an impact only if the track shows one there: the arcs fitted before and after it
+//! differ by a significant velocity jump ([`ImpactSearch::is_impact`]), the ball approaches the
+//! surface before and leaves it after, and the arcs meet within a frame and a half of the sound.
+//! A hand clap mid-flight, a footstep or the ringing of a bounce fails that test and is listed
+//! with its reason.
+
+use super::{AnalyzeOptions, Sync};
+use crate::audio::impacts::Detection as AudioDetection;
+use crate::audio::AudioTrack;
+use crate::error::{Error, Result};
+use crate::track::arcs::{ImpactSearch, JumpEvidence, Point};
+
+/// Where the impact times come from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum ImpactSource {
+    /// The audio's impacts checked against the track, plus the track's where the sound has none;
+    /// the track's alone when there is no usable audio.
+    Auto,
+    /// The audio's impacts checked against the track, and nothing else.
+    Audio,
+    /// The track's velocity jumps only.
+    Video,
+}
+
+impl std::str::FromStr for ImpactSource {
+    type Err = Error;
+    fn from_str(s: &str) -> Result<Self> {
+        match s {
+            "auto" => Ok(ImpactSource::Auto),
+            "audio" => Ok(ImpactSource::Audio),
+            "video" => Ok(ImpactSource::Video),
+            other => Err(Error::invalid("impacts", other, "auto, audio or video")),
+        }
+    }
+}
+
+/// Where one accepted impact's time came from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Source {
+    Audio,
+    Video,
+}
+
+/// An impact the observer will jump at.
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct AcceptedImpact {
+    /// The time the observer uses (s, on the video's timeline).
+    pub time_s: f64,
+    pub source: Source,
+    /// The sound's onset (s, before any offset) and its detector score.
+    pub audio_time_s: Option<f64>,
+    pub audio_score: Option<f64>,
+    /// Where the track's arcs meet (s), if the track could check it.
+    pub track_time_s: Option<f64>,
+    /// The track's own velocities either side (m/s) and r = −v⁺·n / v⁻·n along n = Δv/|Δv|.
+    pub track_v_minus_mps: Option<[f64; 2]>,
+    pub track_v_plus_mps: Option<[f64; 2]>,
+    pub track_r: Option<f64>,
+    /// False for a sound in the bounce rhythm with too few frames around it to check.
+    pub checked: bool,
+}
+
+/// A sound that is not an impact, and why.
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct RejectedImpact {
+    pub time_s: f64,
+    pub score: f64,
+    pub reason: String,
+}
+
+/// The audio–video offset (audio − video, s) that best explains the track: the median over the
+/// sounds matched to the track's impacts.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct OffsetEstimate {
+    pub offset_s: f64,
+    /// Median absolute deviation of the pairs (s).
+    pub spread_s: f64,
+    pub pairs: usize,
+}
+
+pub(super) struct Fused {
+    pub accepted: Vec<AcceptedImpact>,
+    pub rejected: Vec<RejectedImpact>,
+    pub track_impacts: Vec<f64>,
+    pub offset: Option<OffsetEstimate>,
+    pub offset_applied_s: f64,
+    /// Where the resolvable bounce sequence ends (s on the video's timeline): the observer uses
+    /// the track up to here.
+    pub t_stop: Option<f64>,
+}
+
+/// A bounce rhythm whose flights get shorter than this many frame intervals has left what the
+/// track can check: a flight loses about a frame to each impact's guard, and the arcs either
+/// side of an impact need four frames each for a meeting time good to a fraction of a frame.
+pub const MIN_FLIGHT_FRAMES: f64 = 10.0;
+
+/// A sound off the bounce rhythm closer than this (s) to a stronger one is its ringing.
+const MERGE_S: f64 = 0.03;
+/// A sound matches a track impact within this (s) when estimating the offset.
+const OFFSET_SEARCH_S: f64 = 0.1;
+/// A rhythm sound that cannot be checked is accepted from this score.
+const UNCHECKED_MIN_SCORE: f64 = 0.5;
+
+#[derive(Debug, Clone, Copy)]
+struct Candidate {
+    t: f64,
+    score: f64,
+    in_rhythm: bool,
+}
+
+fn candidates(track: &AudioTrack, det: &AudioDetection) -> Vec<Candidate> {
+    let mut c: Vec<Candidate> = det
+        .impacts
+        .iter()
+        .map(|i| Candidate {
+            t: i.time_s + track.t0_s,
+            score: i.score,
+            in_rhythm: i.in_rhythm,
+        })
+        .collect();
+    c.sort_by(|a, b| a.t.total_cmp(&b.t));
+    let mut out: Vec<Candidate> = Vec::new();
+    for x in c {
+        match out.last_mut() {
+            Some(last) if x.t - last.t < MERGE_S && !(x.in_rhythm && last.in_rhythm) => {
+                if x.score > last.score + 0.05 {
+                    *last = x;
+                }
+            }
+            _ => out.push(x),
+        }
+    }
+    out
+}
+
+fn track_r(e: &JumpEvidence) -> Option<f64> {
+    let n = e.dv_norm();
+    let u = [e.meeting.dv[0] / n, e.meeting.dv[1] / n];
+    let dot = |v: [f64; 2]| v[0] * u[0] + v[1] * u[1];
+    let vm = dot(e.v_minus);
+    (vm != 0.0).then(|| -dot(e.v_plus) / vm)
+}
+
+fn from_track(e: &JumpEvidence) -> AcceptedImpact {
+    AcceptedImpact {
+        time_s: e.meeting.t,
+        source: Source::Video,
+        audio_time_s: None,
+        audio_score: None,
+        track_time_s: Some(e.meeting.t),
+        track_v_minus_mps: Some(e.v_minus),
+        track_v_plus_mps: Some(e.v_plus),
+        track_r: track_r(e),
+        checked: true,
+    }
+}
+
+fn estimate_offset(cands: &[Candidate], track: &[f64]) -> Option<OffsetEstimate> {
+    let mut d: Vec<f64> = track
+        .iter()
+        .filter_map(|&tv| {
+            cands
+                .iter()
+                .filter(|c| c.score >= UNCHECKED_MIN_SCORE)
+                .map(|c| c.t - tv)
+                .filter(|d| d.abs() < OFFSET_SEARCH_S)
+                .min_by(|a, b| a.abs().total_cmp(&b.abs()))
+        })
+        .collect();
+    if d.len() < 2 {
+        return None;
+    }
+    d.sort_by(|a, b| a.total_cmp(b));
+    let med = d[d.len() / 2];
+    let mut dev: Vec<f64> = d.iter().map(|x| (x - med).abs()).collect();
+    dev.sort_by(|a, b| a.total_cmp(b));
+    Some(OffsetEstimate {
+        offset_s: med,
+        spread_s: dev[dev.len() / 2],
+        pairs: d.len(),
+    })
+}
+
+enum Verdict {
+    Accept(Option<JumpEvidence>),
+    Reject(String),
+}
+
+fn judge(c: &Candidate, t_check: f64, e: Option<JumpEvidence>, search: &ImpactSearch, tol: f64) -> Verdict {
+    let Some(e) = e else {
+        return if c.in_rhythm && c.score >= UNCHECKED_MIN_SCORE {
+            Verdict::Accept(None)
+        } else {
+            Verdict::Reject(if c.in_rhythm {
+                format!("too few tracked frames around it to check, and too weak (score {:.2}) to take unchecked", c.score)
+            } else {
+                "too few tracked frames around it to check, and off the bounce rhythm".into()
+            })
+        };
+    };
+    let dv = e.dv_norm();
+    if e.z < search.min_z || dv < search.min_dv {
+        return Verdict::Reject(format!(
+            "the track shows no change of velocity there (|Δv| = {dv:.2} m/s, {:.1} standard deviations): the ball is in flight",
+            e.z
+        ));
+    }
+    if !e.reverses {
+        return Verdict::Reject(format!(
+            "the velocity changes by {dv:.2} m/s there but the ball does not reverse toward and away from a surface"
+        ));
+    }
+    let lag = e.meeting.t - t_check;
+    if lag.abs() > tol {
+        return Verdict::Reject(format!(
+            "the track's nearest impact is {:.1} ms away ({:.4} s)",
+            1e3 * lag,
+            e.meeting.t
+        ));
+    }
+    Verdict::Accept(Some(e))
+}
+
+pub(super) fn fuse(
+    points: &[Point],
+    search: &ImpactSearch,
+    audio: Option<(&AudioTrack, &AudioDetection)>,
+    opts: &AnalyzeOptions,
+    warnings: &mut Vec<String>,
+) -> Fused {
+    let seen = search.find(points);
+    let track_impacts: Vec<f64> = seen.iter().map(|e| e.meeting.t).collect();
+    let cands = match audio {
+        Some((track, det)) if !track.is_silent() => candidates(track, det),
+        _ => Vec::new(),
+    };
+    let offset = estimate_offset(&cands, &track_impacts);
+    let offset_applied_s = match opts.sync {
+        Sync::None => 0.0,
+        Sync::Auto => offset.map_or(0.0, |o| o.offset_s),
+        Sync::Offset(s) => s,
+    };
+    if opts.sync == Sync::Auto && offset.is_none() && !cands.is_empty() {
+        warnings.push("--sync auto: too few sounds match the track's impacts to estimate the audio–video offset; none applied".into());
+    }
+    if let (Some(o), Sync::None) = (offset, opts.sync) {
+        if o.offset_s.abs() > 0.5 * search.frame_dt && o.pairs >= 3 {
+            warnings.push(format!(
+                "the sounds come {:.1} ms after the track's impacts (median of {} pairs): --sync auto applies that offset",
+                1e3 * o.offset_s,
+                o.pairs
+            ));
+        }
+    }
+    let use_video_only = opts.impacts == ImpactSource::Video || cands.is_empty();
+    if use_video_only {
+        if opts.impacts != ImpactSource::Video {
+            let why = match audio {
+                None => "no audio",
+                Some((t, _)) if t.is_silent() => "the audio is silent",
+                Some(_) => "no impact sound in the audio",
+            };
+            warnings.push(format!(
+                "{why}: the impact times come from the track (where its arcs meet, to a fraction of a frame), which is less precise than sound"
+            ));
+        }
+        // After the last impact the track shows, the ball may go on bouncing unresolved or
+        // roll: the observer stops where the track leaves the last flight's arc.
+        let t_stop = track_impacts
+            .last()
+            .and_then(|&t| search.flight_end(points, t, f64::INFINITY))
+            .map(|t| t + 0.5 * search.frame_dt);
+        return Fused {
+            accepted: seen.iter().map(from_track).collect(),
+            rejected: Vec::new(),
+            track_impacts,
+            offset,
+            offset_applied_s,
+            t_stop,
+        };
+    }
+    // The end of the resolvable sequence: the first sound of the rhythm whose flight from the
+    // one before is under MIN_FLIGHT_FRAMES frames. Sounds from there on are left out together.
+    let rhythm: Vec<f64> = cands.iter().filter(|c| c.in_rhythm).map(|c| c.t).collect();
+    let t_stop_audio = rhythm
+        .windows(2)
+        .find(|w| w[1] - w[0] < MIN_FLIGHT_FRAMES * search.frame_dt)
+        .map(|w| w[1]);
+    let cands: Vec<Candidate> = match t_stop_audio {
+        Some(ts) => {
+            let later = cands.iter().filter(|c| c.t >= ts).count();
+            warnings.push(format!(
+                "{later} sound(s) from {ts:.4} s on are bounces with flights under {MIN_FLIGHT_FRAMES} frames ({:.0} ms): too short for the track to resolve, the analysis ends there",
+                1e3 * MIN_FLIGHT_FRAMES * search.frame_dt
+            ));
+            cands.into_iter().filter(|c| c.t < ts).collect()
+        }
+        None => cands,
+    };
+    let t_stop = t_stop_audio.map(|t| t - offset_applied_s);
+    // Check each sound at its place on the video's timeline (shifted by the estimated offset, so
+    // that a constant lag does not fail the test), with arcs bounded by its neighbours: first
+    // every sound and track impact, then only the sounds accepted in that pass.
+    let shift = offset.map_or(offset_applied_s, |o| o.offset_s);
+    let tol = (1.5 * search.frame_dt).max(0.01);
+    let mut bounds: Vec<f64> = cands.iter().map(|c| c.t - shift).collect();
+    bounds.extend_from_slice(&track_impacts);
+    bounds.sort_by(|a, b| a.total_cmp(b));
+    let mut verdicts: Vec<Verdict> = Vec::new();
+    for pass in 0..2 {
+        verdicts = cands
+            .iter()
+            .map(|c| {
+                let t = c.t - shift;
+                let lo = bounds
+                    .iter()
+                    .rev()
+                    .find(|&&b| b < t - search.guard_s)
+                    .map_or(f64::NEG_INFINITY, |b| b + search.guard_s);
+                let hi = bounds
+                    .iter()
+                    .find(|&&b| b > t + search.guard_s)
+                    .map_or(f64::INFINITY, |b| b - search.guard_s);
+                judge(c, t, search.evidence_at(points, t, lo, hi), search, tol)
+            })
+            .collect();
+        if pass == 0 {
+            bounds = cands
+                .iter()
+                .zip(&verdicts)
+                .filter(|(_, v)| matches!(v, Verdict::Accept(_)))
+                .map(|(c, _)| c.t - shift)
+                .collect();
+            // A bounce the sound missed still bounds its neighbours' arcs.
+            for &tv in &track_impacts {
+                if !bounds.iter().any(|b| (b - tv).abs() < tol) {
+                    bounds.push(tv);
+                }
+            }
+            bounds.sort_by(|a, b| a.total_cmp(b));
+        }
+    }
+    let mut accepted = Vec::new();
+    let mut rejected = Vec::new();
+    for (c, v) in cands.iter().zip(verdicts) {
+        match v {
+            Verdict::Accept(e) => {
+                let mut a = match &e {
+                    Some(e) => from_track(e),
+                    None => AcceptedImpact {
+                        time_s: 0.0,
+                        source: Source::Audio,
+                        audio_time_s: None,
+                        audio_score: None,
+                        track_time_s: None,
+                        track_v_minus_mps: None,
+                        track_v_plus_mps: None,
+                        track_r: None,
+                        checked: false,
+                    },
+                };
+                a.time_s = c.t - offset_applied_s;
+                a.source = Source::Audio;
+                a.audio_time_s = Some(c.t);
+                a.audio_score = Some(c.score);
+                accepted.push(a);
+            }
+            Verdict::Reject(reason) => rejected.push(RejectedImpact {
+                time_s: c.t,
+                score: c.score,
+                reason,
+            }),
+        }
+    }
+    for r in &rejected {
+        warnings.push(format!("the sound at {:.4} s is not an impact: {}", r.time_s, r.reason));
+    }
+    let unchecked = accepted.iter().filter(|a| !a.checked).count();
+    if unchecked > 0 {
+        warnings.push(format!(
+            "{unchecked} sound(s) in the bounce rhythm had too few tracked frames around them to check against the track; they are used as impacts"
+        ));
+    }
+    if opts.impacts == ImpactSource::Auto {
+        for e in &seen {
+            let t = e.meeting.t;
+            if t_stop.is_some_and(|ts| t >= ts - search.guard_s) {
+                continue;
+            }
+            if !accepted.iter().any(|a| (a.time_s - t).abs() < tol + (shift - offset_applied_s).abs()) {
+                warnings.push(format!(
+                    "the track shows a bounce at {t:.4} s with no sound: its time comes from the track"
+                ));
+                accepted.push(from_track(e));
+            }
+        }
+        accepted.sort_by(|a, b| a.time_s.total_cmp(&b.time_s));
+    }
+    if let Some(ts) = t_stop {
+        accepted.retain(|a| a.time_s < ts);
+    }
+    Fused {
+        accepted,
+        rejected,
+        track_impacts,
+        offset,
+        offset_applied_s,
+        t_stop,
+    }
+}

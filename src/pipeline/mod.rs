@@ -1,0 +1,495 @@
+//! One recording, from its track and its sound to the estimates: the only module that composes
+//! the stages (`../shared/DESIGN.md`).
+//!
+//! ```text
+//! track rows (px) ──scale──▶ q(t) (m) ──arcs──▶ impacts seen in the track
+//! audio onsets ──dedupe──▶ candidates ──checked against the arcs──▶ accepted | rejected
+//! q(t) + impact times ──observer (11) or (16)──▶ q̂, v̂, α̂, r̂ per sample and per impact
+//! ```
+//!
+//! [`analyze`] is pure (it takes a finished track and decoded audio) so it is tested on simulated
+//! tracks; [`analyze_file`] adds the video and audio decoding (feature `video`).
+
+pub mod impacts;
+
+use crate::audio::impacts::Detection as AudioDetection;
+use crate::audio::restitution::{acoustic_restitution, AcousticRestitution};
+use crate::audio::AudioTrack;
+use crate::error::{num, Error, Result};
+use crate::hybrid::Constraint;
+use crate::observer::impact_map::wrap_half_turn;
+use crate::observer::{Law, Observer, ObserverConfig, ObserverModel, Scheme};
+use crate::scale::{Scale, WorldFrame, GRAVITY_MPS2};
+use crate::track::arcs::{fit_arc, fit_free_acceleration, ImpactSearch, Point};
+use crate::track::clean::TrackRow;
+pub use impacts::{AcceptedImpact, ImpactSource, OffsetEstimate, RejectedImpact, Source};
+
+/// The noise floor of a tracked centre (px) assumed by the arc tests when a fit leaves less.
+pub const CENTRE_NOISE_FLOOR_PX: f64 = 0.1;
+
+/// The acceleration of the observer's model (eq. 5a: u/m).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum GravityModel {
+    /// The free fall the track shows (the median over its clean flights, at the diameter's
+    /// scale), when two or more flights measure it; 9.81 m/s² down otherwise. A scale a fraction
+    /// of a percent off makes 9.81 m/s² disagree with the measured positions, and the observer's
+    /// ν̂ drifts by that mismatch over each flight (r̂ biased low by about the scale error).
+    Track,
+    /// 9.81 m/s² along the image's downward axis.
+    Standard,
+}
+
+impl std::str::FromStr for GravityModel {
+    type Err = Error;
+    fn from_str(s: &str) -> Result<Self> {
+        match s {
+            "track" => Ok(GravityModel::Track),
+            "standard" => Ok(GravityModel::Standard),
+            other => Err(Error::invalid("gravity", other, "track or standard")),
+        }
+    }
+}
+
+/// ε for the observer.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub enum Eps {
+    /// A sixth of the median flight time, within [2 frame intervals, 0.1 s].
+    Auto,
+    Fixed(f64),
+}
+
+impl std::str::FromStr for Eps {
+    type Err = Error;
+    fn from_str(s: &str) -> Result<Self> {
+        if s == "auto" {
+            return Ok(Eps::Auto);
+        }
+        let e: f64 = s
+            .parse()
+            .map_err(|_| Error::invalid("eps", s, "a number of seconds, or auto"))?;
+        Ok(Eps::Fixed(e))
+    }
+}
+
+/// Which audio–video offset to apply to the audio's impact times.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub enum Sync {
+    /// None: the container's timeline as it is (the offset is still estimated and reported).
+    None,
+    /// The offset estimated from the track.
+    Auto,
+    /// A given offset (s): audio time − video time.
+    Offset(f64),
+}
+
+impl std::str::FromStr for Sync {
+    type Err = Error;
+    fn from_str(s: &str) -> Result<Self> {
+        match s {
+            "none" => Ok(Sync::None),
+            "auto" => Ok(Sync::Auto),
+            other => other
+                .parse::<f64>()
+                .ok()
+                .filter(|x| x.is_finite() && x.abs() < 10.0)
+                .map(Sync::Offset)
+                .ok_or_else(|| {
+                    Error::invalid("sync", other, "none, auto, or an offset in seconds (audio − video, |offset| < 10)")
+                }),
+        }
+    }
+}
+
+/// The settings of one analysis.
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct AnalyzeOptions {
+    pub ball_diameter_m: f64,
+    pub eps: Eps,
+    pub scheme: Scheme,
+    /// A known surface angle (rad): observer (16) instead of (11).
+    pub known_alpha_rad: Option<f64>,
+    pub impacts: ImpactSource,
+    pub sync: Sync,
+    pub gravity: GravityModel,
+}
+
+impl Default for AnalyzeOptions {
+    fn default() -> Self {
+        AnalyzeOptions {
+            ball_diameter_m: 0.04,
+            eps: Eps::Auto,
+            scheme: Scheme::Exact,
+            known_alpha_rad: None,
+            impacts: ImpactSource::Auto,
+            sync: Sync::None,
+            gravity: GravityModel::Track,
+        }
+    }
+}
+
+impl serde::Serialize for Scheme {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> std::result::Result<S::Ok, S::Error> {
+        s.serialize_str(&self.to_string())
+    }
+}
+
+/// One row of the time series: a tracked frame and the observer's estimate after it.
+#[derive(Debug, Clone)]
+pub struct AnalysisRow {
+    pub t_s: f64,
+    pub frame: usize,
+    pub q: [f64; 2],
+    pub q_hat: [f64; 2],
+    pub v_hat: [f64; 2],
+    pub alpha_hat_rad: Option<f64>,
+    pub r_hat: Option<f64>,
+}
+
+/// One impact the observer jumped at, with what it estimated for it.
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct ImpactEstimate {
+    #[serde(flatten)]
+    pub impact: AcceptedImpact,
+    /// r̂ and α̂ of this impact: the observer's estimate over the flight after it (frozen at the
+    /// next impact, or read at the end of the track for the last one). None before convergence.
+    pub r_hat: Option<f64>,
+    pub alpha_hat_rad: Option<f64>,
+    /// Whether the flight after the impact lasted long enough (4ε) for ν̂ to converge.
+    pub converged: bool,
+    /// v̂(t_i⁻), v̂(t_i⁺) (m/s, [q₁, q₂]).
+    pub v_minus_mps: [f64; 2],
+    pub v_plus_mps: [f64; 2],
+}
+
+/// Gravity as the track sees it: the free acceleration of the flights, against 9.81 m/s² down.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct GravityCheck {
+    /// Mean acceleration of the flights (m/s², [q₁, q₂]) at the diameter's scale.
+    pub acceleration_mps2: [f64; 2],
+    /// The scale for which the flights fall at 9.81 m/s² (px/m).
+    pub implied_px_per_m: f64,
+    /// Angle of the fall from the image's vertical (deg, positive toward +q₁): a rolled camera.
+    pub tilt_deg: f64,
+    pub flights: usize,
+}
+
+/// Everything one analysis found.
+#[derive(Debug, Clone)]
+pub struct Analysis {
+    pub options: AnalyzeOptions,
+    pub frame: WorldFrame,
+    pub frame_dt_s: f64,
+    pub eps_s: f64,
+    /// The acceleration the observer's model used (m/s², [q₁, q₂]).
+    pub model_acceleration_mps2: [f64; 2],
+    pub rows: Vec<AnalysisRow>,
+    pub impacts: Vec<ImpactEstimate>,
+    pub rejected: Vec<RejectedImpact>,
+    /// Impacts seen in the track, with or without a sound.
+    pub track_impacts: Vec<f64>,
+    pub offset: Option<OffsetEstimate>,
+    pub offset_applied_s: f64,
+    /// The final estimates: medians over the converged impacts (None with fewer than two impacts).
+    pub restitution: Option<f64>,
+    pub restitution_sd: Option<f64>,
+    pub alpha_rad: Option<f64>,
+    pub acoustic: Option<AcousticRestitution>,
+    pub gravity: Option<GravityCheck>,
+    pub warnings: Vec<String>,
+}
+
+fn median(v: &[f64]) -> Option<f64> {
+    if v.is_empty() {
+        return None;
+    }
+    let mut s = v.to_vec();
+    s.sort_by(|a, b| a.total_cmp(b));
+    let n = s.len();
+    Some(if n % 2 == 1 { s[n / 2] } else { 0.5 * (s[n / 2 - 1] + s[n / 2]) })
+}
+
+fn sd(v: &[f64]) -> Option<f64> {
+    if v.len() < 2 {
+        return None;
+    }
+    let m = v.iter().sum::<f64>() / v.len() as f64;
+    Some((v.iter().map(|x| (x - m).powi(2)).sum::<f64>() / (v.len() - 1) as f64).sqrt())
+}
+
+/// The typical frame interval (s): the median difference of the tracked frames' times.
+fn frame_interval(rows: &[TrackRow]) -> Option<f64> {
+    let t: Vec<f64> = rows.iter().filter(|r| !r.duplicate).map(|r| r.t_s).collect();
+    let d: Vec<f64> = t.windows(2).map(|w| w[1] - w[0]).filter(|d| *d > 0.0).collect();
+    median(&d)
+}
+
+/// The free acceleration of each clean flight (at least 8 frames, one arc within the track's
+/// noise), their componentwise median against gravity.
+fn gravity_check(points: &[Point], impacts: &[f64], frame: &WorldFrame, search: &ImpactSearch) -> Option<GravityCheck> {
+    let guard = search.guard_s;
+    let mut bounds = vec![f64::NEG_INFINITY];
+    bounds.extend_from_slice(impacts);
+    bounds.push(f64::INFINITY);
+    let (mut ax, mut ay) = (Vec::new(), Vec::new());
+    for w in bounds.windows(2) {
+        let Some(end) = search.flight_end(points, w[0], w[1]) else { continue };
+        let pts: Vec<Point> = points
+            .iter()
+            .copied()
+            .filter(|p| p.t > w[0] + guard && p.t <= end)
+            .collect();
+        if pts.len() < 8 {
+            continue;
+        }
+        if let Some(a) = fit_free_acceleration(&pts) {
+            ax.push(a[0]);
+            ay.push(a[1]);
+        }
+    }
+    let flights = ax.len();
+    let a = [median(&ax)?, median(&ay)?];
+    let g = a[0].hypot(a[1]);
+    Some(GravityCheck {
+        acceleration_mps2: a,
+        implied_px_per_m: frame.scale.px_per_m * g / GRAVITY_MPS2,
+        tilt_deg: a[0].atan2(-a[1]).to_degrees(),
+        flights,
+    })
+}
+
+/// Analyses a finished track (`rows`, px) with the audio's impact candidates, if any.
+pub fn analyze(
+    rows: &[TrackRow],
+    audio: Option<(&AudioTrack, &AudioDetection)>,
+    opts: &AnalyzeOptions,
+) -> Result<Analysis> {
+    let mut warnings: Vec<String> = Vec::new();
+    let detections: Vec<(f64, usize, crate::track::Detection)> = rows
+        .iter()
+        .filter(|r| !r.duplicate)
+        .filter_map(|r| r.detection.map(|d| (r.t_s, r.frame, d)))
+        .collect();
+    if detections.len() < 3 {
+        return Err(Error::Analysis(format!(
+            "the ball was found in {} frame(s): too few to analyse",
+            detections.len()
+        )));
+    }
+    let frame_dt = frame_interval(rows).unwrap_or(1.0 / 30.0);
+    let diameters: Vec<(f64, f64)> = detections.iter().map(|(t, _, d)| (*t, d.diameter_px)).collect();
+    let scale = Scale::from_diameters(&diameters, opts.ball_diameter_m)?;
+    let frame = WorldFrame {
+        scale,
+        x_ref_px: detections[0].2.x_px,
+        y_ref_px: detections.iter().map(|d| d.2.y_px).fold(f64::NEG_INFINITY, f64::max),
+    };
+    let duration = detections[detections.len() - 1].0 - detections[0].0;
+    let drift = scale.drift_over(duration);
+    if drift != 0.0 {
+        warnings.push(format!(
+            "the ball's apparent size changes by {:+.1} % over the clip (moving toward or away from the camera): the scale follows it",
+            100.0 * drift
+        ));
+    }
+    let points: Vec<Point> = detections
+        .iter()
+        .map(|(t, _, d)| Point { t: *t, q: frame.to_world(*t, d.x_px, d.y_px) })
+        .collect();
+    let floor = CENTRE_NOISE_FLOOR_PX / scale.px_per_m;
+    let mut search = ImpactSearch::new([0.0, -GRAVITY_MPS2], frame_dt, floor);
+    search.sigma = search.estimate_noise(&points);
+
+    // Impacts: the track's own, the audio's checked against them.
+    let fused = impacts::fuse(&points, &search, audio, opts, &mut warnings);
+    let accepted = fused.accepted;
+    let offset_applied = fused.offset_applied_s;
+    // The observer follows the track up to the end of the resolvable bounce sequence.
+    let points: Vec<Point> = match fused.t_stop {
+        Some(ts) => points.into_iter().filter(|p| p.t < ts - search.guard_s).collect(),
+        None => points,
+    };
+    if points.len() < 3 {
+        return Err(Error::Analysis("the ball was tracked in too few frames before its bounces became too short to resolve".into()));
+    }
+
+    let times: Vec<f64> = accepted.iter().map(|i| i.time_s).collect();
+    let gravity = gravity_check(&points, &times, &frame, &search);
+    if let Some(g) = &gravity {
+        let ratio = g.implied_px_per_m / scale.px_per_m;
+        if (ratio - 1.0).abs() > 0.1 {
+            warnings.push(format!(
+                "the flights fall at {:.2} m/s² at the scale of the ball's size ({:.1} px/m): is the ball diameter ({} m) right? Gravity implies {:.1} px/m",
+                g.acceleration_mps2[0].hypot(g.acceleration_mps2[1]),
+                scale.px_per_m,
+                num(opts.ball_diameter_m),
+                g.implied_px_per_m
+            ));
+        }
+        if g.tilt_deg.abs() > 3.0 {
+            warnings.push(format!(
+                "the ball falls {:.1}° off the image's vertical: the camera is rolled, and α is measured against the image's horizontal",
+                g.tilt_deg
+            ));
+        }
+    }
+
+    let accel = match (&gravity, opts.gravity) {
+        (Some(g), GravityModel::Track) if g.flights >= 2 => g.acceleration_mps2,
+        _ => [0.0, -GRAVITY_MPS2],
+    };
+
+    // ε.
+    let flights: Vec<f64> = times.windows(2).map(|w| w[1] - w[0]).collect();
+    let eps = match opts.eps {
+        Eps::Fixed(e) => e,
+        Eps::Auto => (median(&flights).unwrap_or(0.3) / 6.0).clamp(2.0 * frame_dt, 0.1),
+    };
+    let cfg = ObserverConfig::new(eps, opts.scheme)?;
+    if opts.scheme == Scheme::Euler && frame_dt >= cfg.euler_stability_limit_s() {
+        return Err(Error::invalid(
+            "eps",
+            num(eps),
+            format!(
+                "the euler scheme needs ε > {} s at this frame interval ({} s): raise --eps or use --scheme exact",
+                num(frame_dt / 2.0),
+                num(frame_dt)
+            ),
+        ));
+    }
+
+    // The observer, initialised by the arc through the first frames.
+    let first_impact = times.first().copied().unwrap_or(f64::INFINITY);
+    let init: Vec<Point> = points
+        .iter()
+        .copied()
+        .take_while(|p| p.t < first_impact - search.guard_s)
+        .take(10)
+        .collect();
+    let init = if init.len() >= 3 { init } else { points[..3].to_vec() };
+    let t0 = points[0].t;
+    let arc0 = fit_arc(&init, accel, t0)
+        .ok_or_else(|| Error::Analysis("the first frames of the track are degenerate".into()))?;
+    let law = match opts.known_alpha_rad {
+        None => Law::UnknownLines { slot_mass: vec![0] },
+        Some(a) => Law::KnownConstraints {
+            normals: vec![Constraint::line(a, 0.0, 1.0, 0, 1, "surface").normal],
+            alpha_rad: vec![Some(wrap_half_turn(a))],
+            // Remark 8: any initial r̂; the first impact's own estimate replaces it.
+            r_initial: 0.8,
+        },
+    };
+    let mut obs = Observer::new(
+        ObserverModel::point_mass(accel),
+        law,
+        cfg,
+        t0,
+        &arc0.p,
+        &arc0.v,
+    )?;
+    let mut records = Vec::new();
+    let mut series = Vec::with_capacity(points.len());
+    let mut next = accepted.iter().position(|i| i.time_s > t0).unwrap_or(accepted.len());
+    for (p, (_, frame_index, _)) in points.iter().zip(&detections) {
+        while next < accepted.len() && accepted[next].time_s < p.t {
+            if let Some(rec) = obs.impact(accepted[next].time_s, 0)? {
+                records.push(rec);
+            }
+            next += 1;
+        }
+        if p.t > obs.time() {
+            records.extend(obs.measure(p.t, &p.q)?);
+        }
+        let e = obs.estimate();
+        series.push(AnalysisRow {
+            t_s: p.t,
+            frame: *frame_index,
+            q: p.q,
+            q_hat: [e.q_hat[0], e.q_hat[1]],
+            v_hat: [e.v_hat[0], e.v_hat[1]],
+            alpha_hat_rad: e.slots[0].alpha_hat_rad,
+            r_hat: e.slots[0].r_hat,
+        });
+    }
+
+    // Per impact: its own r̂ and α̂ are the observer's live estimate at the end of the flight
+    // after it (ERRATA E4/E7: ν̂ ≈ v(t_i⁺) against w = v̂(t_i⁻)), which is what the next jump
+    // freezes. The flight ends at the next impact or where the track leaves its arc (a bounce
+    // too short to resolve), whichever comes first.
+    let mut estimates: Vec<ImpactEstimate> = Vec::new();
+    for (k, imp) in accepted.iter().enumerate() {
+        let Some(rec) = records.iter().find(|r| r.t_s == imp.time_s) else {
+            continue;
+        };
+        let t_next = accepted.get(k + 1).map_or(f64::INFINITY, |n| n.time_s);
+        let end = search.flight_end(&points, imp.time_s, t_next);
+        let own = end.and_then(|te| series.iter().rev().find(|r| r.t_s <= te));
+        let converged = end.is_some_and(|te| te - imp.time_s >= 4.0 * eps);
+        estimates.push(ImpactEstimate {
+            impact: imp.clone(),
+            r_hat: own.and_then(|r| r.r_hat),
+            alpha_hat_rad: if opts.known_alpha_rad.is_some() { None } else { own.and_then(|r| r.alpha_hat_rad) },
+            converged,
+            v_minus_mps: [rec.v_minus[0], rec.v_minus[1]],
+            v_plus_mps: [rec.v_plus[0], rec.v_plus[1]],
+        });
+    }
+    let pick = |f: &dyn Fn(&ImpactEstimate) -> Option<f64>| -> Vec<f64> {
+        let conv: Vec<f64> = estimates.iter().filter(|e| e.converged).filter_map(f).collect();
+        if conv.is_empty() {
+            estimates.iter().filter_map(f).collect()
+        } else {
+            conv
+        }
+    };
+    let rs = pick(&|e| e.r_hat);
+    let alphas = pick(&|e| e.alpha_hat_rad);
+    let (restitution, restitution_sd, alpha_rad) = if estimates.len() >= 2 {
+        (median(&rs), sd(&rs), opts.known_alpha_rad.or(median(&alphas)))
+    } else {
+        (None, None, opts.known_alpha_rad)
+    };
+    if estimates.iter().any(|e| !e.converged) && estimates.len() >= 2 {
+        let n = estimates.iter().filter(|e| !e.converged).count();
+        warnings.push(format!(
+            "{n} impact(s) are followed by a flight shorter than 4ε = {:.3} s: their r̂ is left out of the final estimate",
+            4.0 * eps
+        ));
+    }
+    let audio_times: Vec<f64> = accepted
+        .iter()
+        .filter(|i| i.source == Source::Audio)
+        .filter_map(|i| i.audio_time_s)
+        .collect();
+    let acoustic = acoustic_restitution(&audio_times);
+    if let (Some(_), Some(a)) = (&acoustic, alpha_rad) {
+        if a.abs() > 2f64.to_radians() {
+            warnings.push(format!(
+                "the acoustic r assumes a vertical bounce on a level floor, but α̂ = {:.1}°: it is not comparable",
+                a.to_degrees()
+            ));
+        }
+    }
+    Ok(Analysis {
+        options: opts.clone(),
+        frame,
+        frame_dt_s: frame_dt,
+        eps_s: eps,
+        model_acceleration_mps2: accel,
+        rows: series,
+        impacts: estimates,
+        rejected: fused.rejected,
+        track_impacts: fused.track_impacts,
+        offset: fused.offset,
+        offset_applied_s: offset_applied,
+        restitution,
+        restitution_sd,
+        alpha_rad,
+        acoustic,
+        gravity,
+        warnings,
+    })
+}
+
+#[cfg(feature = "video")]
+pub mod recording;

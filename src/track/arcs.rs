@@ -1,0 +1,533 @@
+//! Ballistic arcs of a track (pure): between impacts the ball flies under gravity alone, so each
+//! flight is a parabola with a known acceleration. Fitting one on each side of a time tells
+//! whether the ball's velocity jumped there (an impact) and where the two arcs meet (the impact
+//! time, to a fraction of a frame); this is how the track checks the audio's impacts and finds
+//! impacts itself when there is no sound.
+//!
+//! Coordinates are the world's (m, q₁ right, q₂ up) but nothing here depends on it.
+
+/// One measured position.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Point {
+    pub t: f64,
+    pub q: [f64; 2],
+}
+
+/// A least-squares arc q(t) = p + v (t − t_ref) + ½ a (t − t_ref)² with a known a.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ArcFit {
+    pub t_ref: f64,
+    pub p: [f64; 2],
+    pub v: [f64; 2],
+    pub accel: [f64; 2],
+    /// RMS residual per coordinate (m), pooled over both.
+    pub rms: f64,
+    pub n: usize,
+    /// Variance factors of v and p at t_ref: var = σ² · factor, for a per-coordinate noise σ.
+    pub v_factor: f64,
+    pub p_factor: f64,
+    pub t_first: f64,
+    pub t_last: f64,
+    /// Mean of t − t_ref and the sum of squares about it, for prediction intervals.
+    s_mean: f64,
+    s_ss: f64,
+}
+
+impl ArcFit {
+    pub fn position(&self, t: f64) -> [f64; 2] {
+        let s = t - self.t_ref;
+        [0, 1].map(|i| self.p[i] + self.v[i] * s + 0.5 * self.accel[i] * s * s)
+    }
+
+    pub fn velocity(&self, t: f64) -> [f64; 2] {
+        let s = t - self.t_ref;
+        [0, 1].map(|i| self.v[i] + self.accel[i] * s)
+    }
+
+    /// Variance of the arc's position at t relative to the noise's: 1/n + (s − s̄)²/Σ(s − s̄)².
+    pub fn position_factor(&self, t: f64) -> f64 {
+        let s = t - self.t_ref - self.s_mean;
+        1.0 / self.n as f64 + s * s / self.s_ss.max(1e-300)
+    }
+
+    /// Standard deviation of one velocity component at t_ref for a measurement noise σ (m).
+    pub fn velocity_sd(&self, sigma: f64) -> f64 {
+        sigma * self.v_factor.sqrt()
+    }
+}
+
+/// Fits an arc with acceleration `accel` through `points` (at least two at distinct times).
+pub fn fit_arc(points: &[Point], accel: [f64; 2], t_ref: f64) -> Option<ArcFit> {
+    let n = points.len();
+    if n < 2 {
+        return None;
+    }
+    let (mut s1, mut s2) = (0.0, 0.0);
+    for p in points {
+        let s = p.t - t_ref;
+        s1 += s;
+        s2 += s * s;
+    }
+    let nf = n as f64;
+    let det = nf * s2 - s1 * s1;
+    if !(det.is_finite() && det > 1e-12 * nf * s2.max(1e-300)) {
+        return None;
+    }
+    let mut p = [0.0; 2];
+    let mut v = [0.0; 2];
+    for i in 0..2 {
+        // y = q − ½ a s² is linear in s: y = p + v s.
+        let (mut sy, mut ssy) = (0.0, 0.0);
+        for pt in points {
+            let s = pt.t - t_ref;
+            let y = pt.q[i] - 0.5 * accel[i] * s * s;
+            sy += y;
+            ssy += s * y;
+        }
+        p[i] = (s2 * sy - s1 * ssy) / det;
+        v[i] = (nf * ssy - s1 * sy) / det;
+    }
+    let mut fit = ArcFit {
+        t_ref,
+        p,
+        v,
+        accel,
+        rms: 0.0,
+        n,
+        v_factor: nf / det,
+        p_factor: s2 / det,
+        t_first: points.iter().map(|p| p.t).fold(f64::INFINITY, f64::min),
+        t_last: points.iter().map(|p| p.t).fold(f64::NEG_INFINITY, f64::max),
+        s_mean: s1 / nf,
+        s_ss: s2 - s1 * s1 / nf,
+    };
+    let ss: f64 = points
+        .iter()
+        .map(|pt| {
+            let q = fit.position(pt.t);
+            (pt.q[0] - q[0]).powi(2) + (pt.q[1] - q[1]).powi(2)
+        })
+        .sum();
+    // Two parameters per coordinate.
+    let dof = (2 * n).saturating_sub(4).max(1) as f64;
+    fit.rms = (ss / dof).sqrt();
+    Some(fit)
+}
+
+/// [`fit_arc`], then once more without the points more than `k` noise levels from the first fit
+/// (a frame blurred across an impact, a detection on a hand). `sigma` is the noise floor (m).
+pub fn fit_arc_robust(points: &[Point], accel: [f64; 2], t_ref: f64, sigma: f64, k: f64) -> Option<ArcFit> {
+    let first = fit_arc(points, accel, t_ref)?;
+    let limit = k * first.rms.max(sigma);
+    let kept: Vec<Point> = points
+        .iter()
+        .copied()
+        .filter(|pt| {
+            let q = first.position(pt.t);
+            ((pt.q[0] - q[0]).powi(2) + (pt.q[1] - q[1]).powi(2)).sqrt() <= limit
+        })
+        .collect();
+    if kept.len() == points.len() || kept.len() < 3 {
+        return Some(first);
+    }
+    fit_arc(&kept, accel, t_ref)
+}
+
+/// Least-squares parabola with a free acceleration through `points` (at least four): the
+/// acceleration (units of q per s²), to compare with gravity.
+pub fn fit_free_acceleration(points: &[Point]) -> Option<[f64; 2]> {
+    if points.len() < 4 {
+        return None;
+    }
+    let t0 = points.iter().map(|p| p.t).sum::<f64>() / points.len() as f64;
+    let mut out = [0.0; 2];
+    for (i, o) in out.iter_mut().enumerate() {
+        // Normal equations of q = c0 + c1 s + c2 s².
+        let mut m = nalgebra::Matrix3::<f64>::zeros();
+        let mut b = nalgebra::Vector3::<f64>::zeros();
+        for p in points {
+            let s = p.t - t0;
+            let row = nalgebra::Vector3::new(1.0, s, s * s);
+            m += row * row.transpose();
+            b += row * p.q[i];
+        }
+        let c = m.lu().solve(&b)?;
+        *o = 2.0 * c[2];
+    }
+    Some(out)
+}
+
+/// Where two arcs meet: the two arcs share their acceleration, so their difference
+/// d(t) = Δp + Δv (t − t_ref) is linear; the meeting time minimises |d(t)|.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Meeting {
+    pub t: f64,
+    /// |d(t)| at the meeting (m): zero when the arcs truly cross.
+    pub miss: f64,
+    /// Δv = v⁺ − v⁻ (m/s): along the surface's normal for a frictionless impact.
+    pub dv: [f64; 2],
+}
+
+pub fn meeting(before: &ArcFit, after: &ArcFit) -> Option<Meeting> {
+    let t_ref = before.t_ref;
+    let pa = after.position(t_ref);
+    let va = after.velocity(t_ref);
+    let dp = [pa[0] - before.p[0], pa[1] - before.p[1]];
+    let dv = [va[0] - before.v[0], va[1] - before.v[1]];
+    let dv2 = dv[0] * dv[0] + dv[1] * dv[1];
+    if !(dv2 > 0.0) {
+        return None;
+    }
+    let s = -(dp[0] * dv[0] + dp[1] * dv[1]) / dv2;
+    let miss = ((dp[0] + dv[0] * s).powi(2) + (dp[1] + dv[1] * s).powi(2)).sqrt();
+    Some(Meeting {
+        t: t_ref + s,
+        miss,
+        dv,
+    })
+}
+
+/// What the track says about a velocity jump at one time.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct JumpEvidence {
+    pub before: ArcFit,
+    pub after: ArcFit,
+    pub meeting: Meeting,
+    /// |Δv| over its standard deviation.
+    pub z: f64,
+    /// v⁻ and v⁺ at the meeting time (m/s).
+    pub v_minus: [f64; 2],
+    pub v_plus: [f64; 2],
+    /// Whether the ball approaches the surface before and leaves it after: with the normal
+    /// n = Δv/|Δv| (the impulse's direction), v⁻·n < 0 < v⁺·n.
+    pub reverses: bool,
+}
+
+impl JumpEvidence {
+    pub fn dv_norm(&self) -> f64 {
+        self.meeting.dv[0].hypot(self.meeting.dv[1])
+    }
+}
+
+/// Compares the arcs fitted to `before` and `after` (each at least three points; `sigma` the
+/// noise floor in m). None when a side has too few points or the fit is degenerate.
+pub fn jump_evidence(before: &[Point], after: &[Point], accel: [f64; 2], sigma: f64) -> Option<JumpEvidence> {
+    if before.len() < 3 || after.len() < 3 {
+        return None;
+    }
+    let t_ref = 0.5 * (before.last()?.t + after.first()?.t);
+    let b = fit_arc_robust(before, accel, t_ref, sigma, 4.0)?;
+    let a = fit_arc_robust(after, accel, t_ref, sigma, 4.0)?;
+    let m = meeting(&b, &a)?;
+    let noise = |f: &ArcFit| f.rms.max(sigma);
+    let sd = (noise(&b).powi(2) * b.v_factor + noise(&a).powi(2) * a.v_factor).sqrt();
+    let dvn = m.dv[0].hypot(m.dv[1]);
+    let n = [m.dv[0] / dvn, m.dv[1] / dvn];
+    let v_minus = b.velocity(m.t);
+    let v_plus = a.velocity(m.t);
+    let dot = |v: [f64; 2]| v[0] * n[0] + v[1] * n[1];
+    Some(JumpEvidence {
+        before: b,
+        after: a,
+        meeting: m,
+        z: dvn / sd.max(1e-300),
+        v_minus,
+        v_plus,
+        reverses: dot(v_minus) < 0.0 && dot(v_plus) > 0.0,
+    })
+}
+
+/// An arc whose RMS residual exceeds this many noise levels is not one clean flight.
+pub const CLEAN_ARC_NOISE: f64 = 4.0;
+
+/// Settings of the search for impacts in a track.
+#[derive(Debug, Clone, Copy)]
+pub struct ImpactSearch {
+    pub accel: [f64; 2],
+    /// Nominal frame interval (s).
+    pub frame_dt: f64,
+    /// Noise of a position (m): a floor, or the track's own ([`ImpactSearch::estimate_noise`]).
+    pub sigma: f64,
+    /// Smallest |Δv| over its standard deviation that counts as a jump.
+    pub min_z: f64,
+    /// Smallest |Δv| (m/s) that counts as a jump.
+    pub min_dv: f64,
+    /// Frames nearer an impact than this (s) are left out of the arcs (blurred across it).
+    pub guard_s: f64,
+    /// At most this many points per side in a fit.
+    pub max_points: usize,
+}
+
+impl ImpactSearch {
+    pub fn new(accel: [f64; 2], frame_dt: f64, sigma: f64) -> Self {
+        ImpactSearch {
+            accel,
+            frame_dt,
+            sigma,
+            min_z: 8.0,
+            min_dv: 0.1,
+            guard_s: 0.75 * frame_dt,
+            // A quarter of a second per side: long enough to average the noise, short enough
+            // that a gravity a percent off (a scale a percent off) leaves no visible residual.
+            max_points: ((0.25 / frame_dt).round() as usize).clamp(6, 40),
+        }
+    }
+
+    /// The points of `pts` (sorted by time) in (lo, hi), at most `max_points` of them nearest
+    /// to `near`.
+    fn side(&self, pts: &[Point], lo: f64, hi: f64, near_end: bool) -> Vec<Point> {
+        let inside: Vec<Point> = pts.iter().copied().filter(|p| p.t > lo && p.t < hi).collect();
+        if inside.len() <= self.max_points {
+            return inside;
+        }
+        if near_end {
+            inside[inside.len() - self.max_points..].to_vec()
+        } else {
+            inside[..self.max_points].to_vec()
+        }
+    }
+
+    /// The evidence for an impact near `t` with the arcs taken from (lo, t) and (t, hi), frames
+    /// within the guard of `t` left out.
+    pub fn evidence_at(&self, pts: &[Point], t: f64, lo: f64, hi: f64) -> Option<JumpEvidence> {
+        let before = self.side(pts, lo, t - self.guard_s, true);
+        let after = self.side(pts, t + self.guard_s, hi, false);
+        jump_evidence(&before, &after, self.accel, self.sigma)
+    }
+
+    /// Whether both arcs are clean flights: residuals within [`CLEAN_ARC_NOISE`] noise levels
+    /// (an arc across an unseen impact leaves far more).
+    pub fn clean(&self, e: &JumpEvidence) -> bool {
+        e.before.rms <= CLEAN_ARC_NOISE * self.sigma && e.after.rms <= CLEAN_ARC_NOISE * self.sigma
+    }
+
+    /// Whether evidence shows an impact.
+    pub fn is_impact(&self, e: &JumpEvidence) -> bool {
+        e.z >= self.min_z && e.dv_norm() >= self.min_dv && e.reverses && self.clean(e)
+    }
+
+    /// The track's noise (m): the median RMS residual of one arc through short windows of it
+    /// (most windows hold no impact), never under `self.sigma`.
+    pub fn estimate_noise(&self, pts: &[Point]) -> f64 {
+        let m = self.window();
+        let mut rms: Vec<f64> = pts
+            .windows(2 * m)
+            .step_by(m)
+            .filter_map(|w| fit_arc(w, self.accel, w[0].t).map(|f| f.rms))
+            .collect();
+        if rms.is_empty() {
+            return self.sigma;
+        }
+        rms.sort_by(|a, b| a.total_cmp(b));
+        rms[rms.len() / 2].max(self.sigma)
+    }
+
+    /// Points per side in the scan for jumps: 40 ms of frames, 3 to 10.
+    fn window(&self) -> usize {
+        ((0.04 / self.frame_dt).round() as usize).clamp(3, 10)
+    }
+
+    /// Where the flight that starts after an impact at `t` ends (s): the last point before the
+    /// track leaves the arc fitted to the flight so far (two points in a row more than
+    /// [`CLEAN_ARC_NOISE`] noise levels off it), or the last point before `t_next`. None when
+    /// the flight has fewer than three points.
+    pub fn flight_end(&self, pts: &[Point], t: f64, t_next: f64) -> Option<f64> {
+        let flight: Vec<Point> = pts
+            .iter()
+            .copied()
+            .filter(|p| p.t > t + self.guard_s && p.t < t_next)
+            .collect();
+        if flight.len() < 3 {
+            return None;
+        }
+        // A point is off the arc when it lies more than CLEAN_ARC_NOISE standard deviations of
+        // a new measurement (noise plus the arc's own uncertainty there) from the arc.
+        let off = |f: &ArcFit, p: &Point| {
+            let q = f.position(p.t);
+            let sd = self.sigma * (1.0 + f.position_factor(p.t)).sqrt();
+            (p.q[0] - q[0]).hypot(p.q[1] - q[1]) > CLEAN_ARC_NOISE * sd.max(f.rms)
+        };
+        // The arc through the recent points only: a model gravity slightly off (a scale error)
+        // bends a long arc away from the track, but not a short one.
+        let recent = ((0.1 / self.frame_dt).round() as usize).max(8);
+        let mut end = 3;
+        while end < flight.len() {
+            let from = end.saturating_sub(recent);
+            let fit = fit_arc(&flight[from..end], self.accel, flight[from].t)?;
+            if off(&fit, &flight[end]) && flight.get(end + 1).is_none_or(|p| off(&fit, p)) {
+                break;
+            }
+            end += 1;
+        }
+        Some(flight[end - 1].t)
+    }
+
+    /// Impacts found in a track alone: velocity jumps between short windows, each refined by the
+    /// arcs between its neighbours to the time where they meet.
+    pub fn find(&self, pts: &[Point]) -> Vec<JumpEvidence> {
+        let m = self.window();
+        if pts.len() < 2 * m {
+            return Vec::new();
+        }
+        // 1. Scan: the jump between the m points up to k and the m points after k.
+        let mut scores: Vec<(usize, f64)> = Vec::new();
+        for k in (m - 1)..(pts.len() - m) {
+            let before = &pts[k + 1 - m..=k];
+            let after = &pts[k + 1..k + 1 + m];
+            // A long gap in the track is no place to look for a jump.
+            if after[0].t - before[m - 1].t > 4.0 * self.frame_dt {
+                continue;
+            }
+            if let Some(e) = jump_evidence(before, after, self.accel, self.sigma) {
+                if self.is_impact(&e) {
+                    scores.push((k, e.z));
+                }
+            }
+        }
+        // 2. One candidate per run of splits: the strongest.
+        let mut candidates: Vec<f64> = Vec::new();
+        let mut i = 0;
+        while i < scores.len() {
+            let mut j = i;
+            while j + 1 < scores.len() && scores[j + 1].0 <= scores[j].0 + m {
+                j += 1;
+            }
+            let best = scores[i..=j]
+                .iter()
+                .max_by(|a, b| a.1.total_cmp(&b.1))
+                .map(|s| s.0)
+                .unwrap_or(scores[i].0);
+            candidates.push(0.5 * (pts[best].t + pts[best + 1].t));
+            i = j + 1;
+        }
+        // 3. Refine each against the arcs up to its neighbours, twice (the meeting time moves
+        //    the guard).
+        let mut times = candidates;
+        let mut out: Vec<Option<JumpEvidence>> = vec![None; times.len()];
+        for _ in 0..2 {
+            for k in 0..times.len() {
+                let lo = if k > 0 { times[k - 1] + self.guard_s } else { f64::NEG_INFINITY };
+                let hi = times.get(k + 1).map_or(f64::INFINITY, |t| t - self.guard_s);
+                out[k] = self.evidence_at(pts, times[k], lo, hi);
+                if let Some(e) = out[k] {
+                    // Keep the refined time only if it stays between the neighbours.
+                    if e.meeting.t > lo && e.meeting.t < hi {
+                        times[k] = e.meeting.t;
+                    }
+                }
+            }
+        }
+        out.into_iter()
+            .flatten()
+            .filter(|e| self.is_impact(e))
+            .collect()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const G: [f64; 2] = [0.0, -9.81];
+
+    fn arc_points(t0: f64, t1: f64, dt: f64, p: [f64; 2], v: [f64; 2]) -> Vec<Point> {
+        let mut out = Vec::new();
+        let mut t = t0;
+        while t < t1 {
+            let s = t - t0;
+            out.push(Point {
+                t,
+                q: [p[0] + v[0] * s, p[1] + v[1] * s - 4.905 * s * s],
+            });
+            t += dt;
+        }
+        out
+    }
+
+    #[test]
+    fn fit_recovers_an_exact_arc() {
+        let pts = arc_points(0.0, 0.3, 1.0 / 30.0, [0.1, 1.0], [0.5, 2.0]);
+        let f = fit_arc(&pts, G, 0.0).unwrap();
+        assert!((f.p[0] - 0.1).abs() < 1e-12 && (f.p[1] - 1.0).abs() < 1e-12);
+        assert!((f.v[0] - 0.5).abs() < 1e-12 && (f.v[1] - 2.0).abs() < 1e-12);
+        assert!(f.rms < 1e-12);
+        let a = fit_free_acceleration(&pts).unwrap();
+        assert!((a[1] + 9.81).abs() < 1e-9 && a[0].abs() < 1e-9);
+    }
+
+    #[test]
+    fn arcs_of_a_bounce_meet_at_the_impact() {
+        // A ball at q₂ = 0 with v⁻ = (0.3, −3) at t = 0.5 leaves with v⁺ = (0.3, 2.4).
+        let ti = 0.5;
+        let dt = 1.0 / 60.0;
+        let before: Vec<Point> = arc_points(0.0, 0.49, dt, [0.0, 0.0], [0.0, 0.0])
+            .into_iter()
+            .map(|p| {
+                let s = p.t - ti;
+                Point { t: p.t, q: [0.3 * s, -3.0 * s - 4.905 * s * s] }
+            })
+            .collect();
+        let after: Vec<Point> = (1..20)
+            .map(|k| {
+                let t = ti + 0.007 + k as f64 * dt;
+                let s = t - ti;
+                Point { t, q: [0.3 * s, 2.4 * s - 4.905 * s * s] }
+            })
+            .collect();
+        let e = jump_evidence(&before, &after, G, 1e-4).unwrap();
+        assert!((e.meeting.t - ti).abs() < 1e-9, "{}", e.meeting.t);
+        assert!(e.meeting.miss < 1e-9);
+        assert!(e.reverses);
+        assert!((e.v_minus[1] + 3.0).abs() < 1e-9 && (e.v_plus[1] - 2.4).abs() < 1e-9);
+    }
+
+    #[test]
+    fn no_jump_in_one_flight() {
+        let pts = arc_points(0.0, 0.6, 1.0 / 30.0, [0.0, 1.0], [0.2, 2.0]);
+        let (b, a) = pts.split_at(9);
+        let e = jump_evidence(b, a, G, 1e-3).unwrap();
+        assert!(e.z < 1.0, "z {}", e.z);
+        let search = ImpactSearch::new(G, 1.0 / 30.0, 1e-3);
+        assert!(search.find(&pts).is_empty());
+    }
+
+    #[test]
+    fn finds_every_bounce_of_a_drop() {
+        // A ball dropped from 1 m onto q₂ = 0 with r = 0.8, sampled at 30 Hz: exact impacts.
+        let r = 0.8;
+        let g = 9.81;
+        let dt = 1.0 / 30.0;
+        let mut impacts = vec![(2.0f64 * 1.0 / g).sqrt()];
+        let mut v = (2.0 * g * 1.0f64).sqrt();
+        for _ in 0..4 {
+            v *= r;
+            impacts.push(impacts.last().unwrap() + 2.0 * v / g);
+        }
+        let height = |t: f64| {
+            if t < impacts[0] {
+                return 1.0 - 0.5 * g * t * t;
+            }
+            let mut v = (2.0 * g * 1.0f64).sqrt();
+            for w in impacts.windows(2) {
+                v *= r;
+                if t < w[1] {
+                    let s = t - w[0];
+                    return v * s - 0.5 * g * s * s;
+                }
+            }
+            0.0
+        };
+        let t_end = impacts[4];
+        let pts: Vec<Point> = (0..)
+            .map(|k| k as f64 * dt)
+            .take_while(|&t| t < t_end)
+            .map(|t| Point { t, q: [0.1 * t, height(t)] })
+            .collect();
+        let found = ImpactSearch::new(G, dt, 1e-4).find(&pts);
+        // The last impact ends the track: it has no arc after it.
+        assert_eq!(found.len(), 4, "{:?}", found.iter().map(|e| e.meeting.t).collect::<Vec<_>>());
+        for (e, ti) in found.iter().zip(&impacts) {
+            assert!((e.meeting.t - ti).abs() < 1e-6, "{} vs {ti}", e.meeting.t);
+        }
+    }
+}
