@@ -1,5 +1,7 @@
 //! Integration tests, one binary with a module per area (tests/tests/*.rs).
 
+#[path = "tests/analyze.rs"]
+mod analyze;
 #[path = "tests/audio.rs"]
 mod audio;
 #[path = "tests/cli.rs"]
@@ -10,6 +12,8 @@ mod examples;
 mod hybrid;
 #[path = "tests/observer_api.rs"]
 mod observer_api;
+#[path = "tests/pipeline.rs"]
+mod pipeline;
 #[path = "tests/properties.rs"]
 mod properties;
 #[path = "tests/sampled.rs"]

@@ -155,6 +155,8 @@ pub struct ImpactEstimate {
     /// next impact, or read at the end of the track for the last one). None before convergence.
     pub r_hat: Option<f64>,
     pub alpha_hat_rad: Option<f64>,
+    /// When r̂ and α̂ were read (s): the end of the flight after the impact.
+    pub estimated_at_s: Option<f64>,
     /// Whether the flight after the impact lasted long enough (4ε) for ν̂ to converge.
     pub converged: bool,
     /// v̂(t_i⁻), v̂(t_i⁺) (m/s, [q₁, q₂]).
@@ -429,6 +431,7 @@ pub fn analyze(
             impact: imp.clone(),
             r_hat: own.and_then(|r| r.r_hat),
             alpha_hat_rad: if opts.known_alpha_rad.is_some() { None } else { own.and_then(|r| r.alpha_hat_rad) },
+            estimated_at_s: own.map(|r| r.t_s),
             converged,
             v_minus_mps: [rec.v_minus[0], rec.v_minus[1]],
             v_plus_mps: [rec.v_plus[0], rec.v_plus[1]],

@@ -214,7 +214,7 @@ fn estimate_panels(a: &Analysis) -> Vec<Panel> {
             markers: a
                 .impacts
                 .iter()
-                .filter_map(|e| e.alpha_hat_rad.map(|x| (e.impact.time_s, x.to_degrees(), col)))
+                .filter_map(|e| Some((e.estimated_at_s?, e.alpha_hat_rad?.to_degrees(), col)))
                 .collect(),
             marker_label: "α̂ of each impact",
             y_range: None,
@@ -232,7 +232,7 @@ fn estimate_panels(a: &Analysis) -> Vec<Panel> {
             color: col,
             truth: false,
         }],
-        markers: a.impacts.iter().filter_map(|e| e.r_hat.map(|x| (e.impact.time_s, x, col))).collect(),
+        markers: a.impacts.iter().filter_map(|e| Some((e.estimated_at_s?, e.r_hat?, col))).collect(),
         marker_label: "r̂ of each impact",
         y_range: Some((c - 0.15).max(0.0)..(c + 0.15)),
     });

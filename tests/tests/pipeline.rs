@@ -1,0 +1,172 @@
+//! The analysis (pure): a simulated track in pixels and a synthetic sound in, r̂ and α̂ out.
+//! The track is the exact hybrid arc of a ball dropped onto a line, filmed by an ideal camera
+//! with Gaussian centre noise; the sound has a click at every impact and, optionally, a clap.
+
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use ricochet::audio::impacts::{detect, DetectorConfig};
+use ricochet::audio::synth::{add_clap, add_click, room_noise};
+use ricochet::audio::AudioTrack;
+use ricochet::hybrid::examples::drop_onto_line;
+use ricochet::hybrid::{solve, SolveOptions};
+use ricochet::pipeline::{analyze, AnalyzeOptions, ImpactSource, Source, Sync};
+use ricochet::track::clean::TrackRow;
+use ricochet::track::Detection;
+
+const PX_PER_M: f64 = 600.0;
+const BALL_M: f64 = 0.04;
+
+struct Scene {
+    rows: Vec<TrackRow>,
+    impacts: Vec<f64>,
+}
+
+/// The track of a drop at `fps` with `noise_px` of centre noise (and 2 % diameter noise).
+fn film(alpha_deg: f64, r: f64, fps: f64, duration: f64, noise_px: f64, seed: u64) -> Scene {
+    let ex = drop_onto_line(alpha_deg.to_radians(), r, 0.6, 0.3);
+    let arc = solve(&ex.plant, 0.0, ex.x0.clone(), &SolveOptions { t_end: duration, ..SolveOptions::default() });
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let mut gauss = move || {
+        // Box–Muller.
+        let (u, v): (f64, f64) = (rng.gen_range(1e-12..1.0), rng.gen_range(0.0..1.0));
+        (-2.0 * u.ln()).sqrt() * (2.0 * std::f64::consts::PI * v).cos()
+    };
+    let n = (duration * fps) as usize;
+    let rows = (0..n)
+        .map(|k| {
+            let t = k as f64 / fps;
+            let q = arc.state_at(&ex.plant, t).q;
+            TrackRow {
+                t_s: t,
+                frame: k,
+                detection: Some(Detection {
+                    x_px: 640.0 + q[0] * PX_PER_M + noise_px * gauss(),
+                    y_px: 600.0 - q[1] * PX_PER_M + noise_px * gauss(),
+                    diameter_px: BALL_M * PX_PER_M * (1.0 + 0.02 * gauss()),
+                    score: 1.0,
+                }),
+                duplicate: false,
+            }
+        })
+        .collect();
+    Scene { rows, impacts: arc.jumps.iter().map(|j| j.t).collect() }
+}
+
+/// A sound with a click at each impact and an optional clap, its detection.
+fn sound(impacts: &[f64], duration: f64, clap: Option<f64>) -> (AudioTrack, ricochet::audio::impacts::Detection) {
+    let sr = 48_000.0;
+    let mut x = room_noise((duration * sr) as usize, sr, 0.002, 5);
+    for (k, &t) in impacts.iter().enumerate() {
+        add_click(&mut x, sr, t, 0.8 * 0.85f64.powi(k as i32));
+    }
+    if let Some(t) = clap {
+        add_clap(&mut x, sr, t, 0.5, 9);
+    }
+    let det = detect(&x, sr, &DetectorConfig::default());
+    let track = AudioTrack {
+        samples: x,
+        sample_rate: 48_000,
+        t0_s: 0.0,
+        channels: 1,
+        codec: "synthetic".into(),
+        source: "synthetic".into(),
+        warnings: vec![],
+    };
+    (track, det)
+}
+
+#[test]
+fn level_drop_with_sound_gives_r_and_alpha() {
+    let s = film(0.0, 0.8, 120.0, 2.5, 0.3, 1);
+    let (track, det) = sound(&s.impacts, 2.5, None);
+    let a = analyze(&s.rows, Some((&track, &det)), &AnalyzeOptions::default()).unwrap();
+    let r = a.restitution.unwrap();
+    assert!((r - 0.8).abs() < 0.01, "r̂ {r}");
+    assert!(a.alpha_rad.unwrap().to_degrees().abs() < 0.5, "α̂ {:?}", a.alpha_rad);
+    // The sound's times are used as they are: within the click synthesis's sample (21 µs).
+    for e in &a.impacts {
+        assert_eq!(e.impact.source, Source::Audio);
+        let d = s.impacts.iter().map(|t| (t - e.impact.time_s).abs()).fold(f64::INFINITY, f64::min);
+        assert!(d < 1e-4, "impact at {} is {d} s off", e.impact.time_s);
+    }
+    // The scale is the camera's within the diameter noise's median error.
+    assert!((a.frame.scale.px_per_m / PX_PER_M - 1.0).abs() < 0.01);
+    // The offset between the sound and the track's impacts: none was made, none is found.
+    let o = a.offset.unwrap();
+    assert!(o.offset_s.abs() < 2e-3, "{o:?}");
+}
+
+#[test]
+fn inclined_surface_and_known_alpha() {
+    let s = film(10.0, 0.7, 240.0, 2.0, 0.3, 2);
+    let (track, det) = sound(&s.impacts, 2.0, None);
+    let a = analyze(&s.rows, Some((&track, &det)), &AnalyzeOptions::default()).unwrap();
+    assert!((a.restitution.unwrap() - 0.7).abs() < 0.01, "{:?}", a.restitution);
+    assert!((a.alpha_rad.unwrap().to_degrees() - 10.0).abs() < 0.5, "{:?}", a.alpha_rad);
+    let opts = AnalyzeOptions { known_alpha_rad: Some(10f64.to_radians()), ..AnalyzeOptions::default() };
+    let k = analyze(&s.rows, Some((&track, &det)), &opts).unwrap();
+    assert!((k.restitution.unwrap() - 0.7).abs() < 0.01, "{:?}", k.restitution);
+    assert_eq!(k.alpha_rad, Some(10f64.to_radians()));
+}
+
+#[test]
+fn a_clap_mid_flight_is_rejected() {
+    let s = film(0.0, 0.85, 60.0, 2.5, 0.5, 3);
+    let clap = 0.5 * (s.impacts[0] + s.impacts[1]);
+    let (track, det) = sound(&s.impacts, 2.5, Some(clap));
+    let a = analyze(&s.rows, Some((&track, &det)), &AnalyzeOptions::default()).unwrap();
+    assert!(a.rejected.iter().any(|r| (r.time_s - clap).abs() < 0.01), "{:?}", a.rejected);
+    assert!(a.impacts.iter().all(|e| (e.impact.time_s - clap).abs() > 0.05));
+    assert!((a.restitution.unwrap() - 0.85).abs() < 0.02, "{:?}", a.restitution);
+}
+
+#[test]
+fn without_sound_the_track_gives_the_impacts() {
+    let s = film(0.0, 0.8, 120.0, 2.5, 0.3, 4);
+    let a = analyze(&s.rows, None, &AnalyzeOptions::default()).unwrap();
+    assert!(a.warnings.iter().any(|w| w.contains("come from the track")), "{:?}", a.warnings);
+    assert!(a.impacts.len() >= 4);
+    for e in &a.impacts {
+        assert_eq!(e.impact.source, Source::Video);
+        let d = s.impacts.iter().map(|t| (t - e.impact.time_s).abs()).fold(f64::INFINITY, f64::min);
+        // Sub-frame: well under the frame interval (8.3 ms).
+        assert!(d < 1.5e-3, "impact at {} is {d} s off", e.impact.time_s);
+    }
+    assert!((a.restitution.unwrap() - 0.8).abs() < 0.03, "{:?}", a.restitution);
+    // --impacts video with a sound present gives the same impacts.
+    let (track, det) = sound(&s.impacts, 2.5, None);
+    let opts = AnalyzeOptions { impacts: ImpactSource::Video, ..AnalyzeOptions::default() };
+    let v = analyze(&s.rows, Some((&track, &det)), &opts).unwrap();
+    assert_eq!(v.impacts.len(), a.impacts.len());
+}
+
+#[test]
+fn a_late_sound_is_measured_and_applied_on_request() {
+    // The sound lags the picture by 20 ms (a phone's audio path).
+    let s = film(0.0, 0.8, 240.0, 2.5, 0.3, 5);
+    let lagged: Vec<f64> = s.impacts.iter().map(|t| t + 0.02).collect();
+    let (track, det) = sound(&lagged, 2.6, None);
+    let a = analyze(&s.rows, Some((&track, &det)), &AnalyzeOptions::default()).unwrap();
+    let o = a.offset.unwrap();
+    assert!((o.offset_s - 0.02).abs() < 1e-3, "{o:?}");
+    assert!(a.warnings.iter().any(|w| w.contains("--sync auto")), "{:?}", a.warnings);
+    let synced = AnalyzeOptions { sync: Sync::Auto, ..AnalyzeOptions::default() };
+    let b = analyze(&s.rows, Some((&track, &det)), &synced).unwrap();
+    assert!((b.offset_applied_s - 0.02).abs() < 1e-3);
+    for e in &b.impacts {
+        let d = s.impacts.iter().map(|t| (t - e.impact.time_s).abs()).fold(f64::INFINITY, f64::min);
+        assert!(d < 1e-3, "impact at {} is {d} s off", e.impact.time_s);
+    }
+    assert!((b.restitution.unwrap() - 0.8).abs() < 0.01);
+}
+
+#[test]
+fn too_little_track_is_an_error_not_a_panic() {
+    let s = film(0.0, 0.8, 60.0, 0.03, 0.3, 6);
+    assert!(analyze(&s.rows, None, &AnalyzeOptions::default()).is_err());
+    assert!(analyze(&[], None, &AnalyzeOptions::default()).is_err());
+    // One flight, no impact: an analysis without an estimate.
+    let s = film(0.0, 0.8, 60.0, 0.3, 0.3, 7);
+    let a = analyze(&s.rows, None, &AnalyzeOptions::default()).unwrap();
+    assert!(a.restitution.is_none() && a.impacts.is_empty());
+}
