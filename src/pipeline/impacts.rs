@@ -308,8 +308,11 @@ pub(super) fn fuse(
     // every sound and track impact, then only the sounds accepted in that pass.
     let shift = offset.map_or(offset_applied_s, |o| o.offset_s);
     let tol = (1.5 * search.frame_dt).max(0.01);
+    // The first unresolvable bounce still ends the arc before it.
+    let stop_bound: Vec<f64> = t_stop_audio.map(|t| t - shift).into_iter().collect();
     let mut bounds: Vec<f64> = cands.iter().map(|c| c.t - shift).collect();
     bounds.extend_from_slice(&track_impacts);
+    bounds.extend_from_slice(&stop_bound);
     bounds.sort_by(|a, b| a.total_cmp(b));
     let mut verdicts: Vec<Verdict> = Vec::new();
     for pass in 0..2 {
@@ -336,6 +339,7 @@ pub(super) fn fuse(
                 .filter(|(_, v)| matches!(v, Verdict::Accept(_)))
                 .map(|(c, _)| c.t - shift)
                 .collect();
+            bounds.extend_from_slice(&stop_bound);
             // A bounce the sound missed still bounds its neighbours' arcs.
             for &tv in &track_impacts {
                 if !bounds.iter().any(|b| (b - tv).abs() < tol) {

@@ -86,6 +86,8 @@ fn level_floor_240fps_with_aac_sound() {
     assert!(num(s, "alpha_deg").abs() < ALPHA_TOL_DEG, "α̂ {}", s["alpha_deg"]);
     let found = impact_times(s);
     assert_impacts_match(&found, &times, LEVEL_IMPACT_TOL_S);
+    // Every sound here is a real bounce: none is rejected.
+    assert_eq!(s["rejected_sounds"].as_array().unwrap().len(), 0, "{}", s["rejected_sounds"]);
     // The sound gives every impact here; the acoustic r agrees with the scene.
     assert!(s["impacts"].as_array().unwrap().iter().all(|i| i["source"] == "audio"));
     assert!((num(s, "acoustic_restitution") - r).abs() < 0.01);
