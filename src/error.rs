@@ -38,6 +38,9 @@ pub enum Error {
         #[source]
         source: std::io::Error,
     },
+    /// A settings file (`ricochet.toml`, `experiment.toml`) or experiment folder that cannot be used.
+    #[error("{path}: {message}")]
+    Config { path: String, message: String },
     /// A recording that cannot give an estimate (too few impacts, no ball, degenerate impacts).
     #[error("{0}")]
     Analysis(String),

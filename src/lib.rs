@@ -22,6 +22,7 @@
 //! ```
 
 pub mod audio;
+pub mod batch;
 pub mod cli;
 pub mod error;
 pub mod hybrid;

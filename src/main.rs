@@ -11,6 +11,8 @@ fn run(cli: Cli) -> ricochet::Result<()> {
         Command::Track(args) => commands::track(args),
         Command::Render(args) => commands::render(args),
         Command::Analyze(args) => commands::analyze(args),
+        Command::Batch(args) => commands::batch(args),
+        Command::Report(args) => commands::report(args),
     }
 }
 

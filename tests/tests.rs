@@ -4,6 +4,8 @@
 mod analyze;
 #[path = "tests/audio.rs"]
 mod audio;
+#[path = "tests/batch.rs"]
+mod batch;
 #[path = "tests/cli.rs"]
 mod cli;
 #[path = "tests/examples.rs"]

@@ -17,126 +17,30 @@ pub fn analyze(_args: &AnalyzeArgs) -> Result<()> {
 #[cfg(feature = "video")]
 pub fn analyze(args: &AnalyzeArgs) -> Result<()> {
     use super::commands::Bar;
-    use crate::error::Error;
-    use crate::pipeline::{analyze as run, recording, Source};
-    use crate::report::{analysis as out, audio as audio_report, ensure_dir};
-    use crate::track::tracker::TrackerConfig;
-    use crate::video::track::{write_track_csv, write_track_png, Silent};
-    use serde_json::json;
+    use crate::pipeline::{recording, Source};
+    use crate::video::track::Silent;
     use std::io::Write;
 
     let opts = args.to_options()?;
-    let mut cfg = TrackerConfig::default();
-    if let Some(c) = &args.ball_color {
-        cfg.hsv_range = Some(crate::track::parse_ball_color(c)?);
-    }
-    let dir = args.out_dir();
-    ensure_dir(&dir)?;
-    // A summary from an earlier run must not survive a run that fails.
-    let summary_path = dir.join("summary.json");
-    if summary_path.exists() {
-        std::fs::remove_file(&summary_path).map_err(|source| Error::Write {
-            path: summary_path.display().to_string(),
-            source,
-        })?;
-    }
-    let rec = if args.quiet {
-        recording::load(&args.video, args.audio.as_deref(), cfg, &mut Silent)?
-    } else {
-        recording::load(&args.video, args.audio.as_deref(), cfg, &mut Bar(None))?
+    let req = recording::Request {
+        video: args.video.clone(),
+        audio: args.audio.clone(),
+        options: opts.clone(),
+        ball_color: args.ball_color.clone(),
+        out_dir: args.out_dir(),
     };
-    // The track is written whatever the analysis makes of it.
-    write_track_csv(&rec.track, &dir.join("track.csv"))?;
-    let audio = rec.audio.as_ref().map(|(t, d)| (t, d));
-    let mut analysis = run(&rec.track.rows, audio, &opts)?;
-    if let Some(note) = &rec.audio_note {
-        analysis.warnings.insert(0, note.clone());
+    let outcome = if args.quiet {
+        recording::analyze_to_dir(&req, &mut Silent)
+    } else {
+        recording::analyze_to_dir(&req, &mut Bar(None))
     }
-    if let Some((t, _)) = &rec.audio {
-        for w in t.warnings.iter().rev() {
-            analysis.warnings.insert(0, format!("audio: {w}"));
-        }
-    }
+    .map_err(|f| f.error)?;
+    let (analysis, summary, written) = (&outcome.analysis, &outcome.summary, &outcome.written);
+    let tr = &outcome.recording.track;
     let n = analysis.impacts.len();
-    if n < 2 || analysis.restitution.is_none() {
-        return Err(Error::Analysis(format!(
-            "{}: {n} impact(s) found ({} sound(s) rejected): r̂ and α̂ need at least two impacts with a flight between them; the track is in {}",
-            args.video.display(),
-            analysis.rejected.len(),
-            dir.join("track.csv").display()
-        )));
-    }
-    if let Some(bad) = analysis
-        .impacts
-        .iter()
-        .position(|e| e.r_hat.is_some_and(|r| !r.is_finite()))
-    {
-        return Err(Error::Analysis(format!(
-            "impact {} at {:.4} s is degenerate (the velocity does not change): no estimate",
-            bad + 1,
-            analysis.impacts[bad].impact.time_s
-        )));
-    }
-    let title = args
-        .video
-        .file_name()
-        .map_or_else(|| "recording".to_string(), |n| n.to_string_lossy().into_owned());
-    let mut written = vec![dir.join("track.csv")];
-    write_track_png(&rec.track, &dir.join("track.png"))?;
-    written.push(dir.join("track.png"));
-    out::write_timeseries(&analysis, &dir.join("timeseries.csv"))?;
-    written.push(dir.join("timeseries.csv"));
-    out::write_impacts(&analysis, &dir.join("impacts.csv"))?;
-    written.push(dir.join("impacts.csv"));
-    written.extend(out::write_figures(&analysis, &title, &dir)?);
-    if let Some((t, d)) = &rec.audio {
-        let marks = audio_report::AudioMarks {
-            accepted: analysis
-                .impacts
-                .iter()
-                .filter_map(|e| e.impact.audio_time_s)
-                .collect(),
-            rejected: analysis.rejected.iter().map(|r| r.time_s).collect(),
-            accepted_label: "impact (confirmed by the track)",
-            rejected_label: "sound rejected (no impact in the track)",
-        };
-        written.extend(audio_report::write_audio_figure(t, d, &marks, &dir)?);
-    }
-    let tr = &rec.track;
-    let input = json!({
-        "video": tr.info,
-        "track": {
-            "frames": tr.frames,
-            "duplicates": tr.duplicates,
-            "tracked": tr.rows.iter().filter(|r| r.detection.is_some()).count(),
-            "effective_fps": tr.effective_fps,
-            "repaired_timestamps": tr.repaired_timestamps,
-            "ball_color_bgr": tr.color_bgr,
-        },
-        "audio": rec.audio.as_ref().map(|(t, d)| json!({
-            "source": t.source,
-            "codec": t.codec,
-            "sample_rate_hz": t.sample_rate,
-            "channels": t.channels,
-            "duration_s": t.duration_s(),
-            "t0_s": t.t0_s,
-            "sounds_detected": d.impacts.len(),
-        })),
-    });
-    let mut summary = out::summary(&analysis, input);
-    if let Some(m) = summary.as_object_mut() {
-        let names: Vec<String> = written
-            .iter()
-            .chain(std::iter::once(&summary_path))
-            .filter_map(|p| p.file_name().map(|n| n.to_string_lossy().into_owned()))
-            .collect();
-        m.insert("outputs".into(), json!(names));
-    }
-    out::write_summary(&summary, &summary_path)?;
-    written.push(summary_path.clone());
     if args.json {
         let mut so = std::io::stdout().lock();
-        let _ = writeln!(so, "{}", serde_json::to_string_pretty(&summary).unwrap_or_default());
+        let _ = writeln!(so, "{}", serde_json::to_string_pretty(summary).unwrap_or_default());
     }
     if !args.quiet {
         let mut err = std::io::stderr().lock();
@@ -211,7 +115,7 @@ pub fn analyze(args: &AnalyzeArgs) -> Result<()> {
         for w in &analysis.warnings {
             let _ = writeln!(err, "warning: {w}");
         }
-        for p in &written {
+        for p in written {
             let _ = writeln!(err, "wrote {}", p.display());
         }
     }

@@ -199,6 +199,7 @@ pub fn track(_args: &TrackArgs) -> Result<()> {
 }
 
 pub use super::analyze::analyze;
+pub use super::batch::{batch, report};
 
 /// `ricochet render`.
 #[cfg(feature = "video")]

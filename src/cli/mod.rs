@@ -49,6 +49,83 @@ pub enum Command {
     /// figures estimates, trajectory and audio (PNG and SVG) into the output directory;
     /// summary.json is written last, so a run that did not finish leaves none.
     Analyze(AnalyzeArgs),
+    /// Analyse every experiment folder under ROOT, resumably, in parallel or in shards, and
+    /// report across them (needs the `video` feature).
+    ///
+    /// Every folder that holds a recording (.mp4, .mov, .m4v, .avi, .mkv) is an experiment; an
+    /// experiment.toml in it (ball_diameter_m, ball_color, audio, known_alpha_deg, eps, scheme,
+    /// impacts, sync, gravity, label, [tags]) and a ricochet.toml at ROOT (the same settings as
+    /// defaults) configure it. Each recording's outputs go to DIR/<its path without extension>/;
+    /// then DIR/results.csv, report.md, report.html and restitution.png|svg. Exit code 2 when
+    /// some recording failed (each failure is listed with its stage and message).
+    Batch(BatchArgs),
+    /// Rebuild a batch's tables and figures from its saved outputs (no video is decoded),
+    /// merging the outputs of several shards.
+    Report(ReportArgs),
+}
+
+#[derive(Debug, clap::Args)]
+pub struct BatchArgs {
+    /// The folder of experiment folders.
+    pub root: PathBuf,
+    /// Output directory [default: ROOT's name + .ricochet, beside ROOT].
+    #[arg(long, value_name = "DIR")]
+    pub out: Option<PathBuf>,
+    /// Recordings analysed at once [default: the machine's cores].
+    #[arg(long, value_name = "N")]
+    pub jobs: Option<usize>,
+    /// Analyse again even the recordings that are finished and unchanged.
+    #[arg(long)]
+    pub force: bool,
+    /// Only shard I of N (1 ≤ I ≤ N): recording k (in path order, from 0) belongs to shard
+    /// k mod N + 1. For a Slurm array: --shard $((SLURM_ARRAY_TASK_ID+1))/N.
+    #[arg(long, value_name = "I/N")]
+    pub shard: Option<String>,
+}
+
+impl BatchArgs {
+    pub fn out_dir(&self) -> PathBuf {
+        self.out.clone().unwrap_or_else(|| default_out_dir(&self.root))
+    }
+}
+
+#[derive(Debug, clap::Args)]
+pub struct ReportArgs {
+    /// Batch output directories (several shards' merge into one report).
+    #[arg(required = true)]
+    pub dirs: Vec<PathBuf>,
+    /// Where the report goes [default: the first DIR].
+    #[arg(long, value_name = "DIR")]
+    pub out: Option<PathBuf>,
+    /// png, svg or both.
+    #[arg(long, default_value = "both")]
+    pub format: String,
+    /// Figure width and height (px) and font size (px), e.g. for a paper's column.
+    #[arg(long, default_value_t = 1100)]
+    pub width: u32,
+    #[arg(long, default_value_t = 600)]
+    pub height: u32,
+    #[arg(long, default_value_t = 16)]
+    pub font_size: u32,
+}
+
+impl ReportArgs {
+    pub fn style(&self) -> Result<crate::report::batch::Style> {
+        let ok = |x: u32, lo: u32, hi: u32| (lo..=hi).contains(&x);
+        if !ok(self.width, 200, 10000) || !ok(self.height, 150, 10000) || !ok(self.font_size, 6, 72) {
+            return Err(Error::invalid(
+                "figure size",
+                format!("{}x{} px, font {} px", self.width, self.height, self.font_size),
+                "width 200–10000, height 150–10000, font size 6–72 (px)",
+            ));
+        }
+        Ok(crate::report::batch::Style {
+            format: self.format.parse()?,
+            width: self.width,
+            height: self.height,
+            font_size: self.font_size,
+        })
+    }
 }
 
 #[derive(Debug, clap::Args)]
@@ -343,6 +420,7 @@ impl SimulateArgs {
 
 /// The exit code of an error: 2 for input the user can correct, 1 for the rest.
 pub mod analyze;
+pub mod batch;
 pub mod commands;
 
 pub fn exit_code(err: &Error) -> i32 {
@@ -353,6 +431,7 @@ pub fn exit_code(err: &Error) -> i32 {
         | Error::Video { .. }
         | Error::Mismatch(_)
         | Error::Analysis(_)
+        | Error::Config { .. }
         | Error::OutOfOrder { .. } => 2,
         _ => 1,
     }

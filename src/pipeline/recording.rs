@@ -43,3 +43,154 @@ pub fn load(video: &Path, audio: Option<&Path>, cfg: TrackerConfig, progress: &m
         audio_note,
     })
 }
+
+/// What to analyse and where to write it.
+#[derive(Debug, Clone)]
+pub struct Request {
+    pub video: std::path::PathBuf,
+    pub audio: Option<std::path::PathBuf>,
+    pub options: super::AnalyzeOptions,
+    /// `--ball-color` (a preset name or an HSV range).
+    pub ball_color: Option<String>,
+    pub out_dir: std::path::PathBuf,
+}
+
+/// The stage at which an analysis failed, for a batch's table.
+#[derive(Debug)]
+pub struct Failure {
+    pub stage: &'static str,
+    pub error: Error,
+}
+
+impl Failure {
+    fn at(stage: &'static str) -> impl Fn(Error) -> Failure {
+        move |error| Failure { stage, error }
+    }
+}
+
+/// A finished analysis with everything it wrote.
+pub struct Outcome {
+    pub recording: Recording,
+    pub analysis: super::Analysis,
+    pub summary: serde_json::Value,
+    pub written: Vec<std::path::PathBuf>,
+}
+
+/// `ricochet analyze` without its printing: decode, track, analyse and write every output into
+/// `req.out_dir`, `summary.json` last (one from an earlier run is removed first).
+pub fn analyze_to_dir(req: &Request, progress: &mut dyn Progress) -> std::result::Result<Outcome, Failure> {
+    use crate::report::{analysis as out, audio as audio_report, ensure_dir};
+    use crate::video::track::{write_track_csv, write_track_png};
+    use serde_json::json;
+
+    let mut cfg = TrackerConfig::default();
+    if let Some(c) = &req.ball_color {
+        cfg.hsv_range = Some(crate::track::parse_ball_color(c).map_err(Failure::at("settings"))?);
+    }
+    let dir = &req.out_dir;
+    ensure_dir(dir).map_err(Failure::at("write"))?;
+    let summary_path = dir.join("summary.json");
+    if summary_path.exists() {
+        std::fs::remove_file(&summary_path)
+            .map_err(|source| Error::Write {
+                path: summary_path.display().to_string(),
+                source,
+            })
+            .map_err(Failure::at("write"))?;
+    }
+    let rec = load(&req.video, req.audio.as_deref(), cfg, progress).map_err(|e| {
+        let stage = match e {
+            Error::Audio { .. } => "audio",
+            _ => "video",
+        };
+        Failure { stage, error: e }
+    })?;
+    // The track is written whatever the analysis makes of it.
+    write_track_csv(&rec.track, &dir.join("track.csv")).map_err(Failure::at("write"))?;
+    let audio = rec.audio.as_ref().map(|(t, d)| (t, d));
+    let mut analysis = super::analyze(&rec.track.rows, audio, &req.options).map_err(Failure::at("analysis"))?;
+    if let Some(note) = &rec.audio_note {
+        analysis.warnings.insert(0, note.clone());
+    }
+    if let Some((t, _)) = &rec.audio {
+        for w in t.warnings.iter().rev() {
+            analysis.warnings.insert(0, format!("audio: {w}"));
+        }
+    }
+    let n = analysis.impacts.len();
+    if n < 2 || analysis.restitution.is_none() {
+        return Err(Failure::at("analysis")(Error::Analysis(format!(
+            "{}: {n} impact(s) found ({} sound(s) rejected): r̂ and α̂ need at least two impacts with a flight between them; the track is in {}",
+            req.video.display(),
+            analysis.rejected.len(),
+            dir.join("track.csv").display()
+        ))));
+    }
+    if let Some(bad) = analysis.impacts.iter().position(|e| e.r_hat.is_some_and(|r| !r.is_finite())) {
+        return Err(Failure::at("analysis")(Error::Analysis(format!(
+            "impact {} at {:.4} s is degenerate (the velocity does not change): no estimate",
+            bad + 1,
+            analysis.impacts[bad].impact.time_s
+        ))));
+    }
+    let title = req
+        .video
+        .file_name()
+        .map_or_else(|| "recording".to_string(), |n| n.to_string_lossy().into_owned());
+    let w = Failure::at("write");
+    let mut written = vec![dir.join("track.csv")];
+    write_track_png(&rec.track, &dir.join("track.png")).map_err(&w)?;
+    written.push(dir.join("track.png"));
+    out::write_timeseries(&analysis, &dir.join("timeseries.csv")).map_err(&w)?;
+    written.push(dir.join("timeseries.csv"));
+    out::write_impacts(&analysis, &dir.join("impacts.csv")).map_err(&w)?;
+    written.push(dir.join("impacts.csv"));
+    written.extend(out::write_figures(&analysis, &title, dir).map_err(&w)?);
+    if let Some((t, d)) = &rec.audio {
+        let marks = audio_report::AudioMarks {
+            accepted: analysis.impacts.iter().filter_map(|e| e.impact.audio_time_s).collect(),
+            rejected: analysis.rejected.iter().map(|r| r.time_s).collect(),
+            accepted_label: "impact (confirmed by the track)",
+            rejected_label: "sound rejected (no impact in the track)",
+        };
+        written.extend(audio_report::write_audio_figure(t, d, &marks, dir).map_err(&w)?);
+    }
+    let tr = &rec.track;
+    let input = json!({
+        "video": tr.info,
+        "track": {
+            "frames": tr.frames,
+            "duplicates": tr.duplicates,
+            "tracked": tr.rows.iter().filter(|r| r.detection.is_some()).count(),
+            "effective_fps": tr.effective_fps,
+            "repaired_timestamps": tr.repaired_timestamps,
+            "ball_color_bgr": tr.color_bgr,
+        },
+        "audio": rec.audio.as_ref().map(|(t, d)| json!({
+            "source": t.source,
+            "codec": t.codec,
+            "sample_rate_hz": t.sample_rate,
+            "channels": t.channels,
+            "duration_s": t.duration_s(),
+            "t0_s": t.t0_s,
+            "sounds_detected": d.impacts.len(),
+        })),
+    });
+    let mut summary = out::summary(&analysis, input);
+    if let Some(m) = summary.as_object_mut() {
+        let names: Vec<String> = written
+            .iter()
+            .chain(std::iter::once(&summary_path))
+            .filter_map(|p| p.file_name().map(|n| n.to_string_lossy().into_owned()))
+            .collect();
+        m.insert("outputs".into(), json!(names));
+    }
+    out::write_summary(&summary, &summary_path).map_err(&w)?;
+    written.push(summary_path);
+    Ok(Outcome {
+        recording: rec,
+        analysis,
+        summary,
+        written,
+    })
+}

@@ -2,6 +2,7 @@
 
 pub mod analysis;
 pub mod audio;
+pub mod batch;
 pub mod figures;
 pub mod tables;
 
