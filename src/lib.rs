@@ -7,7 +7,14 @@
 //!   the paper's examples;
 //! - [`observer`]: the observers (11), (16), (19), (20), (22)/Remark 11 as one streaming estimator;
 //! - [`simulate`]: an example simulated and observed, as `ricochet simulate` runs it;
+//! - [`scale`]: pixels to metres by the ball's diameter;
+//! - [`track`]: the ball in a frame, and the ballistic arcs of a track ([`track::arcs`]);
+//! - [`pipeline`]: one recording, from its track and sound to r̂, α̂, v̂ (`ricochet analyze`);
+//! - [`batch`]: experiment folders (`ricochet batch`);
 //! - [`report`]: tables and figures.
+//!
+//! With the `video` feature (default): `video` (OpenCV decoding and encoding) and
+//! `pipeline::recording` (a file on disk analysed into a folder).
 //!
 //! ```
 //! use ricochet::hybrid::examples::ExampleName;

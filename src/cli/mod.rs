@@ -54,8 +54,8 @@ pub enum Command {
     ///
     /// Every folder that holds a recording (.mp4, .mov, .m4v, .avi, .mkv) is an experiment; an
     /// experiment.toml in it (ball_diameter_m, ball_color, audio, known_alpha_deg, eps, scheme,
-    /// impacts, sync, gravity, label, [tags]) and a ricochet.toml at ROOT (the same settings as
-    /// defaults) configure it. Each recording's outputs go to DIR/<its path without extension>/;
+    /// impacts, sync, gravity, label, a tags table) and a ricochet.toml at ROOT (the same settings as
+    /// defaults) configure it. Each recording's outputs go to DIR/PATH/ (PATH: the recording's path under ROOT without its extension);
     /// then DIR/results.csv, report.md, report.html and restitution.png|svg. Exit code 2 when
     /// some recording failed (each failure is listed with its stage and message).
     Batch(BatchArgs),

@@ -8,7 +8,7 @@
 //! ```
 //!
 //! [`analyze`] is pure (it takes a finished track and decoded audio) so it is tested on simulated
-//! tracks; [`analyze_file`] adds the video and audio decoding (feature `video`).
+//! tracks; `recording::analyze_to_dir` adds the video and audio decoding (feature `video`).
 
 pub mod impacts;
 
