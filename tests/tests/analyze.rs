@@ -287,3 +287,22 @@ fn a_separate_sound_file_is_used() {
     assert!(run.summary["impacts"].as_array().unwrap().iter().all(|i| i["source"] == "video"));
     assert!(run.summary["input"]["audio"]["sample_rate_hz"].as_u64().is_some());
 }
+
+#[test]
+fn real_thrown_balls_show_no_impact() {
+    // The two real clips of ../shared/data/real/ (thrown balls, no bounce): the track's own search
+    // for velocity jumps must find none, so the analysis stops with its message and the track.
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/data/real");
+    for name in ["tracker_balltoss_noBounce.mp4", "tennisball_toss_noBounce_divita.mp4"] {
+        let video = root.join(name);
+        if !video.exists() {
+            eprintln!("skipped: {} is not there", video.display());
+            continue;
+        }
+        let dir = tempfile::tempdir().unwrap();
+        let (err, code) = fails(&["analyze".as_ref(), video.as_os_str(), "--out".as_ref(), dir.path().as_os_str()]);
+        assert_eq!(code, 2);
+        assert!(err.contains("0 impact(s) found"), "{name}: {err}");
+        assert!(dir.path().join("track.csv").exists());
+    }
+}
