@@ -23,14 +23,25 @@ impl Background {
             return None;
         }
         let mut bgr = vec![0u8; len];
-        let mut col = vec![0u8; n];
-        for (i, out) in bgr.iter_mut().enumerate() {
-            for (k, f) in frames.iter().enumerate() {
-                col[k] = f[i];
+        // The per-byte medians are independent: split the frame over the machine's cores (this
+        // pass runs before tracking starts, so it is all waiting time).
+        let threads = std::thread::available_parallelism().map_or(1, |t| t.get()).clamp(1, 8);
+        let chunk = len.div_ceil(threads).max(1);
+        std::thread::scope(|scope| {
+            for (c, out) in bgr.chunks_mut(chunk).enumerate() {
+                scope.spawn(move || {
+                    let mut col = vec![0u8; n];
+                    for (j, o) in out.iter_mut().enumerate() {
+                        let i = c * chunk + j;
+                        for (k, f) in frames.iter().enumerate() {
+                            col[k] = f[i];
+                        }
+                        let (_, m, _) = col.select_nth_unstable(n / 2);
+                        *o = *m;
+                    }
+                });
             }
-            let (_, m, _) = col.select_nth_unstable(n / 2);
-            *out = *m;
-        }
+        });
         // Noise: median absolute deviation of a sparse sample of bytes.
         let mut dev: Vec<u8> = Vec::new();
         for f in frames {
