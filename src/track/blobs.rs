@@ -142,6 +142,13 @@ pub fn fg_diff(img: &Image<'_>, bg: &Background, x: usize, y: usize) -> u8 {
 
 /// The coverage α of a pixel for a ball of colour `c` (BGR) against the background; None where
 /// the background is too close to the ball's colour to tell (|C − B| below `min_contrast`).
+///
+/// α is the projection of I − B on C − B. A shadow or a change of light darkens or brightens the
+/// background along B itself, and a ball darker than its background would take that for coverage;
+/// so where the ball's colour differs from the background in more than brightness (the part of
+/// C − B orthogonal to B is at least `min_contrast`), both are projected orthogonally to B first
+/// and a shadow counts as nothing. A ball that differs only in brightness (white on grey) keeps
+/// the plain projection.
 #[inline]
 pub fn coverage(
     img: &Image<'_>,
@@ -152,15 +159,27 @@ pub fn coverage(
     min_contrast: f64,
 ) -> Option<f64> {
     let i = 3 * (y * img.width + x);
-    let mut num = 0.0;
-    let mut den = 0.0;
-    for (k, ck) in c.iter().enumerate() {
-        let b = bg.bgr[i + k] as f64;
-        let d = ck - b;
-        num += (img.bgr[i + k] as f64 - b) * d;
-        den += d * d;
+    let b = [0, 1, 2].map(|k| bg.bgr[i + k] as f64);
+    let d = [0, 1, 2].map(|k| c[k] - b[k]);
+    let e = [0, 1, 2].map(|k| img.bgr[i + k] as f64 - b[k]);
+    let dot = |u: [f64; 3], v: [f64; 3]| u[0] * v[0] + u[1] * v[1] + u[2] * v[2];
+    let den = dot(d, d);
+    if den < min_contrast * min_contrast {
+        return None;
     }
-    (den >= min_contrast * min_contrast).then(|| (num / den).clamp(0.0, 1.0))
+    let bb = dot(b, b);
+    if bb > 1.0 {
+        let perp = |u: [f64; 3]| {
+            let s = dot(u, b) / bb;
+            [u[0] - s * b[0], u[1] - s * b[1], u[2] - s * b[2]]
+        };
+        let (dp, ep) = (perp(d), perp(e));
+        let den_p = dot(dp, dp);
+        if den_p >= min_contrast * min_contrast {
+            return Some((dot(ep, dp) / den_p).clamp(0.0, 1.0));
+        }
+    }
+    Some((dot(e, d) / den).clamp(0.0, 1.0))
 }
 
 /// A connected set of grid cells or pixels.
