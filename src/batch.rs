@@ -120,13 +120,19 @@ impl Defaults {
         let mut o = AnalyzeOptions::default();
         if let Some(d) = self.ball_diameter_m {
             if !(d.is_finite() && d > 0.0 && d < 2.0) {
-                return Err(bad("ball_diameter_m", Error::invalid("ball_diameter_m", d, "a diameter in metres, e.g. 0.04")));
+                return Err(bad(
+                    "ball_diameter_m",
+                    Error::invalid("ball_diameter_m", d, "a diameter in metres, e.g. 0.04"),
+                ));
             }
             o.ball_diameter_m = d;
         }
         if let Some(a) = self.known_alpha_deg {
             if !(a.is_finite() && a.abs() < 90.0) {
-                return Err(bad("known_alpha_deg", Error::invalid("known_alpha_deg", a, "an angle in degrees, |α| < 90")));
+                return Err(bad(
+                    "known_alpha_deg",
+                    Error::invalid("known_alpha_deg", a, "an angle in degrees, |α| < 90"),
+                ));
             }
             o.known_alpha_rad = Some(a.to_radians());
         }
@@ -212,7 +218,11 @@ fn toml_to_json(v: &toml::Value) -> Value {
         toml::Value::Boolean(b) => json!(b),
         toml::Value::Datetime(d) => json!(d.to_string()),
         toml::Value::Array(a) => Value::Array(a.iter().map(toml_to_json).collect()),
-        toml::Value::Table(t) => Value::Object(t.iter().map(|(k, v)| (k.clone(), toml_to_json(v))).collect()),
+        toml::Value::Table(t) => Value::Object(
+            t.iter()
+                .map(|(k, v)| (k.clone(), toml_to_json(v)))
+                .collect(),
+        ),
     }
 }
 
@@ -226,13 +236,20 @@ pub fn discover(root: &Path, out_dir: &Path) -> Result<Vec<Entry>> {
         });
     }
     let root_file = root.join(ROOT_FILE);
-    let defaults: Defaults = if root_file.exists() { read_toml(&root_file)? } else { Defaults::default() };
+    let defaults: Defaults = if root_file.exists() {
+        read_toml(&root_file)?
+    } else {
+        Defaults::default()
+    };
     defaults.options(&root_file)?;
     let skip = std::fs::canonicalize(out_dir).ok();
     let mut dirs = vec![root.to_path_buf()];
     let mut entries = Vec::new();
     while let Some(dir) = dirs.pop() {
-        if skip.as_ref().is_some_and(|s| std::fs::canonicalize(&dir).ok().as_ref() == Some(s)) {
+        if skip
+            .as_ref()
+            .is_some_and(|s| std::fs::canonicalize(&dir).ok().as_ref() == Some(s))
+        {
             continue;
         }
         let mut items: Vec<PathBuf> = match std::fs::read_dir(&dir) {
@@ -240,10 +257,16 @@ pub fn discover(root: &Path, out_dir: &Path) -> Result<Vec<Entry>> {
             Err(_) => continue,
         };
         items.sort();
-        let videos: Vec<&PathBuf> = items.iter().filter(|p| p.is_file() && is_video(p)).collect();
+        let videos: Vec<&PathBuf> = items
+            .iter()
+            .filter(|p| p.is_file() && is_video(p))
+            .collect();
         for p in items.iter().filter(|p| p.is_dir()) {
             // Hidden folders and our own output folders are not experiments.
-            let name = p.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+            let name = p
+                .file_name()
+                .map(|n| n.to_string_lossy().into_owned())
+                .unwrap_or_default();
             if !name.starts_with('.') && !name.ends_with(".ricochet") {
                 dirs.push(p.clone());
             }
@@ -267,7 +290,11 @@ pub fn discover(root: &Path, out_dir: &Path) -> Result<Vec<Entry>> {
                 let audio = f.audio.as_ref().map(|a| dir.join(a));
                 if let Some(a) = &audio {
                     if !a.exists() {
-                        return Err(format!("{}: audio: no such file {}", exp_file.display(), a.display()));
+                        return Err(format!(
+                            "{}: audio: no such file {}",
+                            exp_file.display(),
+                            a.display()
+                        ));
                     }
                 }
                 Ok(Experiment {
@@ -275,7 +302,11 @@ pub fn discover(root: &Path, out_dir: &Path) -> Result<Vec<Entry>> {
                     video: v.clone(),
                     audio,
                     label: f.label.clone().unwrap_or_else(|| rel.clone()),
-                    tags: f.tags.iter().map(|(k, v)| (k.clone(), toml_to_json(v))).collect(),
+                    tags: f
+                        .tags
+                        .iter()
+                        .map(|(k, v)| (k.clone(), toml_to_json(v)))
+                        .collect(),
                     options,
                     ball_color: settings.ball_color.clone(),
                     out_rel: out_rel.clone(),
@@ -303,12 +334,19 @@ pub struct Shard {
 impl std::str::FromStr for Shard {
     type Err = Error;
     fn from_str(s: &str) -> Result<Self> {
-        let parsed = s
-            .split_once('/')
-            .and_then(|(a, b)| Some((a.trim().parse::<usize>().ok()?, b.trim().parse::<usize>().ok()?)));
+        let parsed = s.split_once('/').and_then(|(a, b)| {
+            Some((
+                a.trim().parse::<usize>().ok()?,
+                b.trim().parse::<usize>().ok()?,
+            ))
+        });
         match parsed {
             Some((i, n)) if n >= 1 && (1..=n).contains(&i) => Ok(Shard { index: i, count: n }),
-            _ => Err(Error::invalid("shard", s, "I/N with 1 ≤ I ≤ N, e.g. 1/4 (Slurm: $((SLURM_ARRAY_TASK_ID+1))/N)")),
+            _ => Err(Error::invalid(
+                "shard",
+                s,
+                "I/N with 1 ≤ I ≤ N, e.g. 1/4 (Slurm: $((SLURM_ARRAY_TASK_ID+1))/N)",
+            )),
         }
     }
 }
@@ -346,8 +384,12 @@ pub fn fingerprint(e: &Experiment) -> Value {
 
 /// Whether `dir` holds a successful analysis with this fingerprint.
 pub fn is_done(dir: &Path, fp: &Value) -> bool {
-    let Ok(text) = std::fs::read_to_string(dir.join(RECORD_FILE)) else { return false };
-    let Ok(rec) = serde_json::from_str::<Value>(&text) else { return false };
+    let Ok(text) = std::fs::read_to_string(dir.join(RECORD_FILE)) else {
+        return false;
+    };
+    let Ok(rec) = serde_json::from_str::<Value>(&text) else {
+        return false;
+    };
     rec["status"] == "ok" && &rec["fingerprint"] == fp && dir.join("summary.json").exists()
 }
 
@@ -373,7 +415,12 @@ pub fn record(
             m.insert("message".into(), json!(""));
             let per: Vec<f64> = s["impacts"]
                 .as_array()
-                .map(|a| a.iter().filter(|i| i["converged"] == true).filter_map(|i| i["r_hat"].as_f64()).collect())
+                .map(|a| {
+                    a.iter()
+                        .filter(|i| i["converged"] == true)
+                        .filter_map(|i| i["r_hat"].as_f64())
+                        .collect()
+                })
                 .unwrap_or_default();
             m.insert(
                 "result".into(),
@@ -415,14 +462,19 @@ mod tests {
     fn shards_cover_every_recording_once() {
         for n in 1..6 {
             for k in 0..20 {
-                let owners = (1..=n).filter(|&i| Shard { index: i, count: n }.owns(k)).count();
+                let owners = (1..=n)
+                    .filter(|&i| Shard { index: i, count: n }.owns(k))
+                    .count();
                 assert_eq!(owners, 1);
             }
         }
         assert!("0/2".parse::<Shard>().is_err());
         assert!("3/2".parse::<Shard>().is_err());
         assert!("a/b".parse::<Shard>().is_err());
-        assert_eq!("2/3".parse::<Shard>().unwrap(), Shard { index: 2, count: 3 });
+        assert_eq!(
+            "2/3".parse::<Shard>().unwrap(),
+            Shard { index: 2, count: 3 }
+        );
     }
 
     #[test]
@@ -431,7 +483,10 @@ mod tests {
         let f = dir.path().join("experiment.toml");
         std::fs::write(&f, "label = \"a\"\nball_diamter_m = 0.04\n").unwrap();
         let e = read_toml::<ExperimentFile>(&f).unwrap_err().to_string();
-        assert!(e.contains("experiment.toml") && e.contains("line 2") && e.contains("ball_diamter_m"), "{e}");
+        assert!(
+            e.contains("experiment.toml") && e.contains("line 2") && e.contains("ball_diamter_m"),
+            "{e}"
+        );
         std::fs::write(&f, "ball_diameter_m = \"big\"\n").unwrap();
         let e = read_toml::<ExperimentFile>(&f).unwrap_err().to_string();
         assert!(e.contains("line 1") && e.contains("ball_diameter_m"), "{e}");
@@ -446,8 +501,18 @@ mod tests {
     fn experiment_settings_override_the_root_defaults() {
         let dir = tempfile::tempdir().unwrap();
         let root = dir.path();
-        std::fs::write(root.join("ricochet.toml"), "ball_diameter_m = 0.067\nscheme = \"euler\"\n").unwrap();
-        for (sub, toml) in [("a", "label = \"steel\"\nball_diameter_m = 0.04\n[tags]\nheight_m = 0.5\n"), ("b", "")] {
+        std::fs::write(
+            root.join("ricochet.toml"),
+            "ball_diameter_m = 0.067\nscheme = \"euler\"\n",
+        )
+        .unwrap();
+        for (sub, toml) in [
+            (
+                "a",
+                "label = \"steel\"\nball_diameter_m = 0.04\n[tags]\nheight_m = 0.5\n",
+            ),
+            ("b", ""),
+        ] {
             std::fs::create_dir_all(root.join(sub)).unwrap();
             std::fs::write(root.join(sub).join("drop.mp4"), b"x").unwrap();
             if !toml.is_empty() {
@@ -505,24 +570,39 @@ pub trait BatchProgress: std::marker::Sync {
 }
 
 #[cfg(feature = "video")]
-fn run_one(entry: &Entry, opts: &BatchOptions, progress: &dyn BatchProgress, summary: &std::sync::Mutex<BatchSummary>) {
+fn run_one(
+    entry: &Entry,
+    opts: &BatchOptions,
+    progress: &dyn BatchProgress,
+    summary: &std::sync::Mutex<BatchSummary>,
+) {
     use crate::pipeline::recording::{analyze_to_dir, Request};
     let dir = opts.out_dir.join(&entry.out_rel);
     let note = |status: &str| progress.done(&entry.rel, status);
-    let fail = |stage: &str, message: String, fp: Value, label: &str, tags: &BTreeMap<String, Value>| {
-        let rec = record(&entry.rel, label, tags, fp, Err((stage, &message)));
-        let message = match write_record(&dir, &rec) {
-            Ok(()) => message,
-            Err(e) => format!("{message} (and the record could not be written: {e})"),
+    let fail =
+        |stage: &str, message: String, fp: Value, label: &str, tags: &BTreeMap<String, Value>| {
+            let rec = record(&entry.rel, label, tags, fp, Err((stage, &message)));
+            let message = match write_record(&dir, &rec) {
+                Ok(()) => message,
+                Err(e) => format!("{message} (and the record could not be written: {e})"),
+            };
+            if let Ok(mut s) = summary.lock() {
+                s.failed
+                    .push((entry.rel.clone(), stage.to_string(), message));
+            }
+            note("failed");
         };
-        if let Ok(mut s) = summary.lock() {
-            s.failed.push((entry.rel.clone(), stage.to_string(), message));
-        }
-        note("failed");
-    };
     let e = match &entry.experiment {
         Ok(e) => e,
-        Err(message) => return fail("settings", message.clone(), Value::Null, &entry.rel, &BTreeMap::new()),
+        Err(message) => {
+            return fail(
+                "settings",
+                message.clone(),
+                Value::Null,
+                &entry.rel,
+                &BTreeMap::new(),
+            )
+        }
     };
     let fp = fingerprint(e);
     if !opts.force && is_done(&dir, &fp) {

@@ -138,7 +138,10 @@ impl Scene {
                 if !ok {
                     return Err(Error::invalid(
                         "drop",
-                        format!("α {} rad, r {}, h {} m, vx {} m/s", d.alpha_rad, d.restitution, d.height_m, d.vx_mps),
+                        format!(
+                            "α {} rad, r {}, h {} m, vx {} m/s",
+                            d.alpha_rad, d.restitution, d.height_m, d.vx_mps
+                        ),
                         "|α| < 1.2 rad (69°), r in [0.05, 1], 0 < h < 20 m, |vx| < 20 m/s",
                     ));
                 }
@@ -186,7 +189,12 @@ impl Scene {
         // The surface (Section V-A's floor, a dropped ball's plate): everything more than a ball's
         // radius beyond the line the centre touches, in a dark grey.
         if opts.example == ExampleName::Va || opts.drop.is_some() {
-            for c in ex.plant.constraints.iter().filter(|c| c.alpha_rad.is_some()) {
+            for c in ex
+                .plant
+                .constraints
+                .iter()
+                .filter(|c| c.alpha_rad.is_some())
+            {
                 let (n1, n2) = (c.normal[0], c.normal[1]);
                 for py in 0..opts.height {
                     for px in 0..opts.width {
@@ -247,7 +255,12 @@ impl Scene {
         let n = (self.opts.duration_s * sr).ceil() as usize;
         let mut x = crate::audio::synth::room_noise(n, sr, 0.002, self.opts.seed ^ 0xa0d1);
         let plant = &self.example.plant;
-        let speed = |j: &crate::hybrid::Jump| plant.constraints[j.constraint].normal.dot(&j.before.v).abs();
+        let speed = |j: &crate::hybrid::Jump| {
+            plant.constraints[j.constraint]
+                .normal
+                .dot(&j.before.v)
+                .abs()
+        };
         let hardest = self.arc.jumps.iter().map(speed).fold(1e-9, f64::max);
         for j in &self.arc.jumps {
             let v = speed(j);

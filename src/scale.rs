@@ -89,7 +89,11 @@ impl Scale {
                 }
             }
         }
-        let mut slope = if slopes.is_empty() { 0.0 } else { median(&mut slopes) };
+        let mut slope = if slopes.is_empty() {
+            0.0
+        } else {
+            median(&mut slopes)
+        };
         let mut intercept = {
             let mut r: Vec<f64> = pts.iter().map(|(t, d)| d - slope * (t - t0)).collect();
             median(&mut r)
@@ -169,7 +173,10 @@ mod tests {
         let s: Vec<(f64, f64)> = (0..300)
             .map(|k| {
                 let t = k as f64 / 60.0;
-                (t, 20.0 + 2.0 * t + 0.3 * ((k * 7919 % 13) as f64 - 6.0) / 6.0)
+                (
+                    t,
+                    20.0 + 2.0 * t + 0.3 * ((k * 7919 % 13) as f64 - 6.0) / 6.0,
+                )
             })
             .collect();
         let sc = Scale::from_diameters(&s, 0.04).unwrap();
@@ -187,7 +194,11 @@ mod tests {
     #[test]
     fn world_frame_turns_y_up() {
         let sc = Scale::from_diameters(&[(0.0, 40.0), (1.0, 40.0), (2.0, 40.0)], 0.04).unwrap();
-        let w = WorldFrame { scale: sc, x_ref_px: 100.0, y_ref_px: 500.0 };
+        let w = WorldFrame {
+            scale: sc,
+            x_ref_px: 100.0,
+            y_ref_px: 500.0,
+        };
         let q = w.to_world(0.0, 200.0, 400.0);
         assert!((q[0] - 0.1).abs() < 1e-12 && (q[1] - 0.1).abs() < 1e-12);
     }

@@ -40,7 +40,11 @@ pub fn analyze(args: &AnalyzeArgs) -> Result<()> {
     let n = analysis.impacts.len();
     if args.json {
         let mut so = std::io::stdout().lock();
-        let _ = writeln!(so, "{}", serde_json::to_string_pretty(summary).unwrap_or_default());
+        let _ = writeln!(
+            so,
+            "{}",
+            serde_json::to_string_pretty(summary).unwrap_or_default()
+        );
     }
     if !args.quiet {
         let mut err = std::io::stderr().lock();
@@ -60,7 +64,11 @@ pub fn analyze(args: &AnalyzeArgs) -> Result<()> {
             s.px_per_m,
             opts.ball_diameter_m
         );
-        let from_audio = analysis.impacts.iter().filter(|e| e.impact.source == Source::Audio).count();
+        let from_audio = analysis
+            .impacts
+            .iter()
+            .filter(|e| e.impact.source == Source::Audio)
+            .count();
         let _ = writeln!(
             err,
             "{n} impacts ({from_audio} from the sound, {} from the track), {} sound(s) rejected; ε = {:.3} s, scheme {}",
@@ -73,14 +81,24 @@ pub fn analyze(args: &AnalyzeArgs) -> Result<()> {
         let _ = writeln!(
             err,
             "restitution r̂ = {r:.4}{}",
-            analysis.restitution_sd.map_or(String::new(), |sd| format!(" (sd over impacts {sd:.4})"))
+            analysis
+                .restitution_sd
+                .map_or(String::new(), |sd| format!(" (sd over impacts {sd:.4})"))
         );
         if let Some(a) = analysis.alpha_rad {
-            let known = if opts.known_alpha_rad.is_some() { " (given)" } else { "" };
+            let known = if opts.known_alpha_rad.is_some() {
+                " (given)"
+            } else {
+                ""
+            };
             let _ = writeln!(err, "surface angle α̂ = {:.3}°{known}", a.to_degrees());
         }
         if let Some(a) = &analysis.acoustic {
-            let _ = writeln!(err, "acoustic r (flight-time ratios) = {:.4} ± {:.4}", a.r, a.r_std);
+            let _ = writeln!(
+                err,
+                "acoustic r (flight-time ratios) = {:.4} ± {:.4}",
+                a.r, a.r_std
+            );
         }
         if let Some(o) = analysis.offset {
             let _ = writeln!(
@@ -92,7 +110,10 @@ pub fn analyze(args: &AnalyzeArgs) -> Result<()> {
                 1e3 * analysis.offset_applied_s
             );
         }
-        let _ = writeln!(err, "  #   t [s]     source   r̂       α̂ [deg]  v⁻ [m/s]          v⁺ [m/s]");
+        let _ = writeln!(
+            err,
+            "  #   t [s]     source   r̂       α̂ [deg]  v⁻ [m/s]          v⁺ [m/s]"
+        );
         for (k, e) in analysis.impacts.iter().enumerate() {
             let src = match e.impact.source {
                 Source::Audio => "audio",
@@ -104,12 +125,17 @@ pub fn analyze(args: &AnalyzeArgs) -> Result<()> {
                 k + 1,
                 e.impact.time_s,
                 e.r_hat.map_or("  —   ".into(), |r| format!("{r:.4}")),
-                e.alpha_hat_rad.map_or("   —   ".into(), |a| format!("{:+7.3}", a.to_degrees())),
+                e.alpha_hat_rad
+                    .map_or("   —   ".into(), |a| format!("{:+7.3}", a.to_degrees())),
                 e.v_minus_mps[0],
                 e.v_minus_mps[1],
                 e.v_plus_mps[0],
                 e.v_plus_mps[1],
-                if e.converged { "" } else { "  (short flight: not in r̂)" }
+                if e.converged {
+                    ""
+                } else {
+                    "  (short flight: not in r̂)"
+                }
             );
         }
         for w in &analysis.warnings {

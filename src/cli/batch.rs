@@ -10,15 +10,28 @@ pub fn report(args: &ReportArgs) -> Result<()> {
     let rows = crate::report::batch::collect(&args.dirs)?;
     if rows.is_empty() {
         return Err(Error::Config {
-            path: args.dirs.iter().map(|d| d.display().to_string()).collect::<Vec<_>>().join(", "),
-            message: format!("no {} found: is this the output of ricochet batch?", crate::batch::RECORD_FILE),
+            path: args
+                .dirs
+                .iter()
+                .map(|d| d.display().to_string())
+                .collect::<Vec<_>>()
+                .join(", "),
+            message: format!(
+                "no {} found: is this the output of ricochet batch?",
+                crate::batch::RECORD_FILE
+            ),
         });
     }
     let out = args.out.clone().unwrap_or_else(|| args.dirs[0].clone());
     let written = crate::report::batch::write_report(&rows, &out, &style)?;
     let mut err = std::io::stderr().lock();
     let failed = rows.iter().filter(|r| r.status != "ok").count();
-    let _ = writeln!(err, "{} recordings ({failed} failed) from {} folder(s)", rows.len(), args.dirs.len());
+    let _ = writeln!(
+        err,
+        "{} recordings ({failed} failed) from {} folder(s)",
+        rows.len(),
+        args.dirs.len()
+    );
     for p in written {
         let _ = writeln!(err, "wrote {}", p.display());
     }
@@ -64,7 +77,9 @@ impl crate::batch::BatchProgress for Bars {
     }
     fn start(&self, rel: &str) -> Box<dyn crate::video::track::Progress + Send + '_> {
         let bar = self.multi.add(indicatif::ProgressBar::new(0));
-        if let Ok(style) = indicatif::ProgressStyle::with_template("  {prefix:30!} [{bar:30}] {pos}/{len} frames") {
+        if let Ok(style) =
+            indicatif::ProgressStyle::with_template("  {prefix:30!} [{bar:30}] {pos}/{len} frames")
+        {
             bar.set_style(style.progress_chars("=> "));
         }
         bar.set_prefix(rel.to_string());
@@ -96,7 +111,9 @@ pub fn batch(args: &BatchArgs) -> Result<()> {
     };
     let multi = indicatif::MultiProgress::new();
     let overall = multi.add(indicatif::ProgressBar::new(0));
-    if let Ok(style) = indicatif::ProgressStyle::with_template("{prefix} [{bar:40}] {pos}/{len} recordings ({elapsed})") {
+    if let Ok(style) = indicatif::ProgressStyle::with_template(
+        "{prefix} [{bar:40}] {pos}/{len} recordings ({elapsed})",
+    ) {
         overall.set_style(style.progress_chars("=> "));
     }
     overall.set_prefix("batch");
@@ -104,7 +121,8 @@ pub fn batch(args: &BatchArgs) -> Result<()> {
     let summary = run(&args.root, &opts, &bars)?;
     bars.overall.finish_and_clear();
     let rows = crate::report::batch::collect(std::slice::from_ref(&out))?;
-    let written = crate::report::batch::write_report(&rows, &out, &crate::report::batch::Style::default())?;
+    let written =
+        crate::report::batch::write_report(&rows, &out, &crate::report::batch::Style::default())?;
     let mut err = std::io::stderr().lock();
     let _ = writeln!(
         err,

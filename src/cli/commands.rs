@@ -62,7 +62,12 @@ pub fn impacts(args: &ImpactsArgs) -> Result<()> {
     if let Some(a) = &acoustic {
         audio_report::write_flights_csv(a, &dir.join("flights.csv"))?;
     }
-    let figs = audio_report::write_audio_figure(&track, &det, &audio_report::AudioMarks::rhythm(&track, &det), &dir)?;
+    let figs = audio_report::write_audio_figure(
+        &track,
+        &det,
+        &audio_report::AudioMarks::rhythm(&track, &det),
+        &dir,
+    )?;
     let _ = writeln!(
         err,
         "{}: {} Hz, {} channel(s), {}, {:.3} s, audio time 0 at {:+.6} s of the movie",

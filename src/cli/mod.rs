@@ -85,7 +85,9 @@ pub struct BatchArgs {
 
 impl BatchArgs {
     pub fn out_dir(&self) -> PathBuf {
-        self.out.clone().unwrap_or_else(|| default_out_dir(&self.root))
+        self.out
+            .clone()
+            .unwrap_or_else(|| default_out_dir(&self.root))
     }
 }
 
@@ -112,10 +114,14 @@ pub struct ReportArgs {
 impl ReportArgs {
     pub fn style(&self) -> Result<crate::report::batch::Style> {
         let ok = |x: u32, lo: u32, hi: u32| (lo..=hi).contains(&x);
-        if !ok(self.width, 200, 10000) || !ok(self.height, 150, 10000) || !ok(self.font_size, 6, 72) {
+        if !ok(self.width, 200, 10000) || !ok(self.height, 150, 10000) || !ok(self.font_size, 6, 72)
+        {
             return Err(Error::invalid(
                 "figure size",
-                format!("{}x{} px, font {} px", self.width, self.height, self.font_size),
+                format!(
+                    "{}x{} px, font {} px",
+                    self.width, self.height, self.font_size
+                ),
                 "width 200–10000, height 150–10000, font size 6–72 (px)",
             ));
         }
@@ -188,7 +194,8 @@ impl AnalyzeArgs {
         if let crate::pipeline::Eps::Fixed(e) = eps {
             crate::observer::ObserverConfig::new(e, Scheme::Exact)?;
         }
-        if !(self.ball_diameter.is_finite() && self.ball_diameter > 0.0 && self.ball_diameter < 2.0) {
+        if !(self.ball_diameter.is_finite() && self.ball_diameter > 0.0 && self.ball_diameter < 2.0)
+        {
             return Err(Error::invalid(
                 "ball-diameter",
                 self.ball_diameter,
@@ -197,7 +204,13 @@ impl AnalyzeArgs {
         }
         let known_alpha_rad = match self.known_alpha {
             Some(a) if a.is_finite() && a.abs() < 90.0 => Some(a.to_radians()),
-            Some(a) => return Err(Error::invalid("known-alpha", a, "an angle in degrees, |α| < 90")),
+            Some(a) => {
+                return Err(Error::invalid(
+                    "known-alpha",
+                    a,
+                    "an angle in degrees, |α| < 90",
+                ))
+            }
             None => None,
         };
         Ok(crate::pipeline::AnalyzeOptions {

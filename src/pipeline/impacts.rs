@@ -191,7 +191,13 @@ enum Verdict {
     Reject(String),
 }
 
-fn judge(c: &Candidate, t_check: f64, e: Option<JumpEvidence>, search: &ImpactSearch, tol: f64) -> Verdict {
+fn judge(
+    c: &Candidate,
+    t_check: f64,
+    e: Option<JumpEvidence>,
+    search: &ImpactSearch,
+    tol: f64,
+) -> Verdict {
     let Some(e) = e else {
         return if c.in_rhythm && c.score >= UNCHECKED_MIN_SCORE {
             Verdict::Accept(None)
@@ -382,7 +388,10 @@ pub(super) fn fuse(
         }
     }
     for r in &rejected {
-        warnings.push(format!("the sound at {:.4} s is not an impact: {}", r.time_s, r.reason));
+        warnings.push(format!(
+            "the sound at {:.4} s is not an impact: {}",
+            r.time_s, r.reason
+        ));
     }
     let unchecked = accepted.iter().filter(|a| !a.checked).count();
     if unchecked > 0 {
@@ -396,7 +405,10 @@ pub(super) fn fuse(
             if t_stop.is_some_and(|ts| t >= ts - search.guard_s) {
                 continue;
             }
-            if !accepted.iter().any(|a| (a.time_s - t).abs() < tol + (shift - offset_applied_s).abs()) {
+            if !accepted
+                .iter()
+                .any(|a| (a.time_s - t).abs() < tol + (shift - offset_applied_s).abs())
+            {
                 warnings.push(format!(
                     "the track shows a bounce at {t:.4} s with no sound: its time comes from the track"
                 ));

@@ -95,7 +95,11 @@ impl std::str::FromStr for Sync {
                 .filter(|x| x.is_finite() && x.abs() < 10.0)
                 .map(Sync::Offset)
                 .ok_or_else(|| {
-                    Error::invalid("sync", other, "none, auto, or an offset in seconds (audio − video, |offset| < 10)")
+                    Error::invalid(
+                        "sync",
+                        other,
+                        "none, auto, or an offset in seconds (audio − video, |offset| < 10)",
+                    )
                 }),
         }
     }
@@ -208,7 +212,11 @@ fn median(v: &[f64]) -> Option<f64> {
     let mut s = v.to_vec();
     s.sort_by(|a, b| a.total_cmp(b));
     let n = s.len();
-    Some(if n % 2 == 1 { s[n / 2] } else { 0.5 * (s[n / 2 - 1] + s[n / 2]) })
+    Some(if n % 2 == 1 {
+        s[n / 2]
+    } else {
+        0.5 * (s[n / 2 - 1] + s[n / 2])
+    })
 }
 
 fn sd(v: &[f64]) -> Option<f64> {
@@ -221,21 +229,36 @@ fn sd(v: &[f64]) -> Option<f64> {
 
 /// The typical frame interval (s): the median difference of the tracked frames' times.
 fn frame_interval(rows: &[TrackRow]) -> Option<f64> {
-    let t: Vec<f64> = rows.iter().filter(|r| !r.duplicate).map(|r| r.t_s).collect();
-    let d: Vec<f64> = t.windows(2).map(|w| w[1] - w[0]).filter(|d| *d > 0.0).collect();
+    let t: Vec<f64> = rows
+        .iter()
+        .filter(|r| !r.duplicate)
+        .map(|r| r.t_s)
+        .collect();
+    let d: Vec<f64> = t
+        .windows(2)
+        .map(|w| w[1] - w[0])
+        .filter(|d| *d > 0.0)
+        .collect();
     median(&d)
 }
 
 /// The free acceleration of each clean flight (at least 8 frames, one arc within the track's
 /// noise), their componentwise median against gravity.
-fn gravity_check(points: &[Point], impacts: &[f64], frame: &WorldFrame, search: &ImpactSearch) -> Option<GravityCheck> {
+fn gravity_check(
+    points: &[Point],
+    impacts: &[f64],
+    frame: &WorldFrame,
+    search: &ImpactSearch,
+) -> Option<GravityCheck> {
     let guard = search.guard_s;
     let mut bounds = vec![f64::NEG_INFINITY];
     bounds.extend_from_slice(impacts);
     bounds.push(f64::INFINITY);
     let (mut ax, mut ay) = (Vec::new(), Vec::new());
     for w in bounds.windows(2) {
-        let Some(end) = search.flight_end(points, w[0], w[1]) else { continue };
+        let Some(end) = search.flight_end(points, w[0], w[1]) else {
+            continue;
+        };
         let pts: Vec<Point> = points
             .iter()
             .copied()
@@ -279,12 +302,18 @@ pub fn analyze(
         )));
     }
     let frame_dt = frame_interval(rows).unwrap_or(1.0 / 30.0);
-    let diameters: Vec<(f64, f64)> = detections.iter().map(|(t, _, d)| (*t, d.diameter_px)).collect();
+    let diameters: Vec<(f64, f64)> = detections
+        .iter()
+        .map(|(t, _, d)| (*t, d.diameter_px))
+        .collect();
     let scale = Scale::from_diameters(&diameters, opts.ball_diameter_m)?;
     let frame = WorldFrame {
         scale,
         x_ref_px: detections[0].2.x_px,
-        y_ref_px: detections.iter().map(|d| d.2.y_px).fold(f64::NEG_INFINITY, f64::max),
+        y_ref_px: detections
+            .iter()
+            .map(|d| d.2.y_px)
+            .fold(f64::NEG_INFINITY, f64::max),
     };
     let duration = detections[detections.len() - 1].0 - detections[0].0;
     let drift = scale.drift_over(duration);
@@ -296,7 +325,10 @@ pub fn analyze(
     }
     let points: Vec<Point> = detections
         .iter()
-        .map(|(t, _, d)| Point { t: *t, q: frame.to_world(*t, d.x_px, d.y_px) })
+        .map(|(t, _, d)| Point {
+            t: *t,
+            q: frame.to_world(*t, d.x_px, d.y_px),
+        })
         .collect();
     let floor = CENTRE_NOISE_FLOOR_PX / scale.px_per_m;
     let mut search = ImpactSearch::new([0.0, -GRAVITY_MPS2], frame_dt, floor);
@@ -308,11 +340,17 @@ pub fn analyze(
     let offset_applied = fused.offset_applied_s;
     // The observer follows the track up to the end of the resolvable bounce sequence.
     let points: Vec<Point> = match fused.t_stop {
-        Some(ts) => points.into_iter().filter(|p| p.t < ts - search.guard_s).collect(),
+        Some(ts) => points
+            .into_iter()
+            .filter(|p| p.t < ts - search.guard_s)
+            .collect(),
         None => points,
     };
     if points.len() < 3 {
-        return Err(Error::Analysis("the ball was tracked in too few frames before its bounces became too short to resolve".into()));
+        return Err(Error::Analysis(
+            "the ball was tracked in too few frames before its bounces became too short to resolve"
+                .into(),
+        ));
     }
 
     let times: Vec<f64> = accepted.iter().map(|i| i.time_s).collect();
@@ -368,7 +406,11 @@ pub fn analyze(
         .take_while(|p| p.t < first_impact - search.guard_s)
         .take(10)
         .collect();
-    let init = if init.len() >= 3 { init } else { points[..3].to_vec() };
+    let init = if init.len() >= 3 {
+        init
+    } else {
+        points[..3].to_vec()
+    };
     let t0 = points[0].t;
     let arc0 = fit_arc(&init, accel, t0)
         .ok_or_else(|| Error::Analysis("the first frames of the track are degenerate".into()))?;
@@ -391,7 +433,10 @@ pub fn analyze(
     )?;
     let mut records = Vec::new();
     let mut series = Vec::with_capacity(points.len());
-    let mut next = accepted.iter().position(|i| i.time_s > t0).unwrap_or(accepted.len());
+    let mut next = accepted
+        .iter()
+        .position(|i| i.time_s > t0)
+        .unwrap_or(accepted.len());
     for (p, (_, frame_index, _)) in points.iter().zip(&detections) {
         while next < accepted.len() && accepted[next].time_s < p.t {
             if let Some(rec) = obs.impact(accepted[next].time_s, 0)? {
@@ -430,7 +475,11 @@ pub fn analyze(
         estimates.push(ImpactEstimate {
             impact: imp.clone(),
             r_hat: own.and_then(|r| r.r_hat),
-            alpha_hat_rad: if opts.known_alpha_rad.is_some() { None } else { own.and_then(|r| r.alpha_hat_rad) },
+            alpha_hat_rad: if opts.known_alpha_rad.is_some() {
+                None
+            } else {
+                own.and_then(|r| r.alpha_hat_rad)
+            },
             estimated_at_s: own.map(|r| r.t_s),
             converged,
             v_minus_mps: [rec.v_minus[0], rec.v_minus[1]],
@@ -438,7 +487,11 @@ pub fn analyze(
         });
     }
     let pick = |f: &dyn Fn(&ImpactEstimate) -> Option<f64>| -> Vec<f64> {
-        let conv: Vec<f64> = estimates.iter().filter(|e| e.converged).filter_map(f).collect();
+        let conv: Vec<f64> = estimates
+            .iter()
+            .filter(|e| e.converged)
+            .filter_map(f)
+            .collect();
         if conv.is_empty() {
             estimates.iter().filter_map(f).collect()
         } else {
@@ -448,7 +501,11 @@ pub fn analyze(
     let rs = pick(&|e| e.r_hat);
     let alphas = pick(&|e| e.alpha_hat_rad);
     let (restitution, restitution_sd, alpha_rad) = if estimates.len() >= 2 {
-        (median(&rs), sd(&rs), opts.known_alpha_rad.or(median(&alphas)))
+        (
+            median(&rs),
+            sd(&rs),
+            opts.known_alpha_rad.or(median(&alphas)),
+        )
     } else {
         (None, None, opts.known_alpha_rad)
     };

@@ -17,7 +17,12 @@ pub struct Recording {
 
 /// Tracks the ball through `video` and decodes the sound: `audio` if given (an error there is
 /// the user's), otherwise the video's own track (a video without sound is not an error).
-pub fn load(video: &Path, audio: Option<&Path>, cfg: TrackerConfig, progress: &mut dyn Progress) -> Result<Recording> {
+pub fn load(
+    video: &Path,
+    audio: Option<&Path>,
+    cfg: TrackerConfig,
+    progress: &mut dyn Progress,
+) -> Result<Recording> {
     if !video.exists() {
         return Err(Error::Video {
             path: video.display().to_string(),
@@ -78,7 +83,10 @@ pub struct Outcome {
 
 /// `ricochet analyze` without its printing: decode, track, analyse and write every output into
 /// `req.out_dir`, `summary.json` last (one from an earlier run is removed first).
-pub fn analyze_to_dir(req: &Request, progress: &mut dyn Progress) -> std::result::Result<Outcome, Failure> {
+pub fn analyze_to_dir(
+    req: &Request,
+    progress: &mut dyn Progress,
+) -> std::result::Result<Outcome, Failure> {
     use crate::report::{analysis as out, audio as audio_report, ensure_dir};
     use crate::video::track::{write_track_csv, write_track_png};
     use serde_json::json;
@@ -108,7 +116,8 @@ pub fn analyze_to_dir(req: &Request, progress: &mut dyn Progress) -> std::result
     // The track is written whatever the analysis makes of it.
     write_track_csv(&rec.track, &dir.join("track.csv")).map_err(Failure::at("write"))?;
     let audio = rec.audio.as_ref().map(|(t, d)| (t, d));
-    let mut analysis = super::analyze(&rec.track.rows, audio, &req.options).map_err(Failure::at("analysis"))?;
+    let mut analysis =
+        super::analyze(&rec.track.rows, audio, &req.options).map_err(Failure::at("analysis"))?;
     if let Some(note) = &rec.audio_note {
         analysis.warnings.insert(0, note.clone());
     }
@@ -126,17 +135,21 @@ pub fn analyze_to_dir(req: &Request, progress: &mut dyn Progress) -> std::result
             dir.join("track.csv").display()
         ))));
     }
-    if let Some(bad) = analysis.impacts.iter().position(|e| e.r_hat.is_some_and(|r| !r.is_finite())) {
+    if let Some(bad) = analysis
+        .impacts
+        .iter()
+        .position(|e| e.r_hat.is_some_and(|r| !r.is_finite()))
+    {
         return Err(Failure::at("analysis")(Error::Analysis(format!(
             "impact {} at {:.4} s is degenerate (the velocity does not change): no estimate",
             bad + 1,
             analysis.impacts[bad].impact.time_s
         ))));
     }
-    let title = req
-        .video
-        .file_name()
-        .map_or_else(|| "recording".to_string(), |n| n.to_string_lossy().into_owned());
+    let title = req.video.file_name().map_or_else(
+        || "recording".to_string(),
+        |n| n.to_string_lossy().into_owned(),
+    );
     let w = Failure::at("write");
     let mut written = vec![dir.join("track.csv")];
     write_track_png(&rec.track, &dir.join("track.png")).map_err(&w)?;
@@ -148,7 +161,11 @@ pub fn analyze_to_dir(req: &Request, progress: &mut dyn Progress) -> std::result
     written.extend(out::write_figures(&analysis, &title, dir).map_err(&w)?);
     if let Some((t, d)) = &rec.audio {
         let marks = audio_report::AudioMarks {
-            accepted: analysis.impacts.iter().filter_map(|e| e.impact.audio_time_s).collect(),
+            accepted: analysis
+                .impacts
+                .iter()
+                .filter_map(|e| e.impact.audio_time_s)
+                .collect(),
             rejected: analysis.rejected.iter().map(|r| r.time_s).collect(),
             accepted_label: "impact (confirmed by the track)",
             rejected_label: "sound rejected (no impact in the track)",

@@ -3,7 +3,8 @@
 //! and key carries its unit.
 
 use super::figures::{
-    bounds, draw_estimates, padded, palette, write_both, Curve, DrawResult, Panel, PANEL_HEIGHT, WIDTH,
+    bounds, draw_estimates, padded, palette, write_both, Curve, DrawResult, Panel, PANEL_HEIGHT,
+    WIDTH,
 };
 use super::write_atomic;
 use crate::error::Result;
@@ -27,7 +28,10 @@ pub fn summary(a: &Analysis, input: Value) -> Value {
             let mut v = serde_json::to_value(e).unwrap_or(Value::Null);
             if let Value::Object(m) = &mut v {
                 m.insert("index".into(), json!(k + 1));
-                m.insert("alpha_hat_deg".into(), json!(e.alpha_hat_rad.map(f64::to_degrees)));
+                m.insert(
+                    "alpha_hat_deg".into(),
+                    json!(e.alpha_hat_rad.map(f64::to_degrees)),
+                );
             }
             v
         })
@@ -86,8 +90,16 @@ pub fn write_timeseries(a: &Analysis, path: &Path) -> Result<()> {
     write_atomic(path, |w| {
         let mut out = csv::Writer::from_writer(w);
         out.write_record([
-            "t_s", "frame", "q1_meas_m", "q2_meas_m", "q1_hat_m", "q2_hat_m", "v1_hat_mps", "v2_hat_mps",
-            "alpha_hat_rad", "r_hat",
+            "t_s",
+            "frame",
+            "q1_meas_m",
+            "q2_meas_m",
+            "q1_hat_m",
+            "q2_hat_m",
+            "v1_hat_mps",
+            "v2_hat_mps",
+            "alpha_hat_rad",
+            "r_hat",
         ])?;
         for r in &a.rows {
             out.write_record([
@@ -112,15 +124,33 @@ pub fn write_impacts(a: &Analysis, path: &Path) -> Result<()> {
     write_atomic(path, |w| {
         let mut out = csv::Writer::from_writer(w);
         out.write_record([
-            "index", "status", "time_s", "source", "audio_time_s", "audio_score", "track_time_s", "r_hat",
-            "alpha_hat_rad", "converged", "v1_minus_mps", "v2_minus_mps", "v1_plus_mps", "v2_plus_mps",
-            "track_r", "reason",
+            "index",
+            "status",
+            "time_s",
+            "source",
+            "audio_time_s",
+            "audio_score",
+            "track_time_s",
+            "r_hat",
+            "alpha_hat_rad",
+            "converged",
+            "v1_minus_mps",
+            "v2_minus_mps",
+            "v1_plus_mps",
+            "v2_plus_mps",
+            "track_r",
+            "reason",
         ])?;
         for (k, e) in a.impacts.iter().enumerate() {
             let i = &e.impact;
             out.write_record([
                 (k + 1).to_string(),
-                if i.checked { "accepted" } else { "accepted (unchecked)" }.to_string(),
+                if i.checked {
+                    "accepted"
+                } else {
+                    "accepted (unchecked)"
+                }
+                .to_string(),
                 format!("{:.6}", i.time_s),
                 match i.source {
                     Source::Audio => "audio",
@@ -193,9 +223,21 @@ fn estimate_panels(a: &Analysis) -> Vec<Panel> {
         });
     }
     // The measured q sets the range, so that the estimate's first transient does not flatten it.
-    let (lo, hi) = bounds(q.curves.iter().filter(|c| c.truth).flat_map(|c| c.points.iter().map(|p| &p.1)));
+    let (lo, hi) = bounds(
+        q.curves
+            .iter()
+            .filter(|c| c.truth)
+            .flat_map(|c| c.points.iter().map(|p| &p.1)),
+    );
     q.y_range = Some(padded(lo, hi));
-    let (lo, hi) = bounds(a.impacts.iter().flat_map(|e| [&e.v_minus_mps[0], &e.v_minus_mps[1], &e.v_plus_mps[0], &e.v_plus_mps[1]]));
+    let (lo, hi) = bounds(a.impacts.iter().flat_map(|e| {
+        [
+            &e.v_minus_mps[0],
+            &e.v_minus_mps[1],
+            &e.v_plus_mps[0],
+            &e.v_plus_mps[1],
+        ]
+    }));
     if lo.is_finite() {
         let span = hi - lo;
         v.y_range = Some(padded(lo - 0.2 * span, hi + 0.2 * span));
@@ -207,7 +249,10 @@ fn estimate_panels(a: &Analysis) -> Vec<Panel> {
             y_desc: "α [deg]".into(),
             curves: vec![Curve {
                 label: "α estimate".into(),
-                points: rows.iter().filter_map(|r| r.alpha_hat_rad.map(|x| (r.t_s, x.to_degrees()))).collect(),
+                points: rows
+                    .iter()
+                    .filter_map(|r| r.alpha_hat_rad.map(|x| (r.t_s, x.to_degrees())))
+                    .collect(),
                 color: col,
                 truth: false,
             }],
@@ -228,18 +273,29 @@ fn estimate_panels(a: &Analysis) -> Vec<Panel> {
         y_desc: "r [-]".into(),
         curves: vec![Curve {
             label: "r estimate".into(),
-            points: rows.iter().filter_map(|r| r.r_hat.map(|x| (r.t_s, x))).collect(),
+            points: rows
+                .iter()
+                .filter_map(|r| r.r_hat.map(|x| (r.t_s, x)))
+                .collect(),
             color: col,
             truth: false,
         }],
-        markers: a.impacts.iter().filter_map(|e| Some((e.estimated_at_s?, e.r_hat?, col))).collect(),
+        markers: a
+            .impacts
+            .iter()
+            .filter_map(|e| Some((e.estimated_at_s?, e.r_hat?, col)))
+            .collect(),
         marker_label: "r̂ of each impact",
         y_range: Some((c - 0.15).max(0.0)..(c + 0.15)),
     });
     panels
 }
 
-fn draw_trajectory<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, a: &Analysis, title: &str) -> DrawResult<()> {
+fn draw_trajectory<DB: DrawingBackend>(
+    root: DrawingArea<DB, Shift>,
+    a: &Analysis,
+    title: &str,
+) -> DrawResult<()> {
     root.fill(&WHITE).map_err(|e| e.to_string())?;
     let (x_lo, x_hi) = bounds(a.rows.iter().map(|r| &r.q[0]));
     let (y_lo, y_hi) = bounds(a.rows.iter().map(|r| &r.q[1]));
@@ -261,13 +317,20 @@ fn draw_trajectory<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, a: &Analysi
         .map_err(|e| e.to_string())?;
     let blue = palette(0);
     chart
-        .draw_series(a.rows.iter().map(|r| Circle::new((r.q[0], r.q[1]), 2, blue.mix(0.5).filled())))
+        .draw_series(
+            a.rows
+                .iter()
+                .map(|r| Circle::new((r.q[0], r.q[1]), 2, blue.mix(0.5).filled())),
+        )
         .map_err(|e| e.to_string())?
         .label("q measured (tracked frames)")
         .legend(move |(x, y)| Circle::new((x + 10, y), 3, blue.filled()));
     let red = palette(1);
     chart
-        .draw_series(LineSeries::new(a.rows.iter().map(|r| (r.q_hat[0], r.q_hat[1])), red.stroke_width(2)))
+        .draw_series(LineSeries::new(
+            a.rows.iter().map(|r| (r.q_hat[0], r.q_hat[1])),
+            red.stroke_width(2),
+        ))
         .map_err(|e| e.to_string())?
         .label("q̂ (observer)")
         .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], red.stroke_width(2)));
@@ -279,13 +342,18 @@ fn draw_trajectory<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, a: &Analysi
             let t = e.impact.time_s;
             let k = a.rows.iter().position(|r| r.t_s >= t)?;
             let r = &a.rows[k.saturating_sub(1)];
-            Some((r.q_hat[0] + r.v_hat[0] * (t - r.t_s), r.q_hat[1] + r.v_hat[1] * (t - r.t_s)))
+            Some((
+                r.q_hat[0] + r.v_hat[0] * (t - r.t_s),
+                r.q_hat[1] + r.v_hat[1] * (t - r.t_s),
+            ))
         })
         .collect();
     // The estimated surface: the line at α̂ through the mean impact point.
     if let (Some(alpha), false) = (a.alpha_rad, at_impacts.is_empty()) {
         let n = at_impacts.len() as f64;
-        let (cx, cy) = at_impacts.iter().fold((0.0, 0.0), |s, p| (s.0 + p.0 / n, s.1 + p.1 / n));
+        let (cx, cy) = at_impacts
+            .iter()
+            .fold((0.0, 0.0), |s, p| (s.0 + p.0 / n, s.1 + p.1 / n));
         let line: Vec<(f64, f64)> = [xr.start, xr.end]
             .iter()
             .map(|&x| (x, cy + alpha.tan() * (x - cx)))
@@ -293,11 +361,18 @@ fn draw_trajectory<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, a: &Analysi
         chart
             .draw_series(LineSeries::new(line, BLACK.stroke_width(2)))
             .map_err(|e| e.to_string())?
-            .label(format!("surface at α̂ = {:.2}° (ball centre at contact)", alpha.to_degrees()))
+            .label(format!(
+                "surface at α̂ = {:.2}° (ball centre at contact)",
+                alpha.to_degrees()
+            ))
             .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLACK.stroke_width(2)));
     }
     chart
-        .draw_series(at_impacts.iter().map(|&p| Circle::new(p, 5, BLACK.filled())))
+        .draw_series(
+            at_impacts
+                .iter()
+                .map(|&p| Circle::new(p, 5, BLACK.filled())),
+        )
         .map_err(|e| e.to_string())?
         .label("impacts")
         .legend(|(x, y)| Circle::new((x + 10, y), 4, BLACK.filled()));
@@ -325,7 +400,12 @@ pub fn write_figures(a: &Analysis, title: &str, dir: &Path) -> Result<Vec<PathBu
         |d| draw_estimates(d, title, t0..t1, &impact_times, &panels),
     )?;
     let tstem = dir.join("trajectory");
-    write_both(&tstem, (WIDTH, 700), |d| draw_trajectory(d, a, title), |d| draw_trajectory(d, a, title))?;
+    write_both(
+        &tstem,
+        (WIDTH, 700),
+        |d| draw_trajectory(d, a, title),
+        |d| draw_trajectory(d, a, title),
+    )?;
     Ok(vec![
         stem.with_extension("png"),
         stem.with_extension("svg"),

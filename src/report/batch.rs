@@ -113,7 +113,9 @@ pub fn collect(dirs: &[PathBuf]) -> Result<Vec<Row>> {
         }
         let mut stack = vec![d.clone()];
         while let Some(dir) = stack.pop() {
-            let Ok(rd) = std::fs::read_dir(&dir) else { continue };
+            let Ok(rd) = std::fs::read_dir(&dir) else {
+                continue;
+            };
             for e in rd.flatten() {
                 let p = e.path();
                 if p.is_dir() {
@@ -128,7 +130,10 @@ pub fn collect(dirs: &[PathBuf]) -> Result<Vec<Row>> {
                         message: format!("not a ricochet record: {e}"),
                     })?;
                     let row = row_of(&v);
-                    let t = e.metadata().and_then(|m| m.modified()).unwrap_or(std::time::UNIX_EPOCH);
+                    let t = e
+                        .metadata()
+                        .and_then(|m| m.modified())
+                        .unwrap_or(std::time::UNIX_EPOCH);
                     match found.get(&row.path) {
                         Some((t0, _)) if *t0 >= t => {}
                         _ => {
@@ -159,15 +164,29 @@ pub fn write_results_csv(rows: &[Row], path: &Path) -> Result<()> {
     write_atomic(path, |w| {
         let mut out = csv::Writer::from_writer(w);
         let mut header: Vec<String> = [
-            "path", "label", "tags", "r_hat", "r_hat_sd", "alpha_hat_deg", "acoustic_r", "impacts", "status",
-            "stage", "message",
+            "path",
+            "label",
+            "tags",
+            "r_hat",
+            "r_hat_sd",
+            "alpha_hat_deg",
+            "acoustic_r",
+            "impacts",
+            "status",
+            "stage",
+            "message",
         ]
         .map(String::from)
         .to_vec();
         header.extend(keys.iter().map(|k| format!("tag_{k}")));
         out.write_record(&header)?;
         for r in rows {
-            let tags = r.tags.iter().map(|(k, v)| format!("{k}={v}")).collect::<Vec<_>>().join("; ");
+            let tags = r
+                .tags
+                .iter()
+                .map(|(k, v)| format!("{k}={v}"))
+                .collect::<Vec<_>>()
+                .join("; ");
             let mut rec = vec![
                 r.path.clone(),
                 r.label.clone(),
@@ -181,7 +200,10 @@ pub fn write_results_csv(rows: &[Row], path: &Path) -> Result<()> {
                 r.stage.clone(),
                 r.message.clone(),
             ];
-            rec.extend(keys.iter().map(|k| r.tags.get(k).cloned().unwrap_or_default()));
+            rec.extend(
+                keys.iter()
+                    .map(|k| r.tags.get(k).cloned().unwrap_or_default()),
+            );
             out.write_record(&rec)?;
         }
         out.flush()
@@ -196,7 +218,9 @@ fn groups(rows: &[Row]) -> Vec<(String, Vec<(String, usize, f64, Option<f64>, Op
         .map(|key| {
             let mut by: BTreeMap<String, Vec<&Row>> = BTreeMap::new();
             for r in &ok {
-                by.entry(r.tags.get(&key).cloned().unwrap_or_else(|| "(none)".into())).or_default().push(r);
+                by.entry(r.tags.get(&key).cloned().unwrap_or_else(|| "(none)".into()))
+                    .or_default()
+                    .push(r);
             }
             let stats = by
                 .into_iter()
@@ -204,7 +228,9 @@ fn groups(rows: &[Row]) -> Vec<(String, Vec<(String, usize, f64, Option<f64>, Op
                     let v: Vec<f64> = rs.iter().filter_map(|r| r.r_hat).collect();
                     let n = v.len();
                     let mean = v.iter().sum::<f64>() / n as f64;
-                    let sd = (n > 1).then(|| (v.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (n - 1) as f64).sqrt());
+                    let sd = (n > 1).then(|| {
+                        (v.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (n - 1) as f64).sqrt()
+                    });
                     let a: Vec<f64> = rs.iter().filter_map(|r| r.alpha_deg).collect();
                     let alpha = (!a.is_empty()).then(|| a.iter().sum::<f64>() / a.len() as f64);
                     (value, n, mean, sd, alpha)
@@ -224,11 +250,22 @@ fn markdown(rows: &[Row], figure: &str) -> String {
         rows.len(),
         rows.len() - failed
     ));
-    s.push_str(&format!("![r̂ per recording]({figure})\n\n## Recordings\n\n"));
+    s.push_str(&format!(
+        "![r̂ per recording]({figure})\n\n## Recordings\n\n"
+    ));
     s.push_str("| # | recording | label | tags | r̂ | sd | α̂ [deg] | acoustic r | impacts | status |\n|---|---|---|---|---|---|---|---|---|---|\n");
     for (k, r) in rows.iter().enumerate() {
-        let tags = r.tags.iter().map(|(k, v)| format!("{k}={v}")).collect::<Vec<_>>().join(", ");
-        let status = if r.status == "ok" { "ok".to_string() } else { format!("failed ({}): {}", r.stage, r.message.replace('|', "\\|")) };
+        let tags = r
+            .tags
+            .iter()
+            .map(|(k, v)| format!("{k}={v}"))
+            .collect::<Vec<_>>()
+            .join(", ");
+        let status = if r.status == "ok" {
+            "ok".to_string()
+        } else {
+            format!("failed ({}): {}", r.stage, r.message.replace('|', "\\|"))
+        };
         s.push_str(&format!(
             "| {} | `{}` | {} | {} | {} | {} | {} | {} | {} | {} |\n",
             k + 1,
@@ -246,14 +283,21 @@ fn markdown(rows: &[Row], figure: &str) -> String {
     for (key, stats) in groups(rows) {
         s.push_str(&format!("\n## By {key}\n\n| {key} | recordings | r̂ mean | r̂ sd | α̂ mean [deg] |\n|---|---|---|---|---|\n"));
         for (value, n, mean, sd, alpha) in stats {
-            s.push_str(&format!("| {value} | {n} | {mean:.4} | {} | {} |\n", f(sd, 4), f(alpha, 2)));
+            s.push_str(&format!(
+                "| {value} | {n} | {mean:.4} | {} | {} |\n",
+                f(sd, 4),
+                f(alpha, 2)
+            ));
         }
     }
     s
 }
 
 fn esc(s: &str) -> String {
-    s.replace('&', "&amp;").replace('<', "&lt;").replace('>', "&gt;").replace('"', "&quot;")
+    s.replace('&', "&amp;")
+        .replace('<', "&lt;")
+        .replace('>', "&gt;")
+        .replace('"', "&quot;")
 }
 
 fn html(rows: &[Row], svg: &str) -> String {
@@ -267,11 +311,20 @@ fn html(rows: &[Row], svg: &str) -> String {
         rows.len() - failed
     ));
     for (k, r) in rows.iter().enumerate() {
-        let tags = r.tags.iter().map(|(k, v)| format!("{k}={v}")).collect::<Vec<_>>().join(", ");
+        let tags = r
+            .tags
+            .iter()
+            .map(|(k, v)| format!("{k}={v}"))
+            .collect::<Vec<_>>()
+            .join(", ");
         let status = if r.status == "ok" {
             "ok".to_string()
         } else {
-            format!("<span class=\"failed\">failed ({}): {}</span>", esc(&r.stage), esc(&r.message))
+            format!(
+                "<span class=\"failed\">failed ({}): {}</span>",
+                esc(&r.stage),
+                esc(&r.message)
+            )
         };
         s.push_str(&format!(
             "<tr><td>{}</td><td><code>{}</code></td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{status}</td></tr>\n",
@@ -294,7 +347,12 @@ fn html(rows: &[Row], svg: &str) -> String {
             esc(&key)
         ));
         for (value, n, mean, sd, alpha) in stats {
-            s.push_str(&format!("<tr><td>{}</td><td>{n}</td><td>{mean:.4}</td><td>{}</td><td>{}</td></tr>\n", esc(&value), f(sd, 4), f(alpha, 2)));
+            s.push_str(&format!(
+                "<tr><td>{}</td><td>{n}</td><td>{mean:.4}</td><td>{}</td><td>{}</td></tr>\n",
+                esc(&value),
+                f(sd, 4),
+                f(alpha, 2)
+            ));
         }
         s.push_str("</table>\n");
     }
@@ -320,9 +378,17 @@ fn figure_groups(rows: &[Row]) -> (String, Vec<String>) {
     }
 }
 
-fn draw_restitution<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, rows: &[Row], style: &Style) -> DrawResult<()> {
+fn draw_restitution<DB: DrawingBackend>(
+    root: DrawingArea<DB, Shift>,
+    rows: &[Row],
+    style: &Style,
+) -> DrawResult<()> {
     root.fill(&WHITE).map_err(|e| e.to_string())?;
-    let ok: Vec<(usize, &Row)> = rows.iter().enumerate().filter(|(_, r)| r.r_hat.is_some()).collect();
+    let ok: Vec<(usize, &Row)> = rows
+        .iter()
+        .enumerate()
+        .filter(|(_, r)| r.r_hat.is_some())
+        .collect();
     let (key, values) = figure_groups(rows);
     let (lo, hi) = ok
         .iter()
@@ -332,12 +398,17 @@ fn draw_restitution<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, rows: &[Ro
             v.extend(r.per_impact.iter().copied());
             v
         })
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), x| (a.min(x), b.max(x)));
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), x| {
+            (a.min(x), b.max(x))
+        });
     let (lo, hi) = if lo.is_finite() { (lo, hi) } else { (0.0, 1.0) };
     let pad = ((hi - lo) * 0.15).max(0.01);
     let fs = style.font_size;
     let mut chart = ChartBuilder::on(&root)
-        .caption("restitution coefficient per recording", ("sans-serif", fs + 4))
+        .caption(
+            "restitution coefficient per recording",
+            ("sans-serif", fs + 4),
+        )
         .margin(12)
         .x_label_area_size(fs * 3)
         .y_label_area_size(fs * 4)
@@ -357,9 +428,15 @@ fn draw_restitution<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, rows: &[Ro
         let col = palette(g);
         let members: Vec<&(usize, &Row)> = ok
             .iter()
-            .filter(|(_, r)| key.is_empty() || r.tags.get(&key).map_or("(none)", |v| v.as_str()) == value)
+            .filter(|(_, r)| {
+                key.is_empty() || r.tags.get(&key).map_or("(none)", |v| v.as_str()) == value
+            })
             .collect();
-        let label = if key.is_empty() { "r̂ ± sd over impacts".to_string() } else { format!("{key} = {value}") };
+        let label = if key.is_empty() {
+            "r̂ ± sd over impacts".to_string()
+        } else {
+            format!("{key} = {value}")
+        };
         chart
             .draw_series(members.iter().map(|(k, r)| {
                 let x = *k as f64 + 1.0;
@@ -372,7 +449,9 @@ fn draw_restitution<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, rows: &[Ro
             .legend(move |(x, y)| Circle::new((x + 10, y), 4, col.filled()));
         chart
             .draw_series(members.iter().flat_map(|(k, r)| {
-                r.per_impact.iter().map(move |&v| Circle::new((*k as f64 + 1.0, v), 2, col.mix(0.4).filled()))
+                r.per_impact
+                    .iter()
+                    .map(move |&v| Circle::new((*k as f64 + 1.0, v), 2, col.mix(0.4).filled()))
             }))
             .map_err(|e| e.to_string())?;
     }
@@ -400,8 +479,12 @@ pub fn write_report(rows: &[Row], out: &Path, style: &Style) -> Result<Vec<PathB
     let size = (style.width.max(200), style.height.max(150));
     // The SVG text, for the HTML (inlined) and for restitution.svg.
     let mut svg = String::new();
-    draw_restitution(SVGBackend::with_string(&mut svg, size).into_drawing_area(), rows, style)
-        .map_err(|m| fig_err(&out.join("restitution.svg"), m))?;
+    draw_restitution(
+        SVGBackend::with_string(&mut svg, size).into_drawing_area(),
+        rows,
+        style,
+    )
+    .map_err(|m| fig_err(&out.join("restitution.svg"), m))?;
     let stem = out.join("restitution");
     if style.format != Format::Png {
         let p = stem.with_extension("svg");
@@ -411,11 +494,20 @@ pub fn write_report(rows: &[Row], out: &Path, style: &Style) -> Result<Vec<PathB
     if style.format != Format::Svg {
         let p = stem.with_extension("png");
         let tmp = out.join(".partial.restitution.png");
-        draw_restitution(BitMapBackend::new(&tmp, size).into_drawing_area(), rows, style).map_err(|m| fig_err(&p, m))?;
+        draw_restitution(
+            BitMapBackend::new(&tmp, size).into_drawing_area(),
+            rows,
+            style,
+        )
+        .map_err(|m| fig_err(&p, m))?;
         super::commit(&tmp, &p)?;
         written.push(p);
     }
-    let figure = if style.format == Format::Png { "restitution.png" } else { "restitution.svg" };
+    let figure = if style.format == Format::Png {
+        "restitution.png"
+    } else {
+        "restitution.svg"
+    };
     let md = out.join("report.md");
     write_atomic(&md, |w| w.write_all(markdown(rows, figure).as_bytes()))?;
     written.push(md);
@@ -423,7 +515,9 @@ pub fn write_report(rows: &[Row], out: &Path, style: &Style) -> Result<Vec<PathB
     // The XML declaration of the SVG is not allowed inside HTML.
     let inline = svg.trim_start_matches(|c| c != '<').to_string();
     let inline = if inline.starts_with("<?xml") {
-        inline.split_once("?>").map_or(inline.clone(), |(_, rest)| rest.trim_start().to_string())
+        inline
+            .split_once("?>")
+            .map_or(inline.clone(), |(_, rest)| rest.trim_start().to_string())
     } else {
         inline
     };

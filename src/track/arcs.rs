@@ -116,7 +116,13 @@ pub fn fit_arc(points: &[Point], accel: [f64; 2], t_ref: f64) -> Option<ArcFit> 
 
 /// [`fit_arc`], then once more without the points more than `k` noise levels from the first fit
 /// (a frame blurred across an impact, a detection on a hand). `sigma` is the noise floor (m).
-pub fn fit_arc_robust(points: &[Point], accel: [f64; 2], t_ref: f64, sigma: f64, k: f64) -> Option<ArcFit> {
+pub fn fit_arc_robust(
+    points: &[Point],
+    accel: [f64; 2],
+    t_ref: f64,
+    sigma: f64,
+    k: f64,
+) -> Option<ArcFit> {
     let first = fit_arc(points, accel, t_ref)?;
     let limit = k * first.rms.max(sigma);
     let kept: Vec<Point> = points
@@ -211,7 +217,12 @@ impl JumpEvidence {
 
 /// Compares the arcs fitted to `before` and `after` (each at least three points; `sigma` the
 /// noise floor in m). None when a side has too few points or the fit is degenerate.
-pub fn jump_evidence(before: &[Point], after: &[Point], accel: [f64; 2], sigma: f64) -> Option<JumpEvidence> {
+pub fn jump_evidence(
+    before: &[Point],
+    after: &[Point],
+    accel: [f64; 2],
+    sigma: f64,
+) -> Option<JumpEvidence> {
     if before.len() < 3 || after.len() < 3 {
         return None;
     }
@@ -276,7 +287,11 @@ impl ImpactSearch {
     /// The points of `pts` (sorted by time) in (lo, hi), at most `max_points` of them nearest
     /// to `near`.
     fn side(&self, pts: &[Point], lo: f64, hi: f64, near_end: bool) -> Vec<Point> {
-        let inside: Vec<Point> = pts.iter().copied().filter(|p| p.t > lo && p.t < hi).collect();
+        let inside: Vec<Point> = pts
+            .iter()
+            .copied()
+            .filter(|p| p.t > lo && p.t < hi)
+            .collect();
         if inside.len() <= self.max_points {
             return inside;
         }
@@ -406,7 +421,11 @@ impl ImpactSearch {
         let mut out: Vec<Option<JumpEvidence>> = vec![None; times.len()];
         for _ in 0..2 {
             for k in 0..times.len() {
-                let lo = if k > 0 { times[k - 1] + self.guard_s } else { f64::NEG_INFINITY };
+                let lo = if k > 0 {
+                    times[k - 1] + self.guard_s
+                } else {
+                    f64::NEG_INFINITY
+                };
                 let hi = times.get(k + 1).map_or(f64::INFINITY, |t| t - self.guard_s);
                 out[k] = self.evidence_at(pts, times[k], lo, hi);
                 if let Some(e) = out[k] {
@@ -464,14 +483,20 @@ mod tests {
             .into_iter()
             .map(|p| {
                 let s = p.t - ti;
-                Point { t: p.t, q: [0.3 * s, -3.0 * s - 4.905 * s * s] }
+                Point {
+                    t: p.t,
+                    q: [0.3 * s, -3.0 * s - 4.905 * s * s],
+                }
             })
             .collect();
         let after: Vec<Point> = (1..20)
             .map(|k| {
                 let t = ti + 0.007 + k as f64 * dt;
                 let s = t - ti;
-                Point { t, q: [0.3 * s, 2.4 * s - 4.905 * s * s] }
+                Point {
+                    t,
+                    q: [0.3 * s, 2.4 * s - 4.905 * s * s],
+                }
             })
             .collect();
         let e = jump_evidence(&before, &after, G, 1e-4).unwrap();
@@ -521,11 +546,19 @@ mod tests {
         let pts: Vec<Point> = (0..)
             .map(|k| k as f64 * dt)
             .take_while(|&t| t < t_end)
-            .map(|t| Point { t, q: [0.1 * t, height(t)] })
+            .map(|t| Point {
+                t,
+                q: [0.1 * t, height(t)],
+            })
             .collect();
         let found = ImpactSearch::new(G, dt, 1e-4).find(&pts);
         // The last impact ends the track: it has no arc after it.
-        assert_eq!(found.len(), 4, "{:?}", found.iter().map(|e| e.meeting.t).collect::<Vec<_>>());
+        assert_eq!(
+            found.len(),
+            4,
+            "{:?}",
+            found.iter().map(|e| e.meeting.t).collect::<Vec<_>>()
+        );
         for (e, ti) in found.iter().zip(&impacts) {
             assert!((e.meeting.t - ti).abs() < 1e-6, "{} vs {ti}", e.meeting.t);
         }

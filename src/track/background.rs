@@ -25,7 +25,9 @@ impl Background {
         let mut bgr = vec![0u8; len];
         // The per-byte medians are independent: split the frame over the machine's cores (this
         // pass runs before tracking starts, so it is all waiting time).
-        let threads = std::thread::available_parallelism().map_or(1, |t| t.get()).clamp(1, 8);
+        let threads = std::thread::available_parallelism()
+            .map_or(1, |t| t.get())
+            .clamp(1, 8);
         let chunk = len.div_ceil(threads).max(1);
         std::thread::scope(|scope| {
             for (c, out) in bgr.chunks_mut(chunk).enumerate() {

@@ -7,7 +7,9 @@ use serde_json::Value;
 use std::path::{Path, PathBuf};
 
 fn fixture(name: &str) -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("fixtures/analyze").join(name)
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("fixtures/analyze")
+        .join(name)
 }
 
 /// The true impact times and the scene's r and α (from the renderer's truth files).
@@ -44,16 +46,28 @@ fn analyze(video: &str, extra: &[&str]) -> Run {
     let stderr = String::from_utf8_lossy(&out.stderr).into_owned();
     assert!(out.status.success(), "analyze {video} failed: {stderr}");
     let summary: Value =
-        serde_json::from_str(&std::fs::read_to_string(dir.path().join("summary.json")).unwrap()).unwrap();
-    Run { dir, summary, stderr }
+        serde_json::from_str(&std::fs::read_to_string(dir.path().join("summary.json")).unwrap())
+            .unwrap();
+    Run {
+        dir,
+        summary,
+        stderr,
+    }
 }
 
 fn num(v: &Value, key: &str) -> f64 {
-    v[key].as_f64().unwrap_or_else(|| panic!("{key} is not a number: {}", v[key]))
+    v[key]
+        .as_f64()
+        .unwrap_or_else(|| panic!("{key} is not a number: {}", v[key]))
 }
 
 fn impact_times(s: &Value) -> Vec<f64> {
-    s["impacts"].as_array().unwrap().iter().map(|i| num(i, "time_s")).collect()
+    s["impacts"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|i| num(i, "time_s"))
+        .collect()
 }
 
 /// Every accepted impact lies within `tol` of a true one, and no true impact up to the last
@@ -62,11 +76,17 @@ fn assert_impacts_match(found: &[f64], truth: &[f64], tol: f64) {
     assert!(found.len() >= 2, "{found:?}");
     let last = found[found.len() - 1];
     for t in found {
-        let d = truth.iter().map(|x| (x - t).abs()).fold(f64::INFINITY, f64::min);
+        let d = truth
+            .iter()
+            .map(|x| (x - t).abs())
+            .fold(f64::INFINITY, f64::min);
         assert!(d < tol, "impact at {t} is {d} s from every true impact");
     }
     for t in truth.iter().filter(|t| **t <= last + tol) {
-        assert!(found.iter().any(|f| (f - t).abs() < tol), "true impact at {t} was missed: {found:?}");
+        assert!(
+            found.iter().any(|f| (f - t).abs() < tol),
+            "true impact at {t} was missed: {found:?}"
+        );
     }
 }
 
@@ -83,16 +103,32 @@ fn level_floor_240fps_with_aac_sound() {
     let s = &run.summary;
     let r_hat = num(s, "restitution");
     assert!((r_hat - r).abs() < LEVEL_R_TOL, "r̂ {r_hat} vs {r}");
-    assert!(num(s, "alpha_deg").abs() < ALPHA_TOL_DEG, "α̂ {}", s["alpha_deg"]);
+    assert!(
+        num(s, "alpha_deg").abs() < ALPHA_TOL_DEG,
+        "α̂ {}",
+        s["alpha_deg"]
+    );
     let found = impact_times(s);
     assert_impacts_match(&found, &times, LEVEL_IMPACT_TOL_S);
     // Every sound here is a real bounce: none is rejected.
-    assert_eq!(s["rejected_sounds"].as_array().unwrap().len(), 0, "{}", s["rejected_sounds"]);
+    assert_eq!(
+        s["rejected_sounds"].as_array().unwrap().len(),
+        0,
+        "{}",
+        s["rejected_sounds"]
+    );
     // The sound gives every impact here; the acoustic r agrees with the scene.
-    assert!(s["impacts"].as_array().unwrap().iter().all(|i| i["source"] == "audio"));
+    assert!(s["impacts"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .all(|i| i["source"] == "audio"));
     assert!((num(s, "acoustic_restitution") - r).abs() < 0.01);
     // The scale: the renderer's px/m within the diameter's bias (issue 3: < 3 %).
-    let cam: Value = serde_json::from_str(&std::fs::read_to_string(fixture("level_240fps_720p.camera.json")).unwrap()).unwrap();
+    let cam: Value = serde_json::from_str(
+        &std::fs::read_to_string(fixture("level_240fps_720p.camera.json")).unwrap(),
+    )
+    .unwrap();
     let scale_err = num(s, "scale_px_per_m") / num(&cam, "px_per_m") - 1.0;
     assert!(scale_err.abs() < 0.03, "scale off by {scale_err}");
     // The human summary says where things are.
@@ -108,7 +144,11 @@ fn inclined_plate_60fps_1080p() {
     let r_hat = num(s, "restitution");
     assert!((r_hat - r).abs() < 0.01, "r̂ {r_hat} vs {r}");
     let a = num(s, "alpha_deg");
-    assert!((a - alpha.to_degrees()).abs() < ALPHA_TOL_DEG, "α̂ {a} vs {}", alpha.to_degrees());
+    assert!(
+        (a - alpha.to_degrees()).abs() < ALPHA_TOL_DEG,
+        "α̂ {a} vs {}",
+        alpha.to_degrees()
+    );
     // At 60 fps the sound still places every impact: 1 ms holds here too.
     assert_impacts_match(&impact_times(s), &times, 1e-3);
     // The acoustic r assumes a level floor: the summary says it does not apply.
@@ -119,7 +159,10 @@ fn inclined_plate_60fps_1080p() {
 #[test]
 fn blurred_30fps_with_a_hand_clap() {
     let (times, r, _) = truth("blur_clap_30fps_720p");
-    let cam: Value = serde_json::from_str(&std::fs::read_to_string(fixture("blur_clap_30fps_720p.camera.json")).unwrap()).unwrap();
+    let cam: Value = serde_json::from_str(
+        &std::fs::read_to_string(fixture("blur_clap_30fps_720p.camera.json")).unwrap(),
+    )
+    .unwrap();
     let clap = num(&cam, "clap_at_s");
     let run = analyze("blur_clap_30fps_720p.mp4", &[]);
     let s = &run.summary;
@@ -127,9 +170,18 @@ fn blurred_30fps_with_a_hand_clap() {
     assert!((r_hat - r).abs() < 0.02, "r̂ {r_hat} vs {r}");
     // The clap is heard, rejected with a reason, and is no impact.
     let rejected = s["rejected_sounds"].as_array().unwrap();
-    let hit = rejected.iter().find(|x| (num(x, "time_s") - clap).abs() < 0.01);
-    let hit = hit.unwrap_or_else(|| panic!("the clap at {clap} s is not among the rejected: {rejected:?}"));
-    assert!(hit["reason"].as_str().unwrap().contains("no change of velocity"), "{hit}");
+    let hit = rejected
+        .iter()
+        .find(|x| (num(x, "time_s") - clap).abs() < 0.01);
+    let hit = hit
+        .unwrap_or_else(|| panic!("the clap at {clap} s is not among the rejected: {rejected:?}"));
+    assert!(
+        hit["reason"]
+            .as_str()
+            .unwrap()
+            .contains("no change of velocity"),
+        "{hit}"
+    );
     let found = impact_times(s);
     assert!(found.iter().all(|t| (t - clap).abs() > 0.05), "{found:?}");
     assert!(s["warnings"].to_string().contains("not an impact"));
@@ -146,8 +198,18 @@ fn silent_video_takes_its_impacts_from_the_track() {
     let s = &run.summary;
     let r_hat = num(s, "restitution");
     assert!((r_hat - r).abs() < 0.03, "r̂ {r_hat} vs {r}");
-    assert!(s["impacts"].as_array().unwrap().iter().all(|i| i["source"] == "video"));
-    assert!(s["warnings"].to_string().contains("impact times come from the track"), "{}", s["warnings"]);
+    assert!(s["impacts"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .all(|i| i["source"] == "video"));
+    assert!(
+        s["warnings"]
+            .to_string()
+            .contains("impact times come from the track"),
+        "{}",
+        s["warnings"]
+    );
     // Sub-frame times from the arcs' meeting: within a quarter frame (2 ms at 120 fps).
     assert_impacts_match(&impact_times(s), &times, 2e-3);
     assert!(s["input"]["audio"].is_null());
@@ -158,8 +220,17 @@ fn outputs_have_units_and_labelled_figures() {
     let run = analyze("level_240fps_720p.mp4", &["--json", "--quiet"]);
     let d = run.dir.path();
     for f in [
-        "summary.json", "timeseries.csv", "track.csv", "impacts.csv", "estimates.png", "estimates.svg",
-        "trajectory.png", "trajectory.svg", "audio.png", "audio.svg", "track.png",
+        "summary.json",
+        "timeseries.csv",
+        "track.csv",
+        "impacts.csv",
+        "estimates.png",
+        "estimates.svg",
+        "trajectory.png",
+        "trajectory.svg",
+        "audio.png",
+        "audio.svg",
+        "track.png",
     ] {
         assert!(d.join(f).exists(), "{f} missing");
     }
@@ -167,13 +238,28 @@ fn outputs_have_units_and_labelled_figures() {
     assert!(run.stderr.is_empty(), "{}", run.stderr);
     let s = &run.summary;
     for key in [
-        "restitution", "restitution_per_impact", "alpha_rad", "alpha_deg", "impacts", "scale_px_per_m",
-        "acoustic_restitution", "input", "settings", "warnings",
+        "restitution",
+        "restitution_per_impact",
+        "alpha_rad",
+        "alpha_deg",
+        "impacts",
+        "scale_px_per_m",
+        "acoustic_restitution",
+        "input",
+        "settings",
+        "warnings",
     ] {
         assert!(s.get(key).is_some(), "summary.json has no {key}");
     }
     let first = &s["impacts"][0];
-    for key in ["time_s", "source", "r_hat", "alpha_hat_rad", "v_minus_mps", "v_plus_mps"] {
+    for key in [
+        "time_s",
+        "source",
+        "r_hat",
+        "alpha_hat_rad",
+        "v_minus_mps",
+        "v_plus_mps",
+    ] {
         assert!(first.get(key).is_some(), "an impact has no {key}: {first}");
     }
     assert_eq!(s["input"]["video"]["width"], 1280);
@@ -185,7 +271,17 @@ fn outputs_have_units_and_labelled_figures() {
         "t_s,frame,q1_meas_m,q2_meas_m,q1_hat_m,q2_hat_m,v1_hat_mps,v2_hat_mps,alpha_hat_rad,r_hat"
     );
     let est = std::fs::read_to_string(d.join("estimates.svg")).unwrap();
-    for label in ["t [s]", "q [m]", "v [m/s]", "α [deg]", "r [-]", "q1 measured", "q2 estimate", "v1 estimate", "r̂ of each impact"] {
+    for label in [
+        "t [s]",
+        "q [m]",
+        "v [m/s]",
+        "α [deg]",
+        "r [-]",
+        "q1 measured",
+        "q2 estimate",
+        "v1 estimate",
+        "r̂ of each impact",
+    ] {
         assert!(est.contains(label), "estimates.svg lacks {label}");
     }
     let traj = std::fs::read_to_string(d.join("trajectory.svg")).unwrap();
@@ -207,7 +303,8 @@ fn json_on_stdout_is_the_summary() {
     assert!(out.status.success());
     let printed: Value = serde_json::from_slice(&out.stdout).unwrap();
     let saved: Value =
-        serde_json::from_str(&std::fs::read_to_string(dir.path().join("summary.json")).unwrap()).unwrap();
+        serde_json::from_str(&std::fs::read_to_string(dir.path().join("summary.json")).unwrap())
+            .unwrap();
     assert_eq!(printed, saved);
 }
 
@@ -216,7 +313,11 @@ fn known_alpha_uses_observer_16_and_the_euler_scheme_is_selectable() {
     let (_, r, _) = truth("plate8_60fps_1080p");
     let run = analyze("plate8_60fps_1080p.mp4", &["--known-alpha", "8"]);
     let s = &run.summary;
-    assert!((num(s, "restitution") - r).abs() < 0.01, "{}", s["restitution"]);
+    assert!(
+        (num(s, "restitution") - r).abs() < 0.01,
+        "{}",
+        s["restitution"]
+    );
     assert!((num(s, "alpha_deg") - 8.0).abs() < 1e-9);
     assert!(s["settings"]["observer"].as_str().unwrap().contains("(16)"));
     // The paper's Euler scheme runs (its bias at low rates is ERRATA E11; no floor asserted).
@@ -226,7 +327,11 @@ fn known_alpha_uses_observer_16_and_the_euler_scheme_is_selectable() {
 }
 
 fn fails(args: &[&std::ffi::OsStr]) -> (String, i32) {
-    let out = Command::cargo_bin("ricochet").unwrap().args(args).output().unwrap();
+    let out = Command::cargo_bin("ricochet")
+        .unwrap()
+        .args(args)
+        .output()
+        .unwrap();
     assert!(!out.status.success());
     let err = String::from_utf8_lossy(&out.stderr).into_owned();
     assert!(!err.contains("panicked"), "{err}");
@@ -239,7 +344,12 @@ fn fewer_than_two_impacts_is_an_error_that_still_writes_the_track() {
     // A summary from an earlier run must not survive.
     std::fs::write(dir.path().join("summary.json"), "{}").unwrap();
     let video = fixture("one_bounce_60fps.mp4");
-    let (err, code) = fails(&["analyze".as_ref(), video.as_os_str(), "--out".as_ref(), dir.path().as_os_str()]);
+    let (err, code) = fails(&[
+        "analyze".as_ref(),
+        video.as_os_str(),
+        "--out".as_ref(),
+        dir.path().as_os_str(),
+    ]);
     assert_eq!(code, 2);
     assert!(err.contains("at least two impacts"), "{err}");
     assert!(dir.path().join("track.csv").exists());
@@ -252,27 +362,57 @@ fn unreadable_inputs_and_outputs_are_clear_errors() {
     let text = dir.path().join("notes.mp4");
     std::fs::write(&text, "not a video").unwrap();
     let out = dir.path().join("out");
-    let (err, _) = fails(&["analyze".as_ref(), text.as_os_str(), "--out".as_ref(), out.as_os_str()]);
+    let (err, _) = fails(&[
+        "analyze".as_ref(),
+        text.as_os_str(),
+        "--out".as_ref(),
+        out.as_os_str(),
+    ]);
     assert!(err.contains("notes.mp4"), "{err}");
     assert!(!out.join("summary.json").exists());
     // A video in which no ball moves.
     let still = Path::new(env!("CARGO_MANIFEST_DIR")).join("fixtures/audio/video_only.mp4");
-    let (err, code) = fails(&["analyze".as_ref(), still.as_os_str(), "--out".as_ref(), out.as_os_str()]);
+    let (err, code) = fails(&[
+        "analyze".as_ref(),
+        still.as_os_str(),
+        "--out".as_ref(),
+        out.as_os_str(),
+    ]);
     assert!(err.contains("no moving ball"), "{err}");
     assert_eq!(code, 2);
     // An output directory that cannot be created (its parent is a file).
     let blocked = text.join("sub");
     let video = fixture("silent_120fps_720p.mp4");
-    let (err, _) = fails(&["analyze".as_ref(), video.as_os_str(), "--out".as_ref(), blocked.as_os_str()]);
+    let (err, _) = fails(&[
+        "analyze".as_ref(),
+        video.as_os_str(),
+        "--out".as_ref(),
+        blocked.as_os_str(),
+    ]);
     assert!(err.contains("output directory"), "{err}");
     // Bad settings.
-    let (err, code) = fails(&["analyze".as_ref(), video.as_os_str(), "--ball-diameter".as_ref(), "0".as_ref()]);
+    let (err, code) = fails(&[
+        "analyze".as_ref(),
+        video.as_os_str(),
+        "--ball-diameter".as_ref(),
+        "0".as_ref(),
+    ]);
     assert!(err.contains("ball-diameter"), "{err}");
     assert_eq!(code, 2);
-    let (err, _) = fails(&["analyze".as_ref(), video.as_os_str(), "--sync".as_ref(), "soon".as_ref()]);
+    let (err, _) = fails(&[
+        "analyze".as_ref(),
+        video.as_os_str(),
+        "--sync".as_ref(),
+        "soon".as_ref(),
+    ]);
     assert!(err.contains("sync"), "{err}");
     let missing = dir.path().join("missing.wav");
-    let (err, _) = fails(&["analyze".as_ref(), video.as_os_str(), "--audio".as_ref(), missing.as_os_str()]);
+    let (err, _) = fails(&[
+        "analyze".as_ref(),
+        video.as_os_str(),
+        "--audio".as_ref(),
+        missing.as_os_str(),
+    ]);
     assert!(err.contains("missing.wav"), "{err}");
 }
 
@@ -281,11 +421,22 @@ fn a_separate_sound_file_is_used() {
     // The level recording's sound, given as its own file, on the same timeline.
     let run = analyze(
         "silent_120fps_720p.mp4",
-        &["--audio", fixture("level_240fps_720p.mp4").to_str().unwrap(), "--impacts", "video"],
+        &[
+            "--audio",
+            fixture("level_240fps_720p.mp4").to_str().unwrap(),
+            "--impacts",
+            "video",
+        ],
     );
     // --impacts video ignores the sound's times but still reads it (acoustic r, figure).
-    assert!(run.summary["impacts"].as_array().unwrap().iter().all(|i| i["source"] == "video"));
-    assert!(run.summary["input"]["audio"]["sample_rate_hz"].as_u64().is_some());
+    assert!(run.summary["impacts"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .all(|i| i["source"] == "video"));
+    assert!(run.summary["input"]["audio"]["sample_rate_hz"]
+        .as_u64()
+        .is_some());
 }
 
 #[test]
@@ -293,14 +444,22 @@ fn real_thrown_balls_show_no_impact() {
     // The two real clips of ../shared/data/real/ (thrown balls, no bounce): the track's own search
     // for velocity jumps must find none, so the analysis stops with its message and the track.
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/data/real");
-    for name in ["tracker_balltoss_noBounce.mp4", "tennisball_toss_noBounce_divita.mp4"] {
+    for name in [
+        "tracker_balltoss_noBounce.mp4",
+        "tennisball_toss_noBounce_divita.mp4",
+    ] {
         let video = root.join(name);
         if !video.exists() {
             eprintln!("skipped: {} is not there", video.display());
             continue;
         }
         let dir = tempfile::tempdir().unwrap();
-        let (err, code) = fails(&["analyze".as_ref(), video.as_os_str(), "--out".as_ref(), dir.path().as_os_str()]);
+        let (err, code) = fails(&[
+            "analyze".as_ref(),
+            video.as_os_str(),
+            "--out".as_ref(),
+            dir.path().as_os_str(),
+        ]);
         assert_eq!(code, 2);
         assert!(err.contains("0 impact(s) found"), "{name}: {err}");
         assert!(dir.path().join("track.csv").exists());

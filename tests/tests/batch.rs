@@ -6,12 +6,17 @@ use assert_cmd::Command;
 use std::path::{Path, PathBuf};
 
 fn fixture(name: &str) -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("fixtures/analyze").join(name)
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("fixtures/analyze")
+        .join(name)
 }
 
 /// ROOT/steel/h50 (the 8° plate), ROOT/steel/h60 (the silent drop), ROOT/broken (not a video).
 fn tree(root: &Path) {
-    for (dir, video, height) in [("steel/h50", "plate8_60fps_1080p.mp4", 0.5), ("steel/h60", "silent_120fps_720p.mp4", 0.6)] {
+    for (dir, video, height) in [
+        ("steel/h50", "plate8_60fps_1080p.mp4", 0.5),
+        ("steel/h60", "silent_120fps_720p.mp4", 0.6),
+    ] {
         let d = root.join(dir);
         std::fs::create_dir_all(&d).unwrap();
         std::fs::copy(fixture(video), d.join("drop.mp4")).unwrap();
@@ -36,11 +41,18 @@ fn batch(root: &Path, out: &Path, extra: &[&str]) -> (i32, String) {
         .args(extra)
         .output()
         .unwrap();
-    (o.status.code().unwrap_or(-1), String::from_utf8_lossy(&o.stderr).into_owned())
+    (
+        o.status.code().unwrap_or(-1),
+        String::from_utf8_lossy(&o.stderr).into_owned(),
+    )
 }
 
 fn results(out: &Path) -> Vec<csv::StringRecord> {
-    csv::Reader::from_path(out.join("results.csv")).unwrap().records().map(|r| r.unwrap()).collect()
+    csv::Reader::from_path(out.join("results.csv"))
+        .unwrap()
+        .records()
+        .map(|r| r.unwrap())
+        .collect()
 }
 
 fn modified(p: &Path) -> std::time::SystemTime {
@@ -58,25 +70,47 @@ fn a_tree_with_a_broken_file_gives_two_results_one_error_and_exit_2() {
     let rows = results(&out);
     assert_eq!(rows.len(), 3);
     let status: Vec<(&str, &str)> = rows.iter().map(|r| (&r[0], &r[8])).collect();
-    assert_eq!(status, [("broken/drop.mp4", "failed"), ("steel/h50/drop.mp4", "ok"), ("steel/h60/drop.mp4", "ok")]);
+    assert_eq!(
+        status,
+        [
+            ("broken/drop.mp4", "failed"),
+            ("steel/h50/drop.mp4", "ok"),
+            ("steel/h60/drop.mp4", "ok")
+        ]
+    );
     assert!(rows[0][10].contains("not a video"), "{:?}", &rows[0]);
     // The estimates are the analyses' (the fixtures' truths: r 0.75 and 0.8).
     let r50: f64 = rows[1][3].parse().unwrap();
     let r60: f64 = rows[2][3].parse().unwrap();
-    assert!((r50 - 0.75).abs() < 0.01 && (r60 - 0.8).abs() < 0.03, "{r50} {r60}");
+    assert!(
+        (r50 - 0.75).abs() < 0.01 && (r60 - 0.8).abs() < 0.03,
+        "{r50} {r60}"
+    );
     // The same outputs as `ricochet analyze`, under the recording's path.
-    for f in ["summary.json", "estimates.svg", "trajectory.png", "track.csv", "record.json"] {
+    for f in [
+        "summary.json",
+        "estimates.svg",
+        "trajectory.png",
+        "track.csv",
+        "record.json",
+    ] {
         assert!(out.join("steel/h50/drop").join(f).exists(), "{f}");
     }
     // The report: grouped by tag, mean ± sd per group; the HTML is self-contained.
     let md = std::fs::read_to_string(out.join("report.md")).unwrap();
-    assert!(md.contains("## By height_m") && md.contains("## By surface"), "{md}");
+    assert!(
+        md.contains("## By height_m") && md.contains("## By surface"),
+        "{md}"
+    );
     assert!(md.contains("| steel | 2 |"), "{md}");
     let html = std::fs::read_to_string(out.join("report.html")).unwrap();
     assert!(html.contains("<svg") && !html.contains("<img") && !html.contains("<?xml"));
     assert!(html.contains("restitution coefficient per recording"));
     let svg = std::fs::read_to_string(out.join("restitution.svg")).unwrap();
-    assert!(svg.contains("r̂ [-]") && svg.contains("height_m = 0.5"), "labelled axes and groups");
+    assert!(
+        svg.contains("r̂ [-]") && svg.contains("height_m = 0.5"),
+        "labelled axes and groups"
+    );
 
     // Resumable: a second run skips the two finished ones and retries the broken one.
     let stamp = modified(&out.join("steel/h50/drop/summary.json"));
@@ -88,7 +122,11 @@ fn a_tree_with_a_broken_file_gives_two_results_one_error_and_exit_2() {
     let (_, err) = batch(&root, &out, &["--force"]);
     assert!(err.contains("2 analysed, 0 skipped"), "{err}");
     // Changing one experiment.toml redoes only that one.
-    std::fs::write(root.join("steel/h60/experiment.toml"), "label = \"h60 again\"\n[tags]\nheight_m = 0.6\n").unwrap();
+    std::fs::write(
+        root.join("steel/h60/experiment.toml"),
+        "label = \"h60 again\"\n[tags]\nheight_m = 0.6\n",
+    )
+    .unwrap();
     let (_, err) = batch(&root, &out, &[]);
     assert!(err.contains("1 analysed, 1 skipped"), "{err}");
     assert!(results(&out).iter().any(|r| &r[1] == "h60 again"));
@@ -97,7 +135,17 @@ fn a_tree_with_a_broken_file_gives_two_results_one_error_and_exit_2() {
     std::fs::remove_dir_all(&root).unwrap();
     let o = Command::cargo_bin("ricochet")
         .unwrap()
-        .args(["report", "--format", "svg", "--width", "500", "--height", "350", "--font-size", "10"])
+        .args([
+            "report",
+            "--format",
+            "svg",
+            "--width",
+            "500",
+            "--height",
+            "350",
+            "--font-size",
+            "10",
+        ])
         .arg(&out)
         .output()
         .unwrap();
@@ -115,9 +163,21 @@ fn shards_cover_the_tree_once_and_report_merges_them() {
     let (a, b) = (tmp.path().join("shard1"), tmp.path().join("shard2"));
     let (_, e1) = batch(&root, &a, &["--shard", "1/2"]);
     let (_, e2) = batch(&root, &b, &["--shard", "2/2"]);
-    let mut seen: Vec<String> = results(&a).iter().chain(results(&b).iter()).map(|r| r[0].to_string()).collect();
+    let mut seen: Vec<String> = results(&a)
+        .iter()
+        .chain(results(&b).iter())
+        .map(|r| r[0].to_string())
+        .collect();
     seen.sort();
-    assert_eq!(seen, ["broken/drop.mp4", "steel/h50/drop.mp4", "steel/h60/drop.mp4"], "{e1}\n{e2}");
+    assert_eq!(
+        seen,
+        [
+            "broken/drop.mp4",
+            "steel/h50/drop.mp4",
+            "steel/h60/drop.mp4"
+        ],
+        "{e1}\n{e2}"
+    );
     let merged = tmp.path().join("merged");
     let o = Command::cargo_bin("ricochet")
         .unwrap()
@@ -138,15 +198,27 @@ fn bad_settings_files_name_the_file_line_and_key() {
     let tmp = tempfile::tempdir().unwrap();
     let (root, out) = (tmp.path().join("root"), tmp.path().join("out"));
     tree(&root);
-    std::fs::write(root.join("steel/h50/experiment.toml"), "label = \"x\"\nball_diamter_m = 0.04\n").unwrap();
+    std::fs::write(
+        root.join("steel/h50/experiment.toml"),
+        "label = \"x\"\nball_diamter_m = 0.04\n",
+    )
+    .unwrap();
     let (code, err) = batch(&root, &out, &[]);
     assert_eq!(code, 2);
-    assert!(err.contains("steel/h50/experiment.toml") && err.contains("line 2") && err.contains("ball_diamter_m"), "{err}");
+    assert!(
+        err.contains("steel/h50/experiment.toml")
+            && err.contains("line 2")
+            && err.contains("ball_diamter_m"),
+        "{err}"
+    );
     // A bad root file stops the batch before anything runs.
     std::fs::write(root.join("ricochet.toml"), "scheme = 3\n").unwrap();
     let (code, err) = batch(&root, &out, &[]);
     assert_eq!(code, 2);
-    assert!(err.contains("ricochet.toml") && err.contains("scheme"), "{err}");
+    assert!(
+        err.contains("ricochet.toml") && err.contains("scheme"),
+        "{err}"
+    );
     let (code, err) = batch(&root, &out, &["--shard", "3/2"]);
     assert_eq!(code, 2);
     assert!(err.contains("shard"), "{err}");

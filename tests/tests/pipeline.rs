@@ -24,7 +24,15 @@ struct Scene {
 /// The track of a drop at `fps` with `noise_px` of centre noise (and 2 % diameter noise).
 fn film(alpha_deg: f64, r: f64, fps: f64, duration: f64, noise_px: f64, seed: u64) -> Scene {
     let ex = drop_onto_line(alpha_deg.to_radians(), r, 0.6, 0.3);
-    let arc = solve(&ex.plant, 0.0, ex.x0.clone(), &SolveOptions { t_end: duration, ..SolveOptions::default() });
+    let arc = solve(
+        &ex.plant,
+        0.0,
+        ex.x0.clone(),
+        &SolveOptions {
+            t_end: duration,
+            ..SolveOptions::default()
+        },
+    );
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let mut gauss = move || {
         // Box–Muller.
@@ -49,11 +57,18 @@ fn film(alpha_deg: f64, r: f64, fps: f64, duration: f64, noise_px: f64, seed: u6
             }
         })
         .collect();
-    Scene { rows, impacts: arc.jumps.iter().map(|j| j.t).collect() }
+    Scene {
+        rows,
+        impacts: arc.jumps.iter().map(|j| j.t).collect(),
+    }
 }
 
 /// A sound with a click at each impact and an optional clap, its detection.
-fn sound(impacts: &[f64], duration: f64, clap: Option<f64>) -> (AudioTrack, ricochet::audio::impacts::Detection) {
+fn sound(
+    impacts: &[f64],
+    duration: f64,
+    clap: Option<f64>,
+) -> (AudioTrack, ricochet::audio::impacts::Detection) {
     let sr = 48_000.0;
     let mut x = room_noise((duration * sr) as usize, sr, 0.002, 5);
     for (k, &t) in impacts.iter().enumerate() {
@@ -82,11 +97,19 @@ fn level_drop_with_sound_gives_r_and_alpha() {
     let a = analyze(&s.rows, Some((&track, &det)), &AnalyzeOptions::default()).unwrap();
     let r = a.restitution.unwrap();
     assert!((r - 0.8).abs() < 0.01, "r̂ {r}");
-    assert!(a.alpha_rad.unwrap().to_degrees().abs() < 0.5, "α̂ {:?}", a.alpha_rad);
+    assert!(
+        a.alpha_rad.unwrap().to_degrees().abs() < 0.5,
+        "α̂ {:?}",
+        a.alpha_rad
+    );
     // The sound's times are used as they are: within the click synthesis's sample (21 µs).
     for e in &a.impacts {
         assert_eq!(e.impact.source, Source::Audio);
-        let d = s.impacts.iter().map(|t| (t - e.impact.time_s).abs()).fold(f64::INFINITY, f64::min);
+        let d = s
+            .impacts
+            .iter()
+            .map(|t| (t - e.impact.time_s).abs())
+            .fold(f64::INFINITY, f64::min);
         assert!(d < 1e-4, "impact at {} is {d} s off", e.impact.time_s);
     }
     // The scale is the camera's within the diameter noise's median error.
@@ -101,11 +124,26 @@ fn inclined_surface_and_known_alpha() {
     let s = film(10.0, 0.7, 240.0, 2.0, 0.3, 2);
     let (track, det) = sound(&s.impacts, 2.0, None);
     let a = analyze(&s.rows, Some((&track, &det)), &AnalyzeOptions::default()).unwrap();
-    assert!((a.restitution.unwrap() - 0.7).abs() < 0.01, "{:?}", a.restitution);
-    assert!((a.alpha_rad.unwrap().to_degrees() - 10.0).abs() < 0.5, "{:?}", a.alpha_rad);
-    let opts = AnalyzeOptions { known_alpha_rad: Some(10f64.to_radians()), ..AnalyzeOptions::default() };
+    assert!(
+        (a.restitution.unwrap() - 0.7).abs() < 0.01,
+        "{:?}",
+        a.restitution
+    );
+    assert!(
+        (a.alpha_rad.unwrap().to_degrees() - 10.0).abs() < 0.5,
+        "{:?}",
+        a.alpha_rad
+    );
+    let opts = AnalyzeOptions {
+        known_alpha_rad: Some(10f64.to_radians()),
+        ..AnalyzeOptions::default()
+    };
     let k = analyze(&s.rows, Some((&track, &det)), &opts).unwrap();
-    assert!((k.restitution.unwrap() - 0.7).abs() < 0.01, "{:?}", k.restitution);
+    assert!(
+        (k.restitution.unwrap() - 0.7).abs() < 0.01,
+        "{:?}",
+        k.restitution
+    );
     assert_eq!(k.alpha_rad, Some(10f64.to_radians()));
 }
 
@@ -115,27 +153,53 @@ fn a_clap_mid_flight_is_rejected() {
     let clap = 0.5 * (s.impacts[0] + s.impacts[1]);
     let (track, det) = sound(&s.impacts, 2.5, Some(clap));
     let a = analyze(&s.rows, Some((&track, &det)), &AnalyzeOptions::default()).unwrap();
-    assert!(a.rejected.iter().any(|r| (r.time_s - clap).abs() < 0.01), "{:?}", a.rejected);
-    assert!(a.impacts.iter().all(|e| (e.impact.time_s - clap).abs() > 0.05));
-    assert!((a.restitution.unwrap() - 0.85).abs() < 0.02, "{:?}", a.restitution);
+    assert!(
+        a.rejected.iter().any(|r| (r.time_s - clap).abs() < 0.01),
+        "{:?}",
+        a.rejected
+    );
+    assert!(a
+        .impacts
+        .iter()
+        .all(|e| (e.impact.time_s - clap).abs() > 0.05));
+    assert!(
+        (a.restitution.unwrap() - 0.85).abs() < 0.02,
+        "{:?}",
+        a.restitution
+    );
 }
 
 #[test]
 fn without_sound_the_track_gives_the_impacts() {
     let s = film(0.0, 0.8, 120.0, 2.5, 0.3, 4);
     let a = analyze(&s.rows, None, &AnalyzeOptions::default()).unwrap();
-    assert!(a.warnings.iter().any(|w| w.contains("come from the track")), "{:?}", a.warnings);
+    assert!(
+        a.warnings.iter().any(|w| w.contains("come from the track")),
+        "{:?}",
+        a.warnings
+    );
     assert!(a.impacts.len() >= 4);
     for e in &a.impacts {
         assert_eq!(e.impact.source, Source::Video);
-        let d = s.impacts.iter().map(|t| (t - e.impact.time_s).abs()).fold(f64::INFINITY, f64::min);
+        let d = s
+            .impacts
+            .iter()
+            .map(|t| (t - e.impact.time_s).abs())
+            .fold(f64::INFINITY, f64::min);
         // Sub-frame: well under the frame interval (8.3 ms).
         assert!(d < 1.5e-3, "impact at {} is {d} s off", e.impact.time_s);
     }
-    assert!((a.restitution.unwrap() - 0.8).abs() < 0.03, "{:?}", a.restitution);
+    assert!(
+        (a.restitution.unwrap() - 0.8).abs() < 0.03,
+        "{:?}",
+        a.restitution
+    );
     // --impacts video with a sound present gives the same impacts.
     let (track, det) = sound(&s.impacts, 2.5, None);
-    let opts = AnalyzeOptions { impacts: ImpactSource::Video, ..AnalyzeOptions::default() };
+    let opts = AnalyzeOptions {
+        impacts: ImpactSource::Video,
+        ..AnalyzeOptions::default()
+    };
     let v = analyze(&s.rows, Some((&track, &det)), &opts).unwrap();
     assert_eq!(v.impacts.len(), a.impacts.len());
 }
@@ -149,12 +213,23 @@ fn a_late_sound_is_measured_and_applied_on_request() {
     let a = analyze(&s.rows, Some((&track, &det)), &AnalyzeOptions::default()).unwrap();
     let o = a.offset.unwrap();
     assert!((o.offset_s - 0.02).abs() < 1e-3, "{o:?}");
-    assert!(a.warnings.iter().any(|w| w.contains("--sync auto")), "{:?}", a.warnings);
-    let synced = AnalyzeOptions { sync: Sync::Auto, ..AnalyzeOptions::default() };
+    assert!(
+        a.warnings.iter().any(|w| w.contains("--sync auto")),
+        "{:?}",
+        a.warnings
+    );
+    let synced = AnalyzeOptions {
+        sync: Sync::Auto,
+        ..AnalyzeOptions::default()
+    };
     let b = analyze(&s.rows, Some((&track, &det)), &synced).unwrap();
     assert!((b.offset_applied_s - 0.02).abs() < 1e-3);
     for e in &b.impacts {
-        let d = s.impacts.iter().map(|t| (t - e.impact.time_s).abs()).fold(f64::INFINITY, f64::min);
+        let d = s
+            .impacts
+            .iter()
+            .map(|t| (t - e.impact.time_s).abs())
+            .fold(f64::INFINITY, f64::min);
         assert!(d < 1e-3, "impact at {} is {d} s off", e.impact.time_s);
     }
     assert!((b.restitution.unwrap() - 0.8).abs() < 0.01);
