@@ -6,6 +6,7 @@ use super::figures::{
     bounds, draw_estimates, padded, palette, write_both, Curve, DrawResult, Panel, PANEL_HEIGHT,
     WIDTH,
 };
+use super::tables::opt;
 use super::write_atomic;
 use crate::error::Result;
 use crate::pipeline::{Analysis, Source};
@@ -13,10 +14,6 @@ use plotters::coord::Shift;
 use plotters::prelude::*;
 use serde_json::{json, Value};
 use std::path::{Path, PathBuf};
-
-fn opt(x: Option<f64>) -> String {
-    x.map_or_else(String::new, |v| format!("{v}"))
-}
 
 /// The summary as JSON; `input` describes the recording (video and audio metadata, the track).
 pub fn summary(a: &Analysis, input: Value) -> Value {

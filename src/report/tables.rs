@@ -15,7 +15,8 @@ pub fn velocity_name(coord: &str) -> String {
     }
 }
 
-fn opt(x: Option<f64>) -> String {
+/// An optional number as a CSV field: empty where there is none.
+pub(crate) fn opt(x: Option<f64>) -> String {
     x.map_or_else(String::new, |v| format!("{v}"))
 }
 

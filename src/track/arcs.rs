@@ -23,11 +23,8 @@ pub struct ArcFit {
     /// RMS residual per coordinate (m), pooled over both.
     pub rms: f64,
     pub n: usize,
-    /// Variance factors of v and p at t_ref: var = σ² · factor, for a per-coordinate noise σ.
+    /// Variance factor of v at t_ref: var = σ² · factor, for a per-coordinate noise σ.
     pub v_factor: f64,
-    pub p_factor: f64,
-    pub t_first: f64,
-    pub t_last: f64,
     /// Mean of t − t_ref and the sum of squares about it, for prediction intervals.
     s_mean: f64,
     s_ss: f64,
@@ -48,11 +45,6 @@ impl ArcFit {
     pub fn position_factor(&self, t: f64) -> f64 {
         let s = t - self.t_ref - self.s_mean;
         1.0 / self.n as f64 + s * s / self.s_ss.max(1e-300)
-    }
-
-    /// Standard deviation of one velocity component at t_ref for a measurement noise σ (m).
-    pub fn velocity_sd(&self, sigma: f64) -> f64 {
-        sigma * self.v_factor.sqrt()
     }
 }
 
@@ -95,9 +87,6 @@ pub fn fit_arc(points: &[Point], accel: [f64; 2], t_ref: f64) -> Option<ArcFit> 
         rms: 0.0,
         n,
         v_factor: nf / det,
-        p_factor: s2 / det,
-        t_first: points.iter().map(|p| p.t).fold(f64::INFINITY, f64::min),
-        t_last: points.iter().map(|p| p.t).fold(f64::NEG_INFINITY, f64::max),
         s_mean: s1 / nf,
         s_ss: s2 - s1 * s1 / nf,
     };
