@@ -55,6 +55,13 @@ impl std::fmt::Display for Scheme {
     }
 }
 
+/// As its name (`exact`, `euler`), in summaries.
+impl serde::Serialize for Scheme {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> std::result::Result<S::Ok, S::Error> {
+        s.serialize_str(&self.to_string())
+    }
+}
+
 impl std::str::FromStr for Scheme {
     type Err = Error;
     fn from_str(s: &str) -> Result<Self> {

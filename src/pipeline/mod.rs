@@ -132,12 +132,6 @@ impl Default for AnalyzeOptions {
     }
 }
 
-impl serde::Serialize for Scheme {
-    fn serialize<S: serde::Serializer>(&self, s: S) -> std::result::Result<S::Ok, S::Error> {
-        s.serialize_str(&self.to_string())
-    }
-}
-
 /// One row of the time series: a tracked frame and the observer's estimate after it.
 #[derive(Debug, Clone)]
 pub struct AnalysisRow {
