@@ -69,6 +69,17 @@ pub struct Row {
     pub impacts: usize,
 }
 
+impl Row {
+    /// The tags as `key=value` joined by `sep`.
+    pub fn tags_text(&self, sep: &str) -> String {
+        self.tags
+            .iter()
+            .map(|(k, v)| format!("{k}={v}"))
+            .collect::<Vec<_>>()
+            .join(sep)
+    }
+}
+
 fn tag_text(v: &Value) -> String {
     match v {
         Value::String(s) => s.clone(),
@@ -181,16 +192,10 @@ pub fn write_results_csv(rows: &[Row], path: &Path) -> Result<()> {
         header.extend(keys.iter().map(|k| format!("tag_{k}")));
         out.write_record(&header)?;
         for r in rows {
-            let tags = r
-                .tags
-                .iter()
-                .map(|(k, v)| format!("{k}={v}"))
-                .collect::<Vec<_>>()
-                .join("; ");
             let mut rec = vec![
                 r.path.clone(),
                 r.label.clone(),
-                tags,
+                r.tags_text("; "),
                 f(r.r_hat, 5),
                 f(r.r_sd, 5),
                 f(r.alpha_deg, 3),
@@ -241,53 +246,113 @@ fn groups(rows: &[Row]) -> Vec<(String, Vec<(String, usize, f64, Option<f64>, Op
         .collect()
 }
 
-fn markdown(rows: &[Row], figure: &str) -> String {
-    let mut s = String::new();
+/// One table of the report, as plain text cells (each format escapes them its own way).
+struct Table {
+    title: String,
+    header: Vec<String>,
+    rows: Vec<Vec<String>>,
+}
+
+/// What the report says before its tables.
+fn intro(rows: &[Row]) -> String {
     let failed = rows.iter().filter(|r| r.status != "ok").count();
-    s.push_str("# ricochet batch report\n\n");
-    s.push_str(&format!(
-        "{} recordings: {} analysed, {failed} failed. r̂ is the restitution coefficient (median over a recording's converged impacts, ± the sd over them), α̂ the surface angle.\n\n",
+    format!(
+        "{} recordings: {} analysed, {failed} failed. r̂ is the restitution coefficient (median over a recording's converged impacts, ± the sd over them), α̂ the surface angle.",
         rows.len(),
         rows.len() - failed
-    ));
-    s.push_str(&format!(
-        "![r̂ per recording]({figure})\n\n## Recordings\n\n"
-    ));
-    s.push_str("| # | recording | label | tags | r̂ | sd | α̂ [deg] | acoustic r | impacts | status |\n|---|---|---|---|---|---|---|---|---|---|\n");
-    for (k, r) in rows.iter().enumerate() {
-        let tags = r
-            .tags
+    )
+}
+
+/// The table of recordings, then one per tag key (its values, with the mean and sd of r̂).
+fn tables(rows: &[Row]) -> Vec<Table> {
+    let strings = |v: &[&str]| v.iter().map(|s| s.to_string()).collect::<Vec<_>>();
+    let mut out = vec![Table {
+        title: "Recordings".into(),
+        header: strings(&[
+            "#",
+            "recording",
+            "label",
+            "tags",
+            "r̂",
+            "sd",
+            "α̂ [deg]",
+            "acoustic r",
+            "impacts",
+            "status",
+        ]),
+        rows: rows
             .iter()
-            .map(|(k, v)| format!("{k}={v}"))
-            .collect::<Vec<_>>()
-            .join(", ");
-        let status = if r.status == "ok" {
-            "ok".to_string()
-        } else {
-            format!("failed ({}): {}", r.stage, r.message.replace('|', "\\|"))
-        };
-        s.push_str(&format!(
-            "| {} | `{}` | {} | {} | {} | {} | {} | {} | {} | {} |\n",
-            k + 1,
-            r.path,
-            r.label,
-            tags,
-            f(r.r_hat, 4),
-            f(r.r_sd, 4),
-            f(r.alpha_deg, 2),
-            f(r.acoustic_r, 4),
-            r.impacts,
-            status
-        ));
-    }
+            .enumerate()
+            .map(|(k, r)| {
+                let status = if r.status == "ok" {
+                    "ok".to_string()
+                } else {
+                    format!("failed ({}): {}", r.stage, r.message)
+                };
+                vec![
+                    (k + 1).to_string(),
+                    r.path.clone(),
+                    r.label.clone(),
+                    r.tags_text(", "),
+                    f(r.r_hat, 4),
+                    f(r.r_sd, 4),
+                    f(r.alpha_deg, 2),
+                    f(r.acoustic_r, 4),
+                    r.impacts.to_string(),
+                    status,
+                ]
+            })
+            .collect(),
+    }];
     for (key, stats) in groups(rows) {
-        s.push_str(&format!("\n## By {key}\n\n| {key} | recordings | r̂ mean | r̂ sd | α̂ mean [deg] |\n|---|---|---|---|---|\n"));
-        for (value, n, mean, sd, alpha) in stats {
-            s.push_str(&format!(
-                "| {value} | {n} | {mean:.4} | {} | {} |\n",
-                f(sd, 4),
-                f(alpha, 2)
-            ));
+        out.push(Table {
+            title: format!("By {key}"),
+            header: vec![
+                key.clone(),
+                "recordings".into(),
+                "r̂ mean".into(),
+                "r̂ sd".into(),
+                "α̂ mean [deg]".into(),
+            ],
+            rows: stats
+                .into_iter()
+                .map(|(value, n, mean, sd, alpha)| {
+                    vec![
+                        value,
+                        n.to_string(),
+                        format!("{mean:.4}"),
+                        f(sd, 4),
+                        f(alpha, 2),
+                    ]
+                })
+                .collect(),
+        });
+    }
+    out
+}
+
+fn markdown(rows: &[Row], figure: &str) -> String {
+    let cell = |c: &str| c.replace('|', "\\|");
+    let line = |cells: &[String]| {
+        format!(
+            "| {} |\n",
+            cells
+                .iter()
+                .map(|c| cell(c))
+                .collect::<Vec<_>>()
+                .join(" | ")
+        )
+    };
+    let mut s = format!(
+        "# ricochet batch report\n\n{}\n\n![r̂ per recording]({figure})\n",
+        intro(rows)
+    );
+    for t in tables(rows) {
+        s.push_str(&format!("\n## {}\n\n", t.title));
+        s.push_str(&line(&t.header));
+        s.push_str(&line(&vec!["---".to_string(); t.header.len()]));
+        for r in &t.rows {
+            s.push_str(&line(r));
         }
     }
     s
@@ -304,55 +369,27 @@ fn html(rows: &[Row], svg: &str) -> String {
     let mut s = String::from(
         "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\"><title>ricochet batch report</title>\n<style>body{font-family:sans-serif;margin:2em;max-width:1200px}table{border-collapse:collapse;margin:1em 0}td,th{border:1px solid #bbb;padding:3px 8px;text-align:left}th{background:#eee}.failed{color:#b00}</style></head><body>\n<h1>ricochet batch report</h1>\n",
     );
-    let failed = rows.iter().filter(|r| r.status != "ok").count();
     s.push_str(&format!(
-        "<p>{} recordings: {} analysed, {failed} failed. r̂ is the restitution coefficient (median over a recording's converged impacts, ± the sd over them), α̂ the surface angle.</p>\n<figure>{svg}</figure>\n<h2>Recordings</h2>\n<table><tr><th>#</th><th>recording</th><th>label</th><th>tags</th><th>r̂</th><th>sd</th><th>α̂ [deg]</th><th>acoustic r</th><th>impacts</th><th>status</th></tr>\n",
-        rows.len(),
-        rows.len() - failed
+        "<p>{}</p>\n<figure>{svg}</figure>\n",
+        esc(&intro(rows))
     ));
-    for (k, r) in rows.iter().enumerate() {
-        let tags = r
-            .tags
-            .iter()
-            .map(|(k, v)| format!("{k}={v}"))
-            .collect::<Vec<_>>()
-            .join(", ");
-        let status = if r.status == "ok" {
-            "ok".to_string()
-        } else {
-            format!(
-                "<span class=\"failed\">failed ({}): {}</span>",
-                esc(&r.stage),
-                esc(&r.message)
-            )
-        };
-        s.push_str(&format!(
-            "<tr><td>{}</td><td><code>{}</code></td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{status}</td></tr>\n",
-            k + 1,
-            esc(&r.path),
-            esc(&r.label),
-            esc(&tags),
-            f(r.r_hat, 4),
-            f(r.r_sd, 4),
-            f(r.alpha_deg, 2),
-            f(r.acoustic_r, 4),
-            r.impacts
-        ));
-    }
-    s.push_str("</table>\n");
-    for (key, stats) in groups(rows) {
-        s.push_str(&format!(
-            "<h2>By {}</h2>\n<table><tr><th>{}</th><th>recordings</th><th>r̂ mean</th><th>r̂ sd</th><th>α̂ mean [deg]</th></tr>\n",
-            esc(&key),
-            esc(&key)
-        ));
-        for (value, n, mean, sd, alpha) in stats {
-            s.push_str(&format!(
-                "<tr><td>{}</td><td>{n}</td><td>{mean:.4}</td><td>{}</td><td>{}</td></tr>\n",
-                esc(&value),
-                f(sd, 4),
-                f(alpha, 2)
-            ));
+    for t in tables(rows) {
+        s.push_str(&format!("<h2>{}</h2>\n<table><tr>", esc(&t.title)));
+        for h in &t.header {
+            s.push_str(&format!("<th>{}</th>", esc(h)));
+        }
+        s.push_str("</tr>\n");
+        for r in &t.rows {
+            s.push_str("<tr>");
+            for c in r {
+                let class = if c.starts_with("failed (") {
+                    " class=\"failed\""
+                } else {
+                    ""
+                };
+                s.push_str(&format!("<td{class}>{}</td>", esc(c)));
+            }
+            s.push_str("</tr>\n");
         }
         s.push_str("</table>\n");
     }
