@@ -3,8 +3,8 @@
 //! and key carries its unit.
 
 use super::figures::{
-    bounds, draw_estimates, padded, palette, write_both, Curve, DrawResult, Panel, PANEL_HEIGHT,
-    WIDTH,
+    bounds, draw_estimates, legend_upper_right, padded, palette, trajectory_axes, write_both,
+    Curve, DrawResult, Panel, PANEL_HEIGHT, WIDTH,
 };
 use super::tables::opt;
 use super::write_atomic;
@@ -299,19 +299,7 @@ fn draw_trajectory<DB: DrawingBackend>(
     // Equal-ish margins: a bounce sequence is wide and low.
     let xr = padded(x_lo, x_hi);
     let yr = padded(y_lo.min(-0.02), y_hi);
-    let mut chart = ChartBuilder::on(&root)
-        .caption(format!("{title} — trajectory"), ("sans-serif", 18))
-        .margin(10)
-        .x_label_area_size(40)
-        .y_label_area_size(70)
-        .build_cartesian_2d(xr.clone(), yr.clone())
-        .map_err(|e| e.to_string())?;
-    chart
-        .configure_mesh()
-        .x_desc("q₁ [m]")
-        .y_desc("q₂ [m]")
-        .draw()
-        .map_err(|e| e.to_string())?;
+    let mut chart = trajectory_axes(&root, title, xr.clone(), yr.clone())?;
     let blue = palette(0);
     chart
         .draw_series(
@@ -373,13 +361,7 @@ fn draw_trajectory<DB: DrawingBackend>(
         .map_err(|e| e.to_string())?
         .label("impacts")
         .legend(|(x, y)| Circle::new((x + 10, y), 4, BLACK.filled()));
-    chart
-        .configure_series_labels()
-        .position(SeriesLabelPosition::UpperRight)
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK.mix(0.3))
-        .draw()
-        .map_err(|e| e.to_string())?;
+    legend_upper_right(&mut chart)?;
     root.present().map_err(|e| e.to_string())
 }
 

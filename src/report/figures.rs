@@ -348,6 +348,48 @@ pub(crate) fn draw_estimates<DB: DrawingBackend>(
     root.present().map_err(|e| e.to_string())
 }
 
+/// The chart of a trajectory figure: q₂ against q₁ in metres, titled "TITLE — trajectory".
+pub(crate) type TrajectoryChart<'a, DB> = ChartContext<
+    'a,
+    DB,
+    Cartesian2d<plotters::coord::types::RangedCoordf64, plotters::coord::types::RangedCoordf64>,
+>;
+
+pub(crate) fn trajectory_axes<'a, DB: DrawingBackend>(
+    root: &'a DrawingArea<DB, Shift>,
+    title: &str,
+    xr: Range<f64>,
+    yr: Range<f64>,
+) -> DrawResult<TrajectoryChart<'a, DB>> {
+    let mut chart = ChartBuilder::on(root)
+        .caption(format!("{title} — trajectory"), ("sans-serif", 18))
+        .margin(10)
+        .x_label_area_size(40)
+        .y_label_area_size(70)
+        .build_cartesian_2d(xr, yr)
+        .map_err(|e| e.to_string())?;
+    chart
+        .configure_mesh()
+        .x_desc("q₁ [m]")
+        .y_desc("q₂ [m]")
+        .draw()
+        .map_err(|e| e.to_string())?;
+    Ok(chart)
+}
+
+/// The series' legend in a framed box at the upper right.
+pub(crate) fn legend_upper_right<'a, DB: DrawingBackend + 'a>(
+    chart: &mut TrajectoryChart<'a, DB>,
+) -> DrawResult<()> {
+    chart
+        .configure_series_labels()
+        .position(SeriesLabelPosition::UpperRight)
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK.mix(0.3))
+        .draw()
+        .map_err(|e| e.to_string())
+}
+
 fn draw_trajectory<DB: DrawingBackend>(
     root: DrawingArea<DB, Shift>,
     sim: &Simulation,
@@ -372,22 +414,7 @@ fn draw_trajectory<DB: DrawingBackend>(
     let (y_lo, y_hi) = bounds(pts.iter().flatten().map(|p| &p.1));
     let xr = padded(x_lo, x_hi);
     let yr = padded(y_lo, y_hi);
-    let mut chart = ChartBuilder::on(&root)
-        .caption(
-            format!("{} — trajectory", sim.example.title),
-            ("sans-serif", 18),
-        )
-        .margin(10)
-        .x_label_area_size(40)
-        .y_label_area_size(70)
-        .build_cartesian_2d(xr.clone(), yr.clone())
-        .map_err(|e| e.to_string())?;
-    chart
-        .configure_mesh()
-        .x_desc("q₁ [m]")
-        .y_desc("q₂ [m]")
-        .draw()
-        .map_err(|e| e.to_string())?;
+    let mut chart = trajectory_axes(&root, sim.example.title, xr.clone(), yr.clone())?;
     // The boundary lines sin α q₁ − cos α q₂ + f₀ = 0 across the view.
     let mut drawn: Vec<(f64, f64)> = Vec::new();
     for c in &plant.constraints {
@@ -444,13 +471,7 @@ fn draw_trajectory<DB: DrawingBackend>(
         .map_err(|e| e.to_string())?
         .label("impacts")
         .legend(|(x, y)| Circle::new((x + 10, y), 4, BLACK.filled()));
-    chart
-        .configure_series_labels()
-        .position(SeriesLabelPosition::UpperRight)
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK.mix(0.3))
-        .draw()
-        .map_err(|e| e.to_string())?;
+    legend_upper_right(&mut chart)?;
     root.present().map_err(|e| e.to_string())
 }
 
