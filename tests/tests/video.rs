@@ -115,12 +115,12 @@ struct Accuracy {
 }
 
 fn accuracy(name: &str) -> (Accuracy, ricochet::video::track::TrackResult) {
-    let res = track_video(
-        &fixture(&format!("video/{name}.mp4")),
-        TrackerConfig::default(),
-        &mut Silent,
-    )
-    .unwrap();
+    accuracy_of(&format!("video/{name}.mp4"), name)
+}
+
+/// The track of the video `rel` against the truth of the rendered clip `name`.
+fn accuracy_of(rel: &str, name: &str) -> (Accuracy, ricochet::video::track::TrackResult) {
+    let res = track_video(&fixture(rel), TrackerConfig::default(), &mut Silent).unwrap();
     let truth = truth(name);
     assert_eq!(
         res.rows.len(),
@@ -224,7 +224,7 @@ fn the_tennis_ball_over_a_busy_wall_is_tracked_through_its_flight() {
 }
 
 #[test]
-#[ignore = "issue 3 floor not reached: the parabola fit leaves 4.3 px RMS on this clip (floor 2 px)"]
+#[ignore = "issue 3 floor not reached: the parabola fit leaves 3.25 px RMS on this clip (floor 2 px)"]
 fn the_tennis_balls_track_is_a_parabola_within_two_pixels() {
     let Some(flight) = tennis_flight() else {
         return;
@@ -309,4 +309,112 @@ fn a_30fps_clip_re_encoded_at_60fps_shows_its_repeats_as_duplicates() {
         .iter()
         .filter(|r| r.duplicate)
         .all(|r| r.detection.is_none()));
+}
+
+#[test]
+fn avi_mkv_hevc_mjpeg_and_mpeg4_are_decoded_timed_and_tracked() {
+    // One rendered clip (30 fps, 640×360, 60 frames) re-encoded by ffmpeg
+    // (scripts/make-video-fixtures). Times: the container's tables for MP4, OpenCV's position
+    // elsewhere; Matroska stores milliseconds, hence its tolerance.
+    for (file, time_tol_s, min_found) in [
+        ("video/va_30fps_360p.mp4", 1e-6, 57),
+        ("video/va_30fps_360p_mjpeg.avi", 1e-6, 57),
+        ("video/va_30fps_360p_mpeg4.avi", 1e-6, 57),
+        ("video/va_30fps_360p_h264.mkv", 1e-3, 57),
+        // x265 at its default quality (CRF 28) smears the 13 px ball in some frames: 53 of 60
+        // found, and the clip's diameter comes out 3.4 % large, over issue 3's 3 % (which is
+        // asserted on the H.264 fixtures above and on the other re-encodes here, not on it).
+        ("video/va_30fps_360p_hevc.mp4", 1e-6, 50),
+    ] {
+        let lossy_hevc = file.ends_with("hevc.mp4");
+        let (a, res) = accuracy_of(file, "va_30fps_360p");
+        assert_eq!(a.frames, 60, "{file}");
+        for (k, r) in res.rows.iter().enumerate() {
+            assert!(
+                (r.t_s - k as f64 / 30.0).abs() < time_tol_s,
+                "{file}: frame {k} at {} s",
+                r.t_s
+            );
+        }
+        assert!(
+            a.found >= min_found,
+            "{file}: ball in {} of 60 frames",
+            a.found
+        );
+        assert!(a.rms_px < 1.0, "{file}: RMS {} px", a.rms_px);
+        if !lossy_hevc {
+            assert!(
+                a.diameter_bias < 0.03,
+                "{file}: diameter error {}",
+                a.diameter_bias
+            );
+        }
+    }
+}
+
+#[test]
+fn track_command_on_a_truncated_file_and_with_a_ball_colour() {
+    use assert_cmd::Command;
+    let dir = tempfile::tempdir().unwrap();
+    // Half of an MP4 (its index is at the end): an error naming the file, no track written.
+    let bytes = std::fs::read(fixture("video/va_30fps_360p.mp4")).unwrap();
+    let cut = dir.path().join("cut.mp4");
+    std::fs::write(&cut, &bytes[..bytes.len() / 2]).unwrap();
+    let out = dir.path().join("cut-out");
+    let o = Command::cargo_bin("ricochet")
+        .unwrap()
+        .arg("track")
+        .arg(&cut)
+        .arg("--out")
+        .arg(&out)
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(!err.contains("panicked"), "{err}");
+    if o.status.success() {
+        // A decoder that recovers some frames must still say only what it saw.
+        assert!(out.join("track.csv").exists());
+    } else {
+        assert!(err.contains("cut.mp4"), "{err}");
+        assert!(!out.join("track.csv").exists());
+    }
+    // --ball-color narrows the search: orange finds the orange ball, blue finds nothing.
+    let video = fixture("video/va_30fps_360p.mp4");
+    let ok = dir.path().join("orange");
+    Command::cargo_bin("ricochet")
+        .unwrap()
+        .arg("track")
+        .arg(&video)
+        .args(["--ball-color", "orange", "--out"])
+        .arg(&ok)
+        .assert()
+        .success();
+    let rows = std::fs::read_to_string(ok.join("track.csv")).unwrap();
+    let found = rows
+        .lines()
+        .skip(1)
+        .filter(|l| !l.split(',').nth(2).unwrap_or("").is_empty())
+        .count();
+    assert!(found >= 57, "{found} of 60");
+    let blue = dir.path().join("blue");
+    let o = Command::cargo_bin("ricochet")
+        .unwrap()
+        .arg("track")
+        .arg(&video)
+        .args(["--ball-color", "blue", "--out"])
+        .arg(&blue)
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("no moving ball"));
+    assert!(!blue.join("track.csv").exists());
+    // A malformed colour range is a setting error.
+    let o = Command::cargo_bin("ricochet")
+        .unwrap()
+        .arg("track")
+        .arg(&video)
+        .args(["--ball-color", "1,2:3"])
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2));
 }
