@@ -82,7 +82,14 @@ pub struct Tracker {
     /// The index of the last frame processed.
     last_index: Option<usize>,
     moved_t: f64,
+    /// When the background was last brought up to date (s).
+    bg_updated_t: Option<f64>,
 }
+
+/// The background follows slow changes of the scene (a camera's auto-exposure, daylight) every
+/// this many seconds: each pixel that is not foreground, and not near the ball's recent path,
+/// moves half-way to the current frame.
+pub const BACKGROUND_REFRESH_S: f64 = 0.5;
 
 /// BGR → HSV on OpenCV's scale (H 0–180).
 pub fn bgr_to_hsv(c: [f64; 3]) -> [f64; 3] {
@@ -129,6 +136,7 @@ impl Tracker {
             last_streak: 0.0,
             last_index: None,
             moved_t: 0.0,
+            bg_updated_t: None,
         }
     }
 
@@ -327,7 +335,62 @@ impl Tracker {
             _ => self.search(index, t, img),
         };
         self.last_index = Some(index);
+        self.refresh_background(t, img);
         out
+    }
+
+    /// Moves the background toward `img` where nothing is in front of it: pixels under the
+    /// foreground threshold, away from the ball's recent positions, by half of their difference
+    /// beyond twice the noise level. A static scene is left as it is (its differences are noise);
+    /// a slow change of light is followed before it crosses the foreground threshold. The ball at
+    /// rest is foreground and stays out.
+    fn refresh_background(&mut self, t: f64, img: &Image<'_>) {
+        match self.bg_updated_t {
+            None => {
+                self.bg_updated_t = Some(t);
+                return;
+            }
+            Some(last) if t - last < BACKGROUND_REFRESH_S => return,
+            _ => {}
+        }
+        self.bg_updated_t = Some(t);
+        let d = self.typical_diameter().unwrap_or(0.0);
+        let keep_out = (2.0 * d + self.last_streak).max(8.0);
+        let near_ball: Vec<(f64, f64)> = self.recent.iter().map(|p| (p.x, p.y)).collect();
+        let (w, h) = (self.bg.width, self.bg.height);
+        let threshold = self.threshold;
+        let deadband = (2.0 * self.bg.noise).ceil() as i16 + 1;
+        for y in 0..h {
+            let yf = y as f64 + 0.5;
+            // Rows far from every recent position need no distance test per pixel.
+            let row_near: Vec<(f64, f64)> = near_ball
+                .iter()
+                .copied()
+                .filter(|p| (p.1 - yf).abs() < keep_out)
+                .collect();
+            for x in 0..w {
+                if !row_near.is_empty() {
+                    let xf = x as f64 + 0.5;
+                    if row_near
+                        .iter()
+                        .any(|p| (p.0 - xf).hypot(p.1 - yf) < keep_out)
+                    {
+                        continue;
+                    }
+                }
+                if fg_diff(img, &self.bg, x, y) >= threshold {
+                    continue;
+                }
+                let i = 3 * (y * w + x);
+                for k in 0..3 {
+                    let (b, p) = (self.bg.bgr[i + k] as i16, img.bgr[i + k] as i16);
+                    let beyond = (p - b).abs() - deadband;
+                    if beyond > 0 {
+                        self.bg.bgr[i + k] = (b + (p - b).signum() * ((beyond + 1) / 2)) as u8;
+                    }
+                }
+            }
+        }
     }
 
     /// True when the ball has not moved by a quarter of its diameter for half a second: a static

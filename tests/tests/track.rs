@@ -200,3 +200,64 @@ fn ball_colour_presets_and_ranges() {
         assert!(e.contains("ball-color") && e.contains("orange"), "{e}");
     }
 }
+
+#[test]
+fn the_background_follows_a_slow_change_of_light() {
+    // 8 s at 30 fps: the light warms (a camera's auto white balance: red +40, blue −40 grey
+    // levels) while the ball bounces across the wall. A background frozen at the start sees the
+    // whole wall as foreground after a few seconds; the refreshed one keeps the ball found.
+    let scene = wall(W, H);
+    let fps = 30.0;
+    let frames = 240;
+    let pos = |k: usize| {
+        let t = k as f64 / fps;
+        let phase = (t * 1.2).rem_euclid(1.0);
+        (30.0 + 32.0 * t, 200.0 - 160.0 * 4.0 * phase * (1.0 - phase))
+    };
+    let render = |k: usize| {
+        let shift = (40.0 * k as f64 / frames as f64) as u8;
+        let mut f: Vec<u8> = scene
+            .chunks(3)
+            .flat_map(|p| [p[0].saturating_sub(shift), p[1], p[2].saturating_add(shift)])
+            .collect();
+        let p = pos(k);
+        draw_ball(&mut f, W, p, p, 12.0, ORANGE);
+        add_noise(&mut f, 2.0, k as u64);
+        f
+    };
+    let sample: Vec<Vec<u8>> = (0..15).map(|k| render(2 * k)).collect();
+    let refs: Vec<&[u8]> = sample.iter().map(|f| f.as_slice()).collect();
+    let mut tracker = Tracker::new(
+        Background::median(&refs, W, H).unwrap(),
+        TrackerConfig::default(),
+    );
+    let mut found = vec![None; frames];
+    for k in 0..frames {
+        let f = render(k);
+        let img = Image::new(&f, W, H).unwrap();
+        for (idx, d) in tracker.process(k, k as f64 / fps, &img) {
+            found[idx] = Some((d.x_px, d.y_px));
+        }
+    }
+    // The last 4 s (shifted by 20 to 40 levels, past the foreground threshold).
+    let late: Vec<usize> = (frames / 2..frames).collect();
+    let hits: Vec<usize> = late
+        .iter()
+        .copied()
+        .filter(|&k| found[k].is_some())
+        .collect();
+    assert!(
+        hits.len() as f64 >= 0.9 * late.len() as f64,
+        "{} of {} late frames",
+        hits.len(),
+        late.len()
+    );
+    for &k in &hits {
+        let (x, y) = found[k].unwrap();
+        let (tx, ty) = pos(k);
+        assert!(
+            (x - tx).hypot(y - ty) < 1.0,
+            "frame {k}: ({x:.2}, {y:.2}) vs ({tx:.2}, {ty:.2})"
+        );
+    }
+}
