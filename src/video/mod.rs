@@ -1,6 +1,5 @@
 //! Video decoding with OpenCV's FFmpeg backend (feature `video`); the only module that opens a
-//! video file. Frames are streamed one at a time into reused buffers (one, or a few when decoding
-//! ahead on a thread of its own): memory does not grow with the video's length.
+//! video file. Frames are streamed one at a time into one reused buffer.
 //!
 //! Frame times: for .mp4/.mov the exact presentation time of every frame from the container's
 //! sample tables and edit list ([`crate::isobmff::video_frame_times`]), which holds for a phone's
@@ -48,81 +47,9 @@ pub struct Frame<'a> {
     pub height: usize,
 }
 
-/// Where the decoded frames come from.
-enum Source {
-    /// Decoded on the caller's thread, on demand.
-    Here(videoio::VideoCapture),
-    /// Decoded on a thread of its own, a few frames ahead (see [`VideoReader::decode_ahead`]).
-    Ahead(AheadDecoder),
-}
-
-/// Frames the decoding thread may run ahead of the consumer: enough to absorb the jitter of
-/// both sides, few enough that the memory is small (four 1080p frames are 25 MB).
-const FRAMES_AHEAD: usize = 3;
-
-/// One frame from the decoding thread: the image and OpenCV's position (ms; 0 when not asked),
-/// None at the end, or OpenCV's error message.
-type Decoded = std::result::Result<Option<(Mat, f64)>, String>;
-
-/// A decoding thread. It owns the capture; images travel to the consumer through a bounded
-/// channel and come back through another to be decoded into again, so nothing is allocated per
-/// frame once the first few have gone round.
-struct AheadDecoder {
-    frames: std::sync::mpsc::Receiver<Decoded>,
-    recycle: std::sync::mpsc::Sender<Mat>,
-    thread: Option<std::thread::JoinHandle<()>>,
-}
-
-impl AheadDecoder {
-    /// Starts decoding `cap` from where it is. OpenCV's position is read for the first
-    /// `position_frames` frames (all of them with `usize::MAX`).
-    fn start(mut cap: videoio::VideoCapture, position_frames: usize) -> Self {
-        let (tx, frames) = std::sync::mpsc::sync_channel::<Decoded>(FRAMES_AHEAD);
-        let (recycle, returned) = std::sync::mpsc::channel::<Mat>();
-        let thread = std::thread::spawn(move || {
-            for n in 0usize.. {
-                let mut mat = returned.try_recv().unwrap_or_default();
-                let msg = match cap.read(&mut mat) {
-                    Ok(true) if !mat.empty() => {
-                        let pos_ms = if n < position_frames {
-                            cap.get(videoio::CAP_PROP_POS_MSEC).unwrap_or(0.0)
-                        } else {
-                            0.0
-                        };
-                        Ok(Some((mat, pos_ms)))
-                    }
-                    Ok(_) => Ok(None),
-                    Err(e) => Err(e.message),
-                };
-                let last = !matches!(msg, Ok(Some(_)));
-                // A send fails when the reader has been dropped: nothing more to do.
-                if tx.send(msg).is_err() || last {
-                    break;
-                }
-            }
-        });
-        AheadDecoder {
-            frames,
-            recycle,
-            thread: Some(thread),
-        }
-    }
-}
-
-impl Drop for AheadDecoder {
-    fn drop(&mut self) {
-        // Unblock the thread (its next send fails) and wait for it to release the file.
-        let (_, dead) = std::sync::mpsc::sync_channel(0);
-        drop(std::mem::replace(&mut self.frames, dead));
-        if let Some(t) = self.thread.take() {
-            let _ = t.join();
-        }
-    }
-}
-
 /// A streaming reader.
 pub struct VideoReader {
-    source: Source,
+    cap: videoio::VideoCapture,
     info: VideoInfo,
     table: Option<Vec<f64>>,
     mat: Mat,
@@ -197,7 +124,7 @@ impl VideoReader {
             },
         };
         Ok(VideoReader {
-            source: Source::Here(cap),
+            cap,
             info,
             table,
             mat: Mat::default(),
@@ -214,21 +141,6 @@ impl VideoReader {
 
     pub fn info(&self) -> &VideoInfo {
         &self.info
-    }
-
-    /// Decodes on a thread of its own from now on, a few frames ahead of [`Self::next_frame`],
-    /// so that decoding and whatever the caller does with a frame run at the same time. The
-    /// frames, their times and the duplicate flags are the same as without.
-    pub fn decode_ahead(mut self) -> Self {
-        if let Source::Here(cap) = self.source {
-            let position_frames = if self.table.is_none() {
-                usize::MAX
-            } else {
-                POSITION_CHECK_FRAMES.saturating_sub(self.index)
-            };
-            self.source = Source::Ahead(AheadDecoder::start(cap, position_frames));
-        }
-        self
     }
 
     pub fn path(&self) -> PathBuf {
@@ -253,33 +165,10 @@ impl VideoReader {
     /// The next frame, or None at the end.
     pub fn next_frame(&mut self) -> Result<Option<Frame<'_>>> {
         let path = Path::new(&self.info.path);
-        // With the container's table, OpenCV's position is only read for the first frames, to
-        // check the two agree (the query is not free on every frame).
-        let pos_ms = match &mut self.source {
-            Source::Here(cap) => {
-                let ok = cap.read(&mut self.mat).map_err(cv(path))?;
-                if !ok || self.mat.empty() {
-                    return Ok(None);
-                }
-                if self.table.is_none() || self.index < POSITION_CHECK_FRAMES {
-                    cap.get(videoio::CAP_PROP_POS_MSEC).unwrap_or(0.0)
-                } else {
-                    0.0
-                }
-            }
-            Source::Ahead(dec) => match dec.frames.recv() {
-                Ok(Ok(Some((mat, pos_ms)))) => {
-                    let used = std::mem::replace(&mut self.mat, mat);
-                    if !used.empty() {
-                        let _ = dec.recycle.send(used);
-                    }
-                    pos_ms
-                }
-                // The end (or the thread is gone after it).
-                Ok(Ok(None)) | Err(_) => return Ok(None),
-                Ok(Err(message)) => return Err(fail(path, format!("OpenCV: {message}"))),
-            },
-        };
+        let ok = self.cap.read(&mut self.mat).map_err(cv(path))?;
+        if !ok || self.mat.empty() {
+            return Ok(None);
+        }
         let (w, h) = (self.mat.cols() as usize, self.mat.rows() as usize);
         let channels = self.mat.channels() as usize;
         if channels != 3 {
@@ -288,6 +177,13 @@ impl VideoReader {
                 format!("frames have {channels} channels; expected BGR"),
             ));
         }
+        // With the container's table, OpenCV's position is only read for the first frames, to
+        // check the two agree (the query is not free on every frame).
+        let pos_ms = if self.table.is_none() || self.index < 30 {
+            self.cap.get(videoio::CAP_PROP_POS_MSEC).unwrap_or(0.0)
+        } else {
+            0.0
+        };
         // The frame is read in place from the decoder's buffer when it is continuous (it is,
         // for FFmpeg's output); only a strided one is copied.
         let continuous = self.mat.is_continuous();
@@ -359,11 +255,7 @@ impl VideoReader {
     /// Skips one frame without converting it (cheaper than reading it); false at the end.
     pub fn skip_frame(&mut self) -> Result<bool> {
         let path = self.path();
-        let ok = match &mut self.source {
-            Source::Here(cap) => cap.grab().map_err(cv(&path))?,
-            // The thread has converted it already.
-            Source::Ahead(_) => return Ok(self.next_frame()?.is_some()),
-        };
+        let ok = self.cap.grab().map_err(cv(&path))?;
         if ok {
             self.index += 1;
             self.prev_rows.clear();
@@ -372,9 +264,6 @@ impl VideoReader {
         Ok(ok)
     }
 }
-
-/// Frames whose OpenCV position is compared with the container's table.
-const POSITION_CHECK_FRAMES: usize = 30;
 
 /// Every eighth row of a frame is compared with the previous frame's.
 const DUPLICATE_ROW_STEP: usize = 8;

@@ -78,10 +78,8 @@ pub fn track_video(
     cfg: TrackerConfig,
     progress: &mut dyn Progress,
 ) -> Result<TrackResult> {
-    // The main pass starts decoding on its own thread while the background is built from the
-    // clip's start, and then stays a few frames ahead of the tracker.
-    let mut reader = VideoReader::open(path)?.decode_ahead();
     let background = build_background(path)?;
+    let mut reader = VideoReader::open(path)?;
     let info = reader.info().clone();
     let mut tracker = Tracker::new(background.clone(), cfg);
     let mut rows: Vec<TrackRow> = Vec::new();

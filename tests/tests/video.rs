@@ -44,52 +44,6 @@ fn frame_times_come_from_the_container_and_agree_with_opencv() {
     assert_eq!(duplicates, 0);
 }
 
-/// Every frame's index, time, duplicate flag and a checksum of its pixels.
-fn frames_of(mut r: VideoReader) -> Vec<(usize, f64, bool, u64)> {
-    let mut out = Vec::new();
-    while let Some(f) = r.next_frame().unwrap() {
-        let sum = f
-            .bgr
-            .iter()
-            .enumerate()
-            .map(|(i, &b)| (i as u64 % 251 + 1) * b as u64)
-            .sum();
-        out.push((f.index, f.t_s, f.duplicate, sum));
-    }
-    out
-}
-
-#[test]
-fn decoding_ahead_on_its_own_thread_gives_the_same_frames_times_and_repeats() {
-    // With the container's table (mp4, with repeats) and without it (Matroska: OpenCV's position).
-    for rel in [
-        "video/va_30fps_reencoded_60fps.mp4",
-        "video/va_30fps_360p_h264.mkv",
-    ] {
-        let here = frames_of(VideoReader::open(&fixture(rel)).unwrap());
-        let ahead = frames_of(VideoReader::open(&fixture(rel)).unwrap().decode_ahead());
-        assert!(here.len() >= 60, "{rel}: {} frames", here.len());
-        assert_eq!(here, ahead, "{rel}");
-    }
-    // Switching after some frames continues where the reader was.
-    let rel = fixture("video/va_30fps_360p.mp4");
-    let mut r = VideoReader::open(&rel).unwrap();
-    assert!(r.next_frame().unwrap().is_some());
-    assert!(r.skip_frame().unwrap());
-    let rest = frames_of(r.decode_ahead());
-    assert_eq!(rest.first().map(|f| f.0), Some(2));
-    assert_eq!(
-        rest.len() + 2,
-        frames_of(VideoReader::open(&rel).unwrap()).len()
-    );
-    // A reader dropped halfway stops its thread (the test would hang otherwise).
-    let mut r = VideoReader::open(&rel).unwrap().decode_ahead();
-    for _ in 0..5 {
-        assert!(r.next_frame().unwrap().is_some());
-    }
-    drop(r);
-}
-
 #[test]
 fn not_a_video_and_a_truncated_video_are_errors() {
     let dir = tempfile::tempdir().unwrap();
@@ -105,10 +59,6 @@ fn not_a_video_and_a_truncated_video_are_errors() {
     std::fs::write(&cut, &bytes[..bytes.len() / 2]).unwrap();
     // Opens with fewer frames, or refuses: never a panic.
     if let Ok(mut r) = VideoReader::open(&cut) {
-        while let Ok(Some(_)) = r.next_frame() {}
-    }
-    if let Ok(r) = VideoReader::open(&cut) {
-        let mut r = r.decode_ahead();
         while let Ok(Some(_)) = r.next_frame() {}
     }
     let e = track_video(
