@@ -233,13 +233,12 @@ impl VideoReader {
         // a frame is a repeat when its change is under a tenth of the frame before's, and the
         // same held two frames earlier. One small change alone (after a keyframe, or as the ball
         // slows) is no repeat.
-        let change = change_from(&self.prev_rows, bgr, w * 3);
+        let change = change_and_keep(&mut self.prev_rows, bgr, w * 3);
         let c = &mut self.changes;
         c.rotate_left(1);
         c[3] = change;
         let small_after_big = |small: Option<u64>, big: Option<u64>| matches!((small, big), (Some(s), Some(b)) if b > MIN_CHANGE && s * 10 <= b);
         let duplicate = small_after_big(c[3], c[2]) && small_after_big(c[1], c[0]);
-        keep_rows(&mut self.prev_rows, bgr, w * 3);
         let index = self.index;
         self.index += 1;
         Ok(Some(Frame {
@@ -275,34 +274,32 @@ const MIN_CHANGE: u64 = 200;
 /// Grey levels of difference that count as no change (decoder rounding).
 const CHANGE_FLOOR: u8 = 2;
 
-fn keep_rows(kept: &mut Vec<u8>, frame: &[u8], row_bytes: usize) {
-    kept.clear();
+/// How much a frame changed from the one whose rows were kept (the sum over the sampled rows of
+/// the byte differences beyond [`CHANGE_FLOOR`]; None when nothing comparable was kept), keeping
+/// this frame's rows in their place: one pass over the sampled rows.
+fn change_and_keep(kept: &mut Vec<u8>, frame: &[u8], row_bytes: usize) -> Option<u64> {
     let rows = frame.len() / row_bytes.max(1);
-    for r in (0..rows).step_by(DUPLICATE_ROW_STEP) {
-        kept.extend_from_slice(&frame[r * row_bytes..(r + 1) * row_bytes]);
-    }
-}
-
-/// How much a frame changed from the one whose rows were kept: the sum over the sampled rows of
-/// the byte differences beyond [`CHANGE_FLOOR`]; None when nothing was kept.
-fn change_from(kept: &[u8], frame: &[u8], row_bytes: usize) -> Option<u64> {
-    let rows = frame.len() / row_bytes.max(1);
-    if kept.is_empty() || kept.len() != rows.div_ceil(DUPLICATE_ROW_STEP) * row_bytes {
-        return None;
+    let len = rows.div_ceil(DUPLICATE_ROW_STEP) * row_bytes;
+    let comparable = kept.len() == len && len > 0;
+    if !comparable {
+        kept.clear();
+        kept.resize(len, 0);
     }
     let mut total = 0u64;
     for (k, r) in (0..rows).step_by(DUPLICATE_ROW_STEP).enumerate() {
-        let a = &kept[k * row_bytes..(k + 1) * row_bytes];
+        let a = &mut kept[k * row_bytes..(k + 1) * row_bytes];
         let b = &frame[r * row_bytes..(r + 1) * row_bytes];
-        // Per row in u32, which the compiler vectorises (a row sums to at most 255 × 23 040).
-        let row: u32 = a
-            .iter()
-            .zip(b)
-            .map(|(x, y)| x.abs_diff(*y).saturating_sub(CHANGE_FLOOR) as u32)
-            .sum();
-        total += row as u64;
+        // In chunks whose sum fits u16 (64 × 253), which the compiler vectorises.
+        for (ca, cb) in a.chunks_mut(64).zip(b.chunks(64)) {
+            let mut sum = 0u16;
+            for (x, y) in ca.iter_mut().zip(cb) {
+                sum += x.abs_diff(*y).saturating_sub(CHANGE_FLOOR) as u16;
+                *x = *y;
+            }
+            total += sum as u64;
+        }
     }
-    Some(total)
+    comparable.then_some(total)
 }
 
 /// Writes BGR frames to a video file (H.264 in .mp4 by default).
