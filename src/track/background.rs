@@ -31,17 +31,7 @@ impl Background {
         let chunk = len.div_ceil(threads).max(1);
         std::thread::scope(|scope| {
             for (c, out) in bgr.chunks_mut(chunk).enumerate() {
-                scope.spawn(move || {
-                    let mut col = vec![0u8; n];
-                    for (j, o) in out.iter_mut().enumerate() {
-                        let i = c * chunk + j;
-                        for (k, f) in frames.iter().enumerate() {
-                            col[k] = f[i];
-                        }
-                        let (_, m, _) = col.select_nth_unstable(n / 2);
-                        *o = *m;
-                    }
-                });
+                scope.spawn(move || median_into(frames, c * chunk, out));
             }
         });
         // Noise: median absolute deviation of a sparse sample of bytes.
@@ -70,6 +60,79 @@ impl Background {
             bgr: &self.bgr,
             width: self.width,
             height: self.height,
+        }
+    }
+}
+
+/// Bytes sorted side by side: the sort below runs on all of them at once (element-wise min and
+/// max, which the compiler turns into vector instructions).
+const LANES: usize = 64;
+
+/// `out[j]` = the median of `frames[k][start + j]` over k (the upper median for an even count).
+///
+/// Odd–even transposition sort: n rounds of compare-and-swap between neighbours sort n values;
+/// done on [`LANES`] bytes at a time it is several times faster than a selection per byte.
+fn median_into(frames: &[&[u8]], start: usize, out: &mut [u8]) {
+    let n = frames.len();
+    let mut block = vec![[0u8; LANES]; n];
+    for (b, dst) in out.chunks_mut(LANES).enumerate() {
+        let at = start + b * LANES;
+        let len = dst.len();
+        for (row, f) in block.iter_mut().zip(frames) {
+            row[..len].copy_from_slice(&f[at..at + len]);
+        }
+        for round in 0..n {
+            for k in (round % 2..n.saturating_sub(1)).step_by(2) {
+                let (lo, hi) = block.split_at_mut(k + 1);
+                let (a, b) = (&mut lo[k], &mut hi[0]);
+                for l in 0..LANES {
+                    let (x, y) = (a[l], b[l]);
+                    a[l] = x.min(y);
+                    b[l] = x.max(y);
+                }
+            }
+        }
+        dst.copy_from_slice(&block[n / 2][..len]);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_lane_sort_median_is_the_median_of_every_byte() {
+        let mut seed = 12345u64;
+        let mut byte = || {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (seed >> 56) as u8
+        };
+        for n in 1..=16 {
+            // A length that is no multiple of the lanes, from an offset inside the frame.
+            let len = 3 * 70 + 1;
+            let frames: Vec<Vec<u8>> = (0..n).map(|_| (0..len).map(|_| byte()).collect()).collect();
+            let refs: Vec<&[u8]> = frames.iter().map(|f| f.as_slice()).collect();
+            let start = 5;
+            let mut out = vec![0u8; len - start];
+            median_into(&refs, start, &mut out);
+            for (j, &m) in out.iter().enumerate() {
+                let mut col: Vec<u8> = frames.iter().map(|f| f[start + j]).collect();
+                col.sort();
+                assert_eq!(m, col[n / 2], "n {n}, byte {j}");
+            }
+        }
+        // And through the public median, split over threads.
+        let frames: Vec<Vec<u8>> = (0..15)
+            .map(|_| (0..3 * 41 * 23).map(|_| byte()).collect())
+            .collect();
+        let refs: Vec<&[u8]> = frames.iter().map(|f| f.as_slice()).collect();
+        let bg = Background::median(&refs, 41, 23).unwrap();
+        for i in 0..bg.bgr.len() {
+            let mut col: Vec<u8> = frames.iter().map(|f| f[i]).collect();
+            col.sort();
+            assert_eq!(bg.bgr[i], col[7]);
         }
     }
 }

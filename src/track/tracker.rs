@@ -373,7 +373,7 @@ impl Tracker {
                     let xf = x as f64 + 0.5;
                     if row_near
                         .iter()
-                        .any(|p| (p.0 - xf).hypot(p.1 - yf) < keep_out)
+                        .any(|p| (p.0 - xf).powi(2) + (p.1 - yf).powi(2) < keep_out * keep_out)
                     {
                         continue;
                     }
