@@ -247,6 +247,19 @@ pub fn read_moov(path: &std::path::Path) -> Option<Vec<u8>> {
     None
 }
 
+/// True for a file that starts as ISO-BMFF (an `ftyp` box) but has no `moov` among its
+/// top-level boxes: a recording cut short before the camera wrote its index at the end, which no
+/// decoder can open.
+pub fn lacks_movie_box(path: &std::path::Path) -> bool {
+    use std::io::Read;
+    let mut head = [0u8; 8];
+    let starts_as_mp4 = std::fs::File::open(path)
+        .and_then(|mut f| f.read_exact(&mut head))
+        .is_ok()
+        && &head[4..8] == b"ftyp";
+    starts_as_mp4 && read_moov(path).is_none()
+}
+
 /// The audio timing of an ISO-BMFF file, read from its `moov` only.
 pub fn audio_timing_of_file(path: &std::path::Path) -> Option<AudioTiming> {
     audio_timing(&read_moov(path)?)

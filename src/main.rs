@@ -17,6 +17,12 @@ fn run(cli: Cli) -> ricochet::Result<()> {
 }
 
 fn main() -> ExitCode {
+    // FFmpeg's own log lines ("moov atom not found", "Invalid NAL unit size") come before our
+    // messages, which say what was found and what to do; they are silenced unless the user asks
+    // for them (OPENCV_FFMPEG_LOGLEVEL=16 shows FFmpeg's errors). Set before any thread starts.
+    if std::env::var_os("OPENCV_FFMPEG_LOGLEVEL").is_none() {
+        std::env::set_var("OPENCV_FFMPEG_LOGLEVEL", "-8");
+    }
     let cli = match Cli::try_parse() {
         Ok(cli) => cli,
         Err(e) => {

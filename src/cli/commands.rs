@@ -181,12 +181,8 @@ pub fn track(args: &TrackArgs) -> Result<()> {
             c[0], c[1], c[2]
         ))
     );
-    if result.repaired_timestamps > 0 {
-        let _ = writeln!(
-            err,
-            "warning: {} frame times were repaired (OpenCV gave none)",
-            result.repaired_timestamps
-        );
+    for w in &result.warnings {
+        let _ = writeln!(err, "warning: {w}");
     }
     let _ = writeln!(err, "wrote {}", dir.join("track.csv").display());
     let _ = writeln!(err, "wrote {}", dir.join("track.png").display());

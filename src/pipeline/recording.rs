@@ -126,6 +126,9 @@ pub fn analyze_to_dir(
             analysis.warnings.insert(0, format!("audio: {w}"));
         }
     }
+    for w in rec.track.warnings.iter().rev() {
+        analysis.warnings.insert(0, format!("video: {w}"));
+    }
     let n = analysis.impacts.len();
     if n < 2 || analysis.restitution.is_none() {
         return Err(Failure::at("analysis")(Error::Analysis(format!(

@@ -89,7 +89,13 @@ impl VideoReader {
         if !cap.is_opened().map_err(cv(path))? {
             return Err(fail(
                 path,
-                "not a video that FFmpeg can decode (is it a video file?)",
+                if crate::isobmff::lacks_movie_box(path) {
+                    "an MP4/MOV file without its index (no moov box): the recording was cut short \
+                     before the camera finished writing it, and cannot be decoded; copy or export \
+                     it again from the phone"
+                } else {
+                    "not a video that FFmpeg can decode (is it a video file?)"
+                },
             ));
         }
         let g = |p| cap.get(p).unwrap_or(0.0);
@@ -141,6 +147,11 @@ impl VideoReader {
 
     pub fn info(&self) -> &VideoInfo {
         &self.info
+    }
+
+    /// The number of frames the container's sample table lists (None without a table).
+    pub fn listed_frames(&self) -> Option<usize> {
+        self.table.as_ref().map(|t| t.len())
     }
 
     pub fn path(&self) -> PathBuf {

@@ -25,6 +25,8 @@ pub struct TrackResult {
     /// Effective frame rate (Hz) from the frame times.
     pub effective_fps: f64,
     pub repaired_timestamps: usize,
+    /// What the user should know about the decoding (a truncated file, repaired times).
+    pub warnings: Vec<String>,
 }
 
 /// Something to tell about progress (the library never sees indicatif).
@@ -60,16 +62,26 @@ fn build_background(path: &Path) -> Result<Background> {
         k += 1;
     }
     if frames.is_empty() {
-        return Err(Error::Video {
-            path: path.display().to_string(),
-            message: "the video has no frames that can be decoded (is it truncated?)".into(),
-        });
+        return Err(no_frames(path, reader.listed_frames()));
     }
     let refs: Vec<&[u8]> = frames.iter().map(|f| f.as_slice()).collect();
     Background::median(&refs, w, h).ok_or_else(|| Error::Video {
         path: path.display().to_string(),
         message: "the frames change size".into(),
     })
+}
+
+/// No frame could be decoded; `listed` is the container's frame count when it has a table.
+fn no_frames(path: &Path, listed: Option<usize>) -> Error {
+    Error::Video {
+        path: path.display().to_string(),
+        message: match listed {
+            Some(n) if n > 0 => format!(
+                "none of the {n} frames its index lists can be decoded: the file was cut short (copy or export it again)"
+            ),
+            _ => "the video has no frames that can be decoded (is it truncated?)".into(),
+        },
+    }
 }
 
 /// Tracks the ball through a video.
@@ -109,10 +121,7 @@ pub fn track_video(
     progress.finish();
     let frames = rows.len();
     if frames == 0 {
-        return Err(Error::Video {
-            path: path.display().to_string(),
-            message: "the video has no frames that can be decoded (is it truncated?)".into(),
-        });
+        return Err(no_frames(path, reader.listed_frames()));
     }
     let found = rows.iter().filter(|r| r.detection.is_some()).count();
     if found == 0 {
@@ -129,7 +138,24 @@ pub fn track_video(
     } else {
         info.nominal_fps
     };
+    let mut warnings = Vec::new();
+    if let Some(listed) = reader.listed_frames() {
+        // The decoder may hold back the last frame or two of a complete file.
+        if frames + 2 < listed {
+            warnings.push(format!(
+                "the file ends after {frames} of the {listed} frames its index lists (cut short?): the track stops at {:.3} s",
+                rows[frames - 1].t_s
+            ));
+        }
+    }
+    if reader.repaired > 0 {
+        warnings.push(format!(
+            "{} frame times were repaired (OpenCV gave none)",
+            reader.repaired
+        ));
+    }
     Ok(TrackResult {
+        warnings,
         color_bgr: tracker.color(),
         repaired_timestamps: reader.repaired,
         info,

@@ -370,14 +370,70 @@ fn track_command_on_a_truncated_file_and_with_a_ball_colour() {
         .output()
         .unwrap();
     let err = String::from_utf8_lossy(&o.stderr);
-    assert!(!err.contains("panicked"), "{err}");
-    if o.status.success() {
-        // A decoder that recovers some frames must still say only what it saw.
-        assert!(out.join("track.csv").exists());
-    } else {
-        assert!(err.contains("cut.mp4"), "{err}");
-        assert!(!out.join("track.csv").exists());
-    }
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(err.contains("cut.mp4"), "{err}");
+    assert!(
+        err.contains("without its index") && err.contains("cut short"),
+        "{err}"
+    );
+    // One line, ours: FFmpeg's own ("moov atom not found") is silenced.
+    assert_eq!(err.trim().lines().count(), 1, "{err}");
+    assert!(!out.join("track.csv").exists());
+    // With the index first (faststart), the cut file opens: the frames that are there are
+    // tracked, and a warning says the file ends early.
+    let bytes = std::fs::read(fixture("video/va_30fps_360p_faststart.mp4")).unwrap();
+    let cut = dir.path().join("cut_faststart.mp4");
+    std::fs::write(&cut, &bytes[..bytes.len() * 9 / 10]).unwrap();
+    let out = dir.path().join("cut-faststart-out");
+    let o = Command::cargo_bin("ricochet")
+        .unwrap()
+        .arg("track")
+        .arg(&cut)
+        .arg("--out")
+        .arg(&out)
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success(), "{err}");
+    let rows = std::fs::read_to_string(out.join("track.csv")).unwrap();
+    let decoded = rows.lines().count() - 1;
+    assert!((10..58).contains(&decoded), "{decoded} frames of 60");
+    assert!(
+        err.contains(&format!(
+            "warning: the file ends after {decoded} of the 60 frames its index lists"
+        )),
+        "{err}"
+    );
+    // The complete file has no such warning.
+    let o = Command::cargo_bin("ricochet")
+        .unwrap()
+        .arg("track")
+        .arg(fixture("video/va_30fps_360p_faststart.mp4"))
+        .arg("--out")
+        .arg(dir.path().join("whole"))
+        .output()
+        .unwrap();
+    assert!(o.status.success());
+    assert!(!String::from_utf8_lossy(&o.stderr).contains("warning"));
+    // Cut inside its first frame (a keyframe, most of this small file): nothing to decode, and
+    // the error says the file was cut short.
+    std::fs::write(&cut, &bytes[..bytes.len() * 3 / 10]).unwrap();
+    let o = Command::cargo_bin("ricochet")
+        .unwrap()
+        .arg("track")
+        .arg(&cut)
+        .arg("--out")
+        .arg(dir.path().join("none"))
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("none of the 60 frames its index lists can be decoded"),
+        "{err}"
+    );
+    assert_eq!(err.trim().lines().count(), 1, "{err}");
+    assert!(!dir.path().join("none").exists());
     // --ball-color narrows the search: orange finds the orange ball, blue finds nothing.
     let video = fixture("video/va_30fps_360p.mp4");
     let ok = dir.path().join("orange");
