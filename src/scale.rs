@@ -99,7 +99,9 @@ impl Scale {
             median(&mut r)
         };
         let drift = (slope * span).abs() / median_d;
-        if !(drift >= DRIFT_NEGLIGIBLE) || !intercept.is_finite() || intercept <= 0.0 {
+        // (NaN drift: no line to trust either.)
+        if drift.is_nan() || drift < DRIFT_NEGLIGIBLE || !intercept.is_finite() || intercept <= 0.0
+        {
             slope = 0.0;
             intercept = median_d;
         }

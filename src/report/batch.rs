@@ -215,8 +215,18 @@ pub fn write_results_csv(rows: &[Row], path: &Path) -> Result<()> {
     })
 }
 
-/// Per tag key: per value, the successful recordings' count, mean and sd of r̂, mean α̂.
-fn groups(rows: &[Row]) -> Vec<(String, Vec<(String, usize, f64, Option<f64>, Option<f64>)>)> {
+/// The successful recordings that share one value of a tag.
+struct TagGroup {
+    value: String,
+    recordings: usize,
+    r_mean: f64,
+    /// None for a single recording.
+    r_sd: Option<f64>,
+    alpha_mean_deg: Option<f64>,
+}
+
+/// Per tag key, its values' groups.
+fn groups(rows: &[Row]) -> Vec<(String, Vec<TagGroup>)> {
     let ok: Vec<&Row> = rows.iter().filter(|r| r.r_hat.is_some()).collect();
     tag_keys(rows)
         .into_iter()
@@ -238,7 +248,13 @@ fn groups(rows: &[Row]) -> Vec<(String, Vec<(String, usize, f64, Option<f64>, Op
                     });
                     let a: Vec<f64> = rs.iter().filter_map(|r| r.alpha_deg).collect();
                     let alpha = (!a.is_empty()).then(|| a.iter().sum::<f64>() / a.len() as f64);
-                    (value, n, mean, sd, alpha)
+                    TagGroup {
+                        value,
+                        recordings: n,
+                        r_mean: mean,
+                        r_sd: sd,
+                        alpha_mean_deg: alpha,
+                    }
                 })
                 .collect();
             (key, stats)
@@ -316,13 +332,13 @@ fn tables(rows: &[Row]) -> Vec<Table> {
             ],
             rows: stats
                 .into_iter()
-                .map(|(value, n, mean, sd, alpha)| {
+                .map(|g| {
                     vec![
-                        value,
-                        n.to_string(),
-                        format!("{mean:.4}"),
-                        f(sd, 4),
-                        f(alpha, 2),
+                        g.value,
+                        g.recordings.to_string(),
+                        format!("{:.4}", g.r_mean),
+                        f(g.r_sd, 4),
+                        f(g.alpha_mean_deg, 2),
                     ]
                 })
                 .collect(),

@@ -170,7 +170,7 @@ pub fn meeting(before: &ArcFit, after: &ArcFit) -> Option<Meeting> {
     let dp = [pa[0] - before.p[0], pa[1] - before.p[1]];
     let dv = [va[0] - before.v[0], va[1] - before.v[1]];
     let dv2 = dv[0] * dv[0] + dv[1] * dv[1];
-    if !(dv2 > 0.0) {
+    if dv2.is_nan() || dv2 <= 0.0 {
         return None;
     }
     let s = -(dp[0] * dv[0] + dp[1] * dv[1]) / dv2;
