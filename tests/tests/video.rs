@@ -367,25 +367,33 @@ fn avi_mkv_hevc_mjpeg_and_mpeg4_are_decoded_timed_and_tracked() {
     }
 }
 
+/// `ricochet track VIDEO --out OUT EXTRA…`: its exit code and standard error.
+fn ricochet_track(video: &Path, out: &Path, extra: &[&str]) -> (Option<i32>, String) {
+    let o = assert_cmd::Command::cargo_bin("ricochet")
+        .unwrap()
+        .arg("track")
+        .arg(video)
+        .arg("--out")
+        .arg(out)
+        .args(extra)
+        .output()
+        .unwrap();
+    (
+        o.status.code(),
+        String::from_utf8_lossy(&o.stderr).into_owned(),
+    )
+}
+
 #[test]
-fn track_command_on_a_truncated_file_and_with_a_ball_colour() {
-    use assert_cmd::Command;
+fn track_command_says_a_file_was_cut_short() {
     let dir = tempfile::tempdir().unwrap();
     // Half of an MP4 (its index is at the end): an error naming the file, no track written.
     let bytes = std::fs::read(fixture("video/va_30fps_360p.mp4")).unwrap();
     let cut = dir.path().join("cut.mp4");
     std::fs::write(&cut, &bytes[..bytes.len() / 2]).unwrap();
     let out = dir.path().join("cut-out");
-    let o = Command::cargo_bin("ricochet")
-        .unwrap()
-        .arg("track")
-        .arg(&cut)
-        .arg("--out")
-        .arg(&out)
-        .output()
-        .unwrap();
-    let err = String::from_utf8_lossy(&o.stderr);
-    assert_eq!(o.status.code(), Some(2), "{err}");
+    let (code, err) = ricochet_track(&cut, &out, &[]);
+    assert_eq!(code, Some(2), "{err}");
     assert!(err.contains("cut.mp4"), "{err}");
     assert!(
         err.contains("without its index") && err.contains("cut short"),
@@ -396,20 +404,13 @@ fn track_command_on_a_truncated_file_and_with_a_ball_colour() {
     assert!(!out.join("track.csv").exists());
     // With the index first (faststart), the cut file opens: the frames that are there are
     // tracked, and a warning says the file ends early.
-    let bytes = std::fs::read(fixture("video/va_30fps_360p_faststart.mp4")).unwrap();
+    let whole = fixture("video/va_30fps_360p_faststart.mp4");
+    let bytes = std::fs::read(&whole).unwrap();
     let cut = dir.path().join("cut_faststart.mp4");
     std::fs::write(&cut, &bytes[..bytes.len() * 9 / 10]).unwrap();
     let out = dir.path().join("cut-faststart-out");
-    let o = Command::cargo_bin("ricochet")
-        .unwrap()
-        .arg("track")
-        .arg(&cut)
-        .arg("--out")
-        .arg(&out)
-        .output()
-        .unwrap();
-    let err = String::from_utf8_lossy(&o.stderr);
-    assert!(o.status.success(), "{err}");
+    let (code, err) = ricochet_track(&cut, &out, &[]);
+    assert_eq!(code, Some(0), "{err}");
     let rows = std::fs::read_to_string(out.join("track.csv")).unwrap();
     let decoded = rows.lines().count() - 1;
     assert!((10..58).contains(&decoded), "{decoded} frames of 60");
@@ -420,46 +421,31 @@ fn track_command_on_a_truncated_file_and_with_a_ball_colour() {
         "{err}"
     );
     // The complete file has no such warning.
-    let o = Command::cargo_bin("ricochet")
-        .unwrap()
-        .arg("track")
-        .arg(fixture("video/va_30fps_360p_faststart.mp4"))
-        .arg("--out")
-        .arg(dir.path().join("whole"))
-        .output()
-        .unwrap();
-    assert!(o.status.success());
-    assert!(!String::from_utf8_lossy(&o.stderr).contains("warning"));
+    let (code, err) = ricochet_track(&whole, &dir.path().join("whole"), &[]);
+    assert_eq!(code, Some(0), "{err}");
+    assert!(!err.contains("warning"), "{err}");
     // Cut inside its first frame (a keyframe, most of this small file): nothing to decode, and
     // the error says the file was cut short.
     std::fs::write(&cut, &bytes[..bytes.len() * 3 / 10]).unwrap();
-    let o = Command::cargo_bin("ricochet")
-        .unwrap()
-        .arg("track")
-        .arg(&cut)
-        .arg("--out")
-        .arg(dir.path().join("none"))
-        .output()
-        .unwrap();
-    let err = String::from_utf8_lossy(&o.stderr);
-    assert_eq!(o.status.code(), Some(2), "{err}");
+    let none = dir.path().join("none");
+    let (code, err) = ricochet_track(&cut, &none, &[]);
+    assert_eq!(code, Some(2), "{err}");
     assert!(
         err.contains("none of the 60 frames its index lists can be decoded"),
         "{err}"
     );
     assert_eq!(err.trim().lines().count(), 1, "{err}");
-    assert!(!dir.path().join("none").exists());
+    assert!(!none.exists());
+}
+
+#[test]
+fn track_command_with_a_ball_colour() {
+    let dir = tempfile::tempdir().unwrap();
     // --ball-color narrows the search: orange finds the orange ball, blue finds nothing.
     let video = fixture("video/va_30fps_360p.mp4");
     let ok = dir.path().join("orange");
-    Command::cargo_bin("ricochet")
-        .unwrap()
-        .arg("track")
-        .arg(&video)
-        .args(["--ball-color", "orange", "--out"])
-        .arg(&ok)
-        .assert()
-        .success();
+    let (code, err) = ricochet_track(&video, &ok, &["--ball-color", "orange"]);
+    assert_eq!(code, Some(0), "{err}");
     let rows = std::fs::read_to_string(ok.join("track.csv")).unwrap();
     let found = rows
         .lines()
@@ -468,24 +454,11 @@ fn track_command_on_a_truncated_file_and_with_a_ball_colour() {
         .count();
     assert!(found >= 57, "{found} of 60");
     let blue = dir.path().join("blue");
-    let o = Command::cargo_bin("ricochet")
-        .unwrap()
-        .arg("track")
-        .arg(&video)
-        .args(["--ball-color", "blue", "--out"])
-        .arg(&blue)
-        .output()
-        .unwrap();
-    assert_eq!(o.status.code(), Some(2));
-    assert!(String::from_utf8_lossy(&o.stderr).contains("no moving ball"));
+    let (code, err) = ricochet_track(&video, &blue, &["--ball-color", "blue"]);
+    assert_eq!(code, Some(2));
+    assert!(err.contains("no moving ball"), "{err}");
     assert!(!blue.join("track.csv").exists());
     // A malformed colour range is a setting error.
-    let o = Command::cargo_bin("ricochet")
-        .unwrap()
-        .arg("track")
-        .arg(&video)
-        .args(["--ball-color", "1,2:3"])
-        .output()
-        .unwrap();
-    assert_eq!(o.status.code(), Some(2));
+    let (code, _) = ricochet_track(&video, &dir.path().join("bad"), &["--ball-color", "1,2:3"]);
+    assert_eq!(code, Some(2));
 }
