@@ -167,6 +167,65 @@ pub fn track_video(
     })
 }
 
+/// 1, 2 or 5 times a power of ten, the nearest at or above `raw`.
+fn nice_step(raw: f64) -> f64 {
+    let p = 10f64.powf(raw.max(1.0).log10().floor());
+    [1.0, 2.0, 5.0, 10.0]
+        .into_iter()
+        .map(|m| m * p)
+        .find(|s| *s >= raw)
+        .unwrap_or(10.0 * p)
+}
+
+const LABEL_FONT: i32 = opencv::imgproc::FONT_HERSHEY_SIMPLEX;
+
+/// The size of the box [`boxed_text`] draws.
+fn text_box(text: &str, scale: f64, thick: i32) -> opencv::Result<opencv::core::Size> {
+    let mut base = 0;
+    let size = opencv::imgproc::get_text_size(text, LABEL_FONT, scale, thick, &mut base)?;
+    let pad = 2 * thick;
+    Ok(opencv::core::Size::new(
+        size.width + 2 * pad,
+        size.height + base + 2 * pad,
+    ))
+}
+
+/// White text on a dark box whose top-left corner is `at` (legible on any background).
+fn boxed_text(
+    mat: &mut opencv::core::Mat,
+    text: &str,
+    at: opencv::core::Point,
+    scale: f64,
+    thick: i32,
+) -> opencv::Result<()> {
+    use opencv::core::{Point, Rect, Scalar};
+    use opencv::imgproc;
+    let font = LABEL_FONT;
+    let mut base = 0;
+    let size = imgproc::get_text_size(text, font, scale, thick, &mut base)?;
+    let pad = 2 * thick;
+    let outer = text_box(text, scale, thick)?;
+    imgproc::rectangle(
+        mat,
+        Rect::new(at.x, at.y, outer.width, outer.height),
+        Scalar::new(0.0, 0.0, 0.0, 0.0),
+        -1,
+        imgproc::LINE_8,
+        0,
+    )?;
+    imgproc::put_text(
+        mat,
+        text,
+        Point::new(at.x + pad, at.y + pad + size.height),
+        font,
+        scale,
+        Scalar::new(255.0, 255.0, 255.0, 0.0),
+        thick,
+        imgproc::LINE_AA,
+        false,
+    )
+}
+
 /// Draws the track over the background image and writes it as a PNG (via a temporary name).
 pub fn write_track_png(result: &TrackResult, path: &Path) -> Result<()> {
     use opencv::core::{Mat, Point, Scalar};
@@ -218,23 +277,55 @@ pub fn write_track_png(result: &TrackResult, path: &Path) -> Result<()> {
         )
         .map_err(fail)?;
     }
+    // Pixel axes on the image's own edges: a tick and its value every `step` px along the top
+    // (x, to the right) and the left (y, downward), and what the marks mean.
+    let (w, h) = (bg.width as i32, bg.height as i32);
+    let step = nice_step(bg.width.max(bg.height) as f64 / 10.0) as i32;
+    let scale = 0.35 * thick as f64;
+    let white = Scalar::new(255.0, 255.0, 255.0, 0.0);
+    let tick = 6 * thick;
     let label = format!(
-        "{} detections of {} frames; x right, y down [px]",
+        "x [px] to the right, y [px] down; yellow: the track; red circles: {} detections (their diameter) of {} frames",
         pts.len(),
         result.frames
     );
-    imgproc::put_text(
-        &mut mat,
-        &label,
-        Point::new(10, 24),
-        imgproc::FONT_HERSHEY_SIMPLEX,
-        0.6 * thick as f64,
-        Scalar::new(255.0, 255.0, 255.0, 0.0),
-        thick,
-        imgproc::LINE_AA,
-        false,
-    )
-    .map_err(fail)?;
+    // The caption across the bottom, made smaller if it would not fit.
+    let fits = |sc: f64| text_box(&label, sc, thick).map(|b| b.width + 2 * tick < w);
+    let mut caption = scale;
+    while caption > 0.2 && !fits(caption).map_err(fail)? {
+        caption *= 0.9;
+    }
+    let label_h = text_box(&label, caption, thick).map_err(fail)?.height;
+    let bottom = h - label_h - tick;
+    boxed_text(&mut mat, &label, Point::new(tick, bottom), caption, thick).map_err(fail)?;
+    // Ticks: (along x, value) for the top edge, then (along y, value) for the left edge; a
+    // value is written where its box fits (and not over the caption).
+    let ticks = (step..w)
+        .step_by(step as usize)
+        .map(|x| {
+            (
+                Point::new(x, 0),
+                Point::new(x, tick),
+                Point::new(x + 2, tick + 2),
+                x,
+            )
+        })
+        .chain((step..h).step_by(step as usize).map(|y| {
+            (
+                Point::new(0, y),
+                Point::new(tick, y),
+                Point::new(tick + 2, y + 2),
+                y,
+            )
+        }));
+    for (from, to, at, value) in ticks {
+        imgproc::line(&mut mat, from, to, white, thick, imgproc::LINE_8, 0).map_err(fail)?;
+        let text = value.to_string();
+        let b = text_box(&text, scale, thick).map_err(fail)?;
+        if at.x + b.width < w && at.y + b.height < bottom {
+            boxed_text(&mut mat, &text, at, scale, thick).map_err(fail)?;
+        }
+    }
     let tmp = path.with_file_name(".partial.track.png");
     let ok = opencv::imgcodecs::imwrite(
         tmp.to_string_lossy().into_owned(),
@@ -270,4 +361,21 @@ pub fn write_track_csv(result: &TrackResult, path: &Path) -> Result<()> {
         }
         out.flush()
     })
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn tick_steps_are_one_two_or_five_times_a_power_of_ten() {
+        for (raw, step) in [
+            (192.0, 200.0),
+            (128.0, 200.0),
+            (72.0, 100.0),
+            (36.0, 50.0),
+            (10.0, 10.0),
+            (0.5, 1.0),
+        ] {
+            assert_eq!(super::nice_step(raw), step, "{raw}");
+        }
+    }
 }
