@@ -96,6 +96,9 @@ pub fn analyze_to_dir(
         cfg.hsv_range = Some(crate::track::parse_ball_color(c).map_err(Failure::at("settings"))?);
     }
     let dir = &req.out_dir;
+    // Made first, so that an unwritable place fails before a long decode; removed again if
+    // nothing is written into it (an input that is no video leaves no trace).
+    let made_here = !dir.exists();
     ensure_dir(dir).map_err(Failure::at("write"))?;
     let summary_path = dir.join("summary.json");
     if summary_path.exists() {
@@ -107,6 +110,10 @@ pub fn analyze_to_dir(
             .map_err(Failure::at("write"))?;
     }
     let rec = load(&req.video, req.audio.as_deref(), cfg, progress).map_err(|e| {
+        if made_here {
+            // Only an empty folder is removed.
+            let _ = std::fs::remove_dir(dir);
+        }
         let stage = match e {
             Error::Audio { .. } => "audio",
             _ => "video",

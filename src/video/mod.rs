@@ -84,19 +84,16 @@ impl VideoReader {
         if !path.exists() {
             return Err(fail(path, "no such file"));
         }
+        if path.is_dir() {
+            return Err(fail(path, "a folder, not a video file"));
+        }
+        if std::fs::metadata(path).is_ok_and(|m| m.len() == 0) {
+            return Err(fail(path, "the file is empty (0 bytes)"));
+        }
         let name = path.to_string_lossy().into_owned();
         let cap = videoio::VideoCapture::from_file(&name, videoio::CAP_FFMPEG).map_err(cv(path))?;
         if !cap.is_opened().map_err(cv(path))? {
-            return Err(fail(
-                path,
-                if crate::isobmff::lacks_movie_box(path) {
-                    "an MP4/MOV file without its index (no moov box): the recording was cut short \
-                     before the camera finished writing it, and cannot be decoded; copy or export \
-                     it again from the phone"
-                } else {
-                    "not a video that FFmpeg can decode (is it a video file?)"
-                },
-            ));
+            return Err(fail(path, why_not_a_video(path)));
         }
         let g = |p| cap.get(p).unwrap_or(0.0);
         let width = g(videoio::CAP_PROP_FRAME_WIDTH) as usize;
@@ -272,6 +269,32 @@ impl VideoReader {
             self.changes = [None; 4];
         }
         Ok(ok)
+    }
+}
+
+/// What a file that FFmpeg cannot open as a video is, as far as its first bytes tell.
+fn why_not_a_video(path: &Path) -> &'static str {
+    use std::io::Read;
+    if crate::isobmff::lacks_movie_box(path) {
+        return "an MP4/MOV file without its index (no moov box): the recording was cut short \
+                before the camera finished writing it, and cannot be decoded; copy or export it \
+                again from the phone";
+    }
+    let mut head = [0u8; 12];
+    let n = std::fs::File::open(path)
+        .and_then(|mut f| f.read(&mut head))
+        .unwrap_or(0);
+    let head = &head[..n];
+    let sound = (head.len() >= 12 && &head[0..4] == b"RIFF" && &head[8..12] == b"WAVE")
+        || head.starts_with(b"ID3")
+        || head.starts_with(b"fLaC")
+        || head.starts_with(b"OggS")
+        || (head.len() >= 2 && head[0] == 0xFF && head[1] & 0xE0 == 0xE0);
+    if sound {
+        "a sound file, not a video: `ricochet impacts` reads it alone, or pass it with --audio \
+         beside the video"
+    } else {
+        "not a video that FFmpeg can decode (is it a video file?)"
     }
 }
 

@@ -124,6 +124,15 @@ pub fn track_video(
         return Err(no_frames(path, reader.listed_frames()));
     }
     let found = rows.iter().filter(|r| r.detection.is_some()).count();
+    if found == 0 && frames < 4 {
+        return Err(Error::Video {
+            path: path.display().to_string(),
+            message: format!(
+                "only {frames} frame(s) ({}×{} px): a still image, or a clip too short to find a moving ball in",
+                info.width, info.height
+            ),
+        });
+    }
     if found == 0 {
         return Err(Error::Video {
             path: path.display().to_string(),

@@ -369,7 +369,8 @@ fn unreadable_inputs_and_outputs_are_clear_errors() {
         out.as_os_str(),
     ]);
     assert!(err.contains("notes.mp4"), "{err}");
-    assert!(!out.join("summary.json").exists());
+    // Nothing is left behind, not even the output folder made for it.
+    assert!(!out.exists());
     // A video in which no ball moves.
     let still = Path::new(env!("CARGO_MANIFEST_DIR")).join("fixtures/audio/video_only.mp4");
     let (err, code) = fails(&[

@@ -439,6 +439,43 @@ fn track_command_says_a_file_was_cut_short() {
 }
 
 #[test]
+fn what_is_not_a_video_is_named() {
+    let dir = tempfile::tempdir().unwrap();
+    let open_err = |p: &Path| VideoReader::open(p).err().expect("an error").to_string();
+    let empty = dir.path().join("empty.mp4");
+    std::fs::write(&empty, b"").unwrap();
+    assert!(open_err(&empty).contains("the file is empty"));
+    let folder = dir.path().join("folder.mp4");
+    std::fs::create_dir(&folder).unwrap();
+    assert!(open_err(&folder).contains("a folder"));
+    // A sound file, by its name or renamed.
+    let wav = fixture("real/pingpong_bounces_erickson.wav");
+    let renamed = dir.path().join("sound.mp4");
+    std::fs::copy(&wav, &renamed).unwrap();
+    for p in [&wav, &renamed] {
+        let e = open_err(p);
+        assert!(
+            e.contains("a sound file") && e.contains("ricochet impacts"),
+            "{e}"
+        );
+    }
+    // A still image opens as one frame: said to be one.
+    let png = dir.path().join("out/track.png");
+    let (code, err) = ricochet_track(
+        &fixture("video/va_30fps_360p.mp4"),
+        &dir.path().join("out"),
+        &[],
+    );
+    assert_eq!(code, Some(0), "{err}");
+    let still = dir.path().join("still.mp4");
+    std::fs::copy(&png, &still).unwrap();
+    let (code, err) = ricochet_track(&still, &dir.path().join("still-out"), &[]);
+    assert_eq!(code, Some(2), "{err}");
+    assert!(err.contains("only 1 frame(s)"), "{err}");
+    assert!(!dir.path().join("still-out").exists());
+}
+
+#[test]
 fn track_command_with_a_ball_colour() {
     let dir = tempfile::tempdir().unwrap();
     // --ball-color narrows the search: orange finds the orange ball, blue finds nothing.
