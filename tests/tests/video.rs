@@ -176,6 +176,51 @@ fn rendered_240fps_720p_centre_within_half_a_pixel_and_no_detection_on_the_box()
 }
 
 #[test]
+fn a_variable_frame_rate_clip_is_timed_by_its_container_and_tracked_at_those_times() {
+    // Frames 0, 7, 16, 25 of every 32 of the clean 240 fps clip, at their own times: intervals
+    // of 7 and 9 / 240 s, so index / rate is off by up to 1/240 s (4.2 ms).
+    let res = track_video(
+        &fixture("video/va_240fps_720p_clean_vfr30.mp4"),
+        TrackerConfig::default(),
+        &mut Silent,
+    )
+    .unwrap();
+    let truth = truth("va_240fps_720p_clean");
+    let source_frame = |k: usize| 32 * (k / 4) + [0, 7, 16, 25][k % 4];
+    assert_eq!(res.rows.len(), 46);
+    let (mut ss, mut found, mut worst_uniform) = (0.0, 0, 0.0f64);
+    for (k, r) in res.rows.iter().enumerate() {
+        let n = source_frame(k);
+        assert!(
+            (r.t_s - n as f64 / 240.0).abs() < 1e-6,
+            "frame {k} at {} s, source frame {n}",
+            r.t_s
+        );
+        assert!(!r.duplicate, "frame {k}");
+        worst_uniform = worst_uniform.max((k as f64 / res.effective_fps - r.t_s).abs());
+        if let Some(d) = r.detection {
+            let t = truth[n];
+            ss += (d.x_px - t.0).powi(2) + (d.y_px - t.1).powi(2);
+            found += 1;
+        }
+    }
+    // Evenly spaced times would be wrong by milliseconds: the container's are what is used.
+    assert!(worst_uniform > 2e-3, "{worst_uniform}");
+    // The effective rate is the frames over their span (30.08 fps here).
+    let span = source_frame(45) as f64 / 240.0;
+    assert!(
+        (res.effective_fps - 45.0 / span).abs() < 1e-6,
+        "{}",
+        res.effective_fps
+    );
+    // Tracked at those times as well as the 240 fps clip itself (< 0.5 px); the ball starts at
+    // rest and is found once it moves.
+    assert!(found >= 40, "{found} of 46");
+    let rms = (ss / found as f64).sqrt();
+    assert!(rms < 0.5, "RMS {rms} px");
+}
+
+#[test]
 fn rendered_30fps_with_full_shutter_blur_and_noise_within_one_and_a_half_pixels() {
     let (a, _) = accuracy("va_30fps_720p_blur_noise");
     assert!(a.rms_px < 1.5, "RMS {} px", a.rms_px);
