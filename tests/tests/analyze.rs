@@ -137,6 +137,32 @@ fn level_floor_240fps_with_aac_sound() {
 }
 
 #[test]
+fn level_floor_at_a_variable_frame_rate() {
+    // The 240 fps clip's frames 0, 7, 16, 25 of every 32 at their own times (30 fps on average,
+    // intervals of 29 and 38 ms): the observer runs on the container's frame times.
+    let (times, r, _) = truth("level_240fps_720p");
+    let run = analyze("level_240fps_720p_vfr30.mp4", &[]);
+    let s = &run.summary;
+    let r_hat = num(s, "restitution");
+    assert!((r_hat - r).abs() < LEVEL_R_TOL, "r̂ {r_hat} vs {r}");
+    assert!(
+        num(s, "alpha_deg").abs() < ALPHA_TOL_DEG,
+        "α̂ {}",
+        s["alpha_deg"]
+    );
+    assert_impacts_match(&impact_times(s), &times, LEVEL_IMPACT_TOL_S);
+    // The effective rate is the frames over their span, from the container's uneven times.
+    let frames = num(&s["input"]["track"], "frames") as usize;
+    let k = frames - 1;
+    let last_t = (32 * (k / 4) + [0, 7, 16, 25][k % 4]) as f64 / 240.0;
+    let fps = num(&s["input"]["track"], "effective_fps");
+    assert!(
+        (fps - k as f64 / last_t).abs() < 1e-6,
+        "{fps} over {frames} frames"
+    );
+}
+
+#[test]
 fn inclined_plate_60fps_1080p() {
     let (times, r, alpha) = truth("plate8_60fps_1080p");
     let run = analyze("plate8_60fps_1080p.mp4", &[]);
