@@ -247,16 +247,15 @@ pub fn read_moov(path: &std::path::Path) -> Option<Vec<u8>> {
     None
 }
 
-/// True for a file that starts as ISO-BMFF (an `ftyp` box) but has no `moov` among its
-/// top-level boxes: a recording cut short before the camera wrote its index at the end, which no
-/// decoder can open.
+/// True for a file that starts as ISO-BMFF (an `ftyp` box, or `wide`/`mdat`/`free` as older
+/// QuickTime .mov files do) but has no `moov` among its top-level boxes: a recording cut short
+/// before the camera wrote its index at the end, which no decoder can open.
 pub fn lacks_movie_box(path: &std::path::Path) -> bool {
     use std::io::Read;
     let mut head = [0u8; 8];
-    let starts_as_mp4 = std::fs::File::open(path)
-        .and_then(|mut f| f.read_exact(&mut head))
-        .is_ok()
-        && &head[4..8] == b"ftyp";
+    let read = std::fs::File::open(path).and_then(|mut f| f.read_exact(&mut head));
+    let starts_as_mp4 = read.is_ok()
+        && [b"ftyp", b"wide", b"mdat", b"free"].contains(&&[head[4], head[5], head[6], head[7]]);
     starts_as_mp4 && read_moov(path).is_none()
 }
 
@@ -325,5 +324,30 @@ mod tests {
         let mut weird = movie(&[(2000, 1024)]);
         weird[0..4].copy_from_slice(&u32::MAX.to_be_bytes());
         let _ = audio_timing(&weird);
+    }
+
+    #[test]
+    fn a_movie_file_without_its_index_is_told_apart() {
+        let dir = tempfile::tempdir().unwrap();
+        let write = |name: &str, parts: &[Vec<u8>]| {
+            let p = dir.path().join(name);
+            std::fs::write(&p, parts.concat()).unwrap();
+            p
+        };
+        let ftyp = bx(b"ftyp", b"isom\0\0\x02\0isomiso2");
+        // The media data, and the index that a phone writes after it, cut off.
+        let mdat = bx(b"mdat", &[7u8; 500]);
+        let cut = write("cut.mp4", &[ftyp.clone(), mdat[..300].to_vec()]);
+        assert!(lacks_movie_box(&cut));
+        let quicktime = write("old.mov", &[bx(b"wide", b""), mdat.clone()]);
+        assert!(lacks_movie_box(&quicktime));
+        let whole = write("whole.mp4", &[ftyp, mdat, movie(&[(2000, 1024)])]);
+        assert!(!lacks_movie_box(&whole));
+        // Not a movie file at all, or too short to tell.
+        assert!(!lacks_movie_box(&write(
+            "notes.mp4",
+            &[b"RIFF....WAVEfmt ".to_vec()]
+        )));
+        assert!(!lacks_movie_box(&write("tiny.mp4", &[b"ftyp".to_vec()])));
     }
 }
