@@ -430,6 +430,34 @@ fn ricochet_track(video: &Path, out: &Path, extra: &[&str]) -> (Option<i32>, Str
 }
 
 #[test]
+fn a_rotated_phone_clip_is_decoded_turned_and_tracked_in_its_turned_frame() {
+    // The 360p clip with a display rotation of 90° (a phone held upright): OpenCV turns the
+    // frames, the size is given after the turn, and the track is in the turned image.
+    let r = VideoReader::open(&fixture("video/va_30fps_360p_rot90.mp4")).unwrap();
+    assert_eq!((r.info().width, r.info().height), (360, 640));
+    let res = track_video(
+        &fixture("video/va_30fps_360p_rot90.mp4"),
+        TrackerConfig::default(),
+        &mut Silent,
+    )
+    .unwrap();
+    assert_eq!((res.background.width, res.background.height), (360, 640));
+    let truth = truth("va_30fps_360p");
+    assert_eq!(res.rows.len(), truth.len());
+    let (mut ss, mut found) = (0.0, 0);
+    for (r, t) in res.rows.iter().zip(&truth) {
+        if let Some(d) = r.detection {
+            // Turned a quarter: x′ = H − y, y′ = x (H = 360, the unturned height).
+            ss += (d.x_px - (360.0 - t.1)).powi(2) + (d.y_px - t.0).powi(2);
+            found += 1;
+        }
+    }
+    assert!(found >= 57, "{found} of 60");
+    let rms = (ss / found as f64).sqrt();
+    assert!(rms < 0.5, "RMS {rms} px");
+}
+
+#[test]
 fn track_command_says_a_file_was_cut_short() {
     let dir = tempfile::tempdir().unwrap();
     // Half of an MP4 (its index is at the end): an error naming the file, no track written.
