@@ -372,7 +372,7 @@ fn a_30fps_clip_re_encoded_at_60fps_shows_its_repeats_as_duplicates() {
 }
 
 #[test]
-fn avi_mkv_hevc_mjpeg_and_mpeg4_are_decoded_timed_and_tracked() {
+fn avi_mkv_mov_hevc_mjpeg_and_mpeg4_are_decoded_timed_and_tracked() {
     // One rendered clip (30 fps, 640×360, 60 frames) re-encoded by ffmpeg
     // (scripts/make-video-fixtures). Times: the container's tables for MP4, OpenCV's position
     // elsewhere; Matroska stores milliseconds, hence its tolerance.
@@ -381,14 +381,24 @@ fn avi_mkv_hevc_mjpeg_and_mpeg4_are_decoded_timed_and_tracked() {
         ("video/va_30fps_360p_mjpeg.avi", 1e-6, 57),
         ("video/va_30fps_360p_mpeg4.avi", 1e-6, 57),
         ("video/va_30fps_360p_h264.mkv", 1e-3, 57),
+        // QuickTime, as iPhones write it (the container's tables, as for MP4).
+        ("video/va_30fps_360p_h264.mov", 1e-6, 57),
+        ("video/va_30fps_360p_hevc.mov", 1e-6, 50),
         // x265 at its default quality (CRF 28) smears the 13 px ball in some frames: 53 of 60
         // found, and the clip's diameter comes out 3.4 % large, over issue 3's 3 % (which is
         // asserted on the H.264 fixtures above and on the other re-encodes here, not on it).
         ("video/va_30fps_360p_hevc.mp4", 1e-6, 50),
     ] {
-        let lossy_hevc = file.ends_with("hevc.mp4");
+        let lossy_hevc = file.contains("hevc");
         let (a, res) = accuracy_of(file, "va_30fps_360p");
         assert_eq!(a.frames, 60, "{file}");
+        let from_table = file.ends_with(".mp4") || file.ends_with(".mov");
+        assert_eq!(
+            res.info.timestamps.contains("container"),
+            from_table,
+            "{file}: {}",
+            res.info.timestamps
+        );
         for (k, r) in res.rows.iter().enumerate() {
             assert!(
                 (r.t_s - k as f64 / 30.0).abs() < time_tol_s,
