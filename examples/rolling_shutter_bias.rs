@@ -34,15 +34,7 @@ fn main() {
         add_click(&mut x, sr, t, 0.8 * 0.85f64.powi(k as i32));
     }
     let det = detect(&x, sr, &DetectorConfig::default());
-    let sound = AudioTrack {
-        samples: x,
-        sample_rate: 48_000,
-        t0_s: 0.0,
-        channels: 1,
-        codec: "synthetic".into(),
-        source: "synthetic".into(),
-        warnings: vec![],
-    };
+    let sound = AudioTrack::synthetic(x, 48_000);
     let image = |t: f64| {
         let q = arc.state_at(&ex.plant, t.max(0.0)).q;
         (640.0 + q[0] * px_per_m, floor_row - q[1] * px_per_m)

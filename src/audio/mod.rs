@@ -31,6 +31,19 @@ pub struct AudioTrack {
 }
 
 impl AudioTrack {
+    /// A mono track made in memory (a synthesised sound), starting at time 0.
+    pub fn synthetic(samples: Vec<f32>, sample_rate: u32) -> Self {
+        AudioTrack {
+            samples,
+            sample_rate,
+            t0_s: 0.0,
+            channels: 1,
+            codec: "synthetic".into(),
+            source: "synthetic".into(),
+            warnings: vec![],
+        }
+    }
+
     /// Duration (s).
     pub fn duration_s(&self) -> f64 {
         self.samples.len() as f64 / self.sample_rate.max(1) as f64

@@ -78,15 +78,7 @@ fn sound(
         add_clap(&mut x, sr, t, 0.5, 9);
     }
     let det = detect(&x, sr, &DetectorConfig::default());
-    let track = AudioTrack {
-        samples: x,
-        sample_rate: 48_000,
-        t0_s: 0.0,
-        channels: 1,
-        codec: "synthetic".into(),
-        source: "synthetic".into(),
-        warnings: vec![],
-    };
+    let track = AudioTrack::synthetic(x, 48_000);
     (track, det)
 }
 
