@@ -155,60 +155,8 @@ fn track_timing<'a>(file: &'a [u8], handler: &[u8; 4]) -> Option<(AudioTiming, O
     None
 }
 
-/// Presentation times (s, on the movie's timeline, ascending) of the frames of the first video
-/// track: decode times from `stts`, composition offsets from `ctts`, the edit list applied;
-/// frames before the edit's start (which decoders drop) are left out.
-pub fn video_frame_times(file: &[u8]) -> Option<Vec<f64>> {
-    let (timing, stbl) = track_timing(file, b"vide")?;
-    let stbl = stbl?;
-    let stts = child(stbl, b"stts")?;
-    let n_entries = be_u32(stts, 4)? as usize;
-    let mut pts: Vec<i64> = Vec::new();
-    let mut dts: i64 = 0;
-    for e in 0..n_entries {
-        let count = be_u32(stts, 8 + 8 * e)? as usize;
-        let delta = be_u32(stts, 12 + 8 * e)? as i64;
-        if pts.len() + count > 50_000_000 {
-            return None;
-        }
-        for _ in 0..count {
-            pts.push(dts);
-            dts += delta;
-        }
-    }
-    if let Some(ctts) = child(stbl, b"ctts") {
-        let version = *ctts.first()?;
-        let n = be_u32(ctts, 4)? as usize;
-        let mut k = 0usize;
-        for e in 0..n {
-            let count = be_u32(ctts, 8 + 8 * e)? as usize;
-            let raw = be_u32(ctts, 12 + 8 * e)?;
-            let off = if version == 1 {
-                raw as i32 as i64
-            } else {
-                raw as i64
-            };
-            for _ in 0..count {
-                if let Some(p) = pts.get_mut(k) {
-                    *p += off;
-                }
-                k += 1;
-            }
-        }
-    }
-    let ts = timing.media_timescale.max(1) as f64;
-    let offset = timing.presentation_offset_s();
-    let mut times: Vec<f64> = pts
-        .iter()
-        .map(|&p| p as f64 / ts + offset)
-        .filter(|t| *t > -1e-9)
-        .collect();
-    times.sort_by(|a, b| a.total_cmp(b));
-    Some(times)
-}
-
 /// Reads `moov` of an ISO-BMFF file (walking the top-level boxes; a video's media data is never
-/// loaded) and returns it wrapped as a box, ready for [`audio_timing`] or [`video_frame_times`].
+/// loaded) and returns it wrapped as a box, ready for [`audio_timing`].
 pub fn read_moov(path: &std::path::Path) -> Option<Vec<u8>> {
     use std::io::{Read, Seek, SeekFrom};
     let mut f = std::fs::File::open(path).ok()?;

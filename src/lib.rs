@@ -30,11 +30,13 @@
 
 pub mod audio;
 pub mod batch;
+pub mod camera_tags;
 pub mod cli;
 pub mod error;
 pub mod hybrid;
 pub mod isobmff;
 pub mod observer;
+pub mod orientation;
 pub mod pipeline;
 pub mod render;
 pub mod report;

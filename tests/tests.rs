@@ -12,6 +12,8 @@ mod cli;
 mod examples;
 #[path = "tests/hybrid.rs"]
 mod hybrid;
+#[path = "tests/media.rs"]
+mod media;
 #[path = "tests/observer_api.rs"]
 mod observer_api;
 #[path = "tests/pipeline.rs"]

@@ -222,6 +222,103 @@ fn sd(v: &[f64]) -> Option<f64> {
 }
 
 /// The typical frame interval (s): the median difference of the tracked frames' times.
+/// A quarter turn of the image's coordinates, clockwise on the screen, that makes the ball fall
+/// down the image: a phone clip whose rotation tag is wrong or missing, or a camera on its side,
+/// shows gravity along x or up the image; the analysis's world frame (q₂ up) needs it down.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct GravityTurn {
+    /// Clockwise quarter turns (1, 2 or 3).
+    pub quarters: u8,
+}
+
+impl GravityTurn {
+    /// The point (x, y) (image: x right, y down) after the turn, about the origin (the world
+    /// frame's origin is placed afterwards).
+    pub fn apply(&self, x: f64, y: f64) -> (f64, f64) {
+        match self.quarters % 4 {
+            0 => (x, y),
+            1 => (-y, x),
+            2 => (-x, -y),
+            _ => (y, -x),
+        }
+    }
+
+    fn warning(&self) -> String {
+        let (toward, turn) = match self.quarters % 4 {
+            1 => ("the image's left", "a quarter clockwise"),
+            2 => (
+                "the image's top (the picture is upside down)",
+                "a half turn",
+            ),
+            _ => ("the image's right", "a quarter counter-clockwise"),
+        };
+        format!(
+            "the ball falls toward {toward}: the video's rotation tag is wrong or missing, or the camera lay on its side; the track is analysed turned {turn}, so that it falls down, and α is measured from that turned image's horizontal"
+        )
+    }
+}
+
+/// The quarter turn that makes gravity point down the image, measured from the track's free
+/// fall: the median acceleration of the ball between detections about 1/15 s apart (the few
+/// spans across an impact do not move a median), if it is clearly not down already (more than
+/// 60° off, and at least five standard errors from zero).
+pub fn gravity_turn(
+    detections: &[(f64, usize, crate::track::Detection)],
+    frame_dt: f64,
+) -> Option<GravityTurn> {
+    let stride = ((1.0 / 30.0) / frame_dt.max(1e-6)).round().max(1.0) as usize;
+    let (mut ax, mut ay) = (Vec::new(), Vec::new());
+    for k in stride..detections.len().saturating_sub(stride) {
+        let (a, b, c) = (
+            &detections[k - stride],
+            &detections[k],
+            &detections[k + stride],
+        );
+        let (t1, t2, t3) = (a.0, b.0, c.0);
+        // Spans with a gap (a lost ball) are not free fall measured.
+        if !(t2 > t1 && t3 > t2) || t3 - t1 > 4.0 * stride as f64 * frame_dt {
+            continue;
+        }
+        let acc = |p1: f64, p2: f64, p3: f64| {
+            2.0 * ((p3 - p2) / (t3 - t2) - (p2 - p1) / (t2 - t1)) / (t3 - t1)
+        };
+        ax.push(acc(a.2.x_px, b.2.x_px, c.2.x_px));
+        ay.push(acc(a.2.y_px, b.2.y_px, c.2.y_px));
+    }
+    if ax.len() < 5 {
+        return None;
+    }
+    let g = [median(&ax)?, median(&ay)?];
+    let standard_error = |v: &[f64], m: f64| {
+        let dev: Vec<f64> = v.iter().map(|x| (x - m).abs()).collect();
+        1.4826 * median(&dev).unwrap_or(0.0) * 1.2533 / (v.len() as f64).sqrt()
+    };
+    let se = standard_error(&ax, g[0]).hypot(standard_error(&ay, g[1]));
+    let magnitude = g[0].hypot(g[1]);
+    if !(magnitude > 5.0 * se) || g[1] >= 0.5 * magnitude {
+        return None;
+    }
+    (1..4u8)
+        .map(|q| GravityTurn { quarters: q })
+        .max_by(|a, b| a.apply(g[0], g[1]).1.total_cmp(&b.apply(g[0], g[1]).1))
+}
+
+/// ε = `auto`: a sixth of the median flight, at least two frame intervals and at most 0.1 s
+/// unless two frame intervals are longer (a clip of under 20 distinct frames a second).
+fn auto_eps(median_flight_s: Option<f64>, frame_dt: f64) -> f64 {
+    let lo = if frame_dt.is_finite() && frame_dt > 0.0 {
+        2.0 * frame_dt
+    } else {
+        0.0
+    };
+    let hi = 0.1f64.max(lo);
+    let e = median_flight_s
+        .filter(|f| f.is_finite() && *f > 0.0)
+        .unwrap_or(0.3)
+        / 6.0;
+    e.clamp(lo, hi)
+}
+
 fn frame_interval(rows: &[TrackRow]) -> Option<f64> {
     let t: Vec<f64> = rows
         .iter()
@@ -296,6 +393,13 @@ pub fn analyze(
         )));
     }
     let frame_dt = frame_interval(rows).unwrap_or(1.0 / 30.0);
+    let mut detections = detections;
+    if let Some(turn) = gravity_turn(&detections, frame_dt) {
+        warnings.push(turn.warning());
+        for (_, _, d) in detections.iter_mut() {
+            (d.x_px, d.y_px) = turn.apply(d.x_px, d.y_px);
+        }
+    }
     let diameters: Vec<(f64, f64)> = detections
         .iter()
         .map(|(t, _, d)| (*t, d.diameter_px))
@@ -377,7 +481,7 @@ pub fn analyze(
     let flights: Vec<f64> = times.windows(2).map(|w| w[1] - w[0]).collect();
     let eps = match opts.eps {
         Eps::Fixed(e) => e,
-        Eps::Auto => (median(&flights).unwrap_or(0.3) / 6.0).clamp(2.0 * frame_dt, 0.1),
+        Eps::Auto => auto_eps(median(&flights), frame_dt),
     };
     let cfg = ObserverConfig::new(eps, opts.scheme)?;
     if opts.scheme == Scheme::Euler && frame_dt >= cfg.euler_stability_limit_s() {
@@ -547,3 +651,79 @@ pub fn analyze(
 
 #[cfg(feature = "video")]
 pub mod recording;
+
+#[cfg(test)]
+mod tests {
+    use crate::track::Detection;
+
+    /// A ball thrown up and falling under `g` (px/s², image coordinates) at 60 fps, 0.3 px of
+    /// deterministic jitter.
+    fn falling(g: (f64, f64)) -> Vec<(f64, usize, Detection)> {
+        (0..60)
+            .map(|k| {
+                let t = k as f64 / 60.0;
+                let jitter = 0.3 * ((k * 7919 % 13) as f64 / 6.0 - 1.0);
+                let x = 300.0 + 40.0 * t + 0.5 * g.0 * t * t + jitter;
+                let y = 200.0 - 30.0 * t + 0.5 * g.1 * t * t - jitter;
+                (
+                    t,
+                    k,
+                    Detection {
+                        x_px: x,
+                        y_px: y,
+                        diameter_px: 20.0,
+                        score: 1.0,
+                    },
+                )
+            })
+            .collect()
+    }
+
+    #[test]
+    fn gravity_along_any_image_axis_is_turned_down() {
+        let g = 4000.0;
+        assert_eq!(super::gravity_turn(&falling((0.0, g)), 1.0 / 60.0), None);
+        // A slight roll is no turn.
+        assert_eq!(
+            super::gravity_turn(&falling((0.3 * g, g)), 1.0 / 60.0),
+            None
+        );
+        for (gravity, quarters) in [
+            ((g, 0.0), 1),
+            ((0.0, -g), 2),
+            ((-g, 0.0), 3),
+            ((-g, -0.2 * g), 3),
+        ] {
+            let turn = super::gravity_turn(&falling(gravity), 1.0 / 60.0).expect("a turn");
+            assert_eq!(turn.quarters, quarters, "{gravity:?}");
+            let (gx, gy) = turn.apply(gravity.0, gravity.1);
+            assert!(
+                gy > 0.9 * g && gx.abs() < 0.3 * g,
+                "{gravity:?} → ({gx}, {gy})"
+            );
+        }
+        // No fall to tell (a ball at rest), too few points: no turn.
+        assert_eq!(super::gravity_turn(&falling((0.0, 0.0)), 1.0 / 60.0), None);
+        assert_eq!(
+            super::gravity_turn(&falling((-g, 0.0))[..6], 1.0 / 60.0),
+            None
+        );
+    }
+
+    #[test]
+    fn auto_eps_is_defined_at_any_frame_interval() {
+        // The common case: a sixth of the flight, within [2 frames, 0.1 s].
+        assert!((super::auto_eps(Some(0.3), 1.0 / 240.0) - 0.05).abs() < 1e-12);
+        assert_eq!(super::auto_eps(Some(1.2), 1.0 / 240.0), 0.1);
+        assert_eq!(super::auto_eps(Some(0.03), 1.0 / 60.0), 2.0 / 60.0);
+        // Frames further apart than 50 ms (a doubled 30 fps clip read at 15 distinct frames a
+        // second, a time-lapse) made the old clamp panic (min > max): ε is two frames.
+        assert_eq!(super::auto_eps(Some(0.3), 1.0 / 7.5), 2.0 / 7.5);
+        // Nonsense inputs give a finite ε instead of a panic.
+        for dt in [0.0, -1.0, f64::NAN, f64::INFINITY] {
+            for f in [None, Some(f64::NAN), Some(-1.0), Some(0.3)] {
+                assert!(super::auto_eps(f, dt).is_finite(), "{dt} {f:?}");
+            }
+        }
+    }
+}

@@ -4,7 +4,7 @@ use crate::audio::impacts::{detect, Detection as AudioDetection, DetectorConfig}
 use crate::audio::AudioTrack;
 use crate::error::{Error, Result};
 use crate::track::tracker::TrackerConfig;
-use crate::video::track::{track_video, Progress, TrackResult};
+use crate::video::track::{track_recording, Progress, TrackResult};
 use std::path::Path;
 
 /// A decoded, tracked recording.
@@ -30,18 +30,29 @@ pub fn load(
         });
     }
     // The sound first: it is cheap, and a bad --audio file should fail before a long decode.
-    let (sound, audio_note) = match audio {
-        Some(p) => (Some(crate::audio::decode::decode(p)?), None),
-        None => match crate::audio::decode::decode(video) {
+    let sound_file = audio.map(crate::audio::decode::decode).transpose()?;
+    let mut rec = crate::video::Recording::open(video)?;
+    let (sound, audio_note) = match sound_file {
+        Some(t) => (Some(t), None),
+        None if rec.audio.is_none() => (
+            None,
+            Some("the video has no sound: the impacts come from the track alone".to_string()),
+        ),
+        None => match rec.audio() {
             Ok(t) => (Some(t), None),
-            Err(e) => (None, Some(format!("no usable sound in the video ({e})"))),
+            Err(e) => (
+                None,
+                Some(format!(
+                    "the video's sound cannot be used ({e}): the impacts come from the track alone"
+                )),
+            ),
         },
     };
     let audio = sound.map(|t| {
         let det = detect(&t.samples, t.sample_rate as f64, &DetectorConfig::default());
         (t, det)
     });
-    let track = track_video(video, cfg, progress)?;
+    let track = track_recording(&mut rec, cfg, progress)?;
     Ok(Recording {
         track,
         audio,

@@ -39,6 +39,25 @@ impl<'a> Image<'a> {
     }
 }
 
+/// A frame whose BGR rows may be made only when asked for (a decoded frame converted where the
+/// tracker looks). The returned image has the whole frame's size; rows `y0..y1` are valid in it.
+pub trait FrameRows {
+    /// (width, height) in pixels.
+    fn size(&self) -> (usize, usize);
+    /// The frame with at least rows `y0..y1` made.
+    fn rows(&mut self, y0: usize, y1: usize) -> Image<'_>;
+}
+
+/// A frame made in memory has every row.
+impl FrameRows for Image<'_> {
+    fn size(&self) -> (usize, usize) {
+        (self.width, self.height)
+    }
+    fn rows(&mut self, _y0: usize, _y1: usize) -> Image<'_> {
+        *self
+    }
+}
+
 /// One ball detection in pixels (image x right, y down).
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
 pub struct Detection {

@@ -13,7 +13,7 @@
 
 use super::background::Background;
 use super::blobs::{components, coverage, fg_diff, foreground_blobs, moments, Moments, Rect};
-use super::{Detection, Image};
+use super::{Detection, FrameRows, Image};
 use std::collections::VecDeque;
 
 /// Tuning of the tracker.
@@ -325,17 +325,26 @@ impl Tracker {
     }
 
     /// Processes one frame. Returns the detections it makes: for this frame, and for up to two
-    /// earlier frames when this frame confirms the ball (their index, detection).
-    pub fn process(&mut self, index: usize, t: f64, img: &Image<'_>) -> Vec<(usize, Detection)> {
-        if img.width != self.bg.width || img.height != self.bg.height {
+    /// earlier frames when this frame confirms the ball (their index, detection). Only the rows
+    /// the tracker looks at are asked of `frame` (a window while the ball is followed).
+    pub fn process(
+        &mut self,
+        index: usize,
+        t: f64,
+        frame: &mut dyn FrameRows,
+    ) -> Vec<(usize, Detection)> {
+        if frame.size() != (self.bg.width, self.bg.height) {
             return Vec::new();
         }
         let out = match self.color {
-            Some(color) if !self.recent.is_empty() => self.track(index, t, img, color),
-            _ => self.search(index, t, img),
+            Some(color) if !self.recent.is_empty() => self.track(index, t, frame, color),
+            _ => {
+                let img = frame.rows(0, self.bg.height);
+                self.search(index, t, &img)
+            }
         };
         self.last_index = Some(index);
-        self.refresh_background(t, img);
+        self.refresh_background(t, frame);
         out
     }
 
@@ -344,7 +353,7 @@ impl Tracker {
     /// beyond twice the noise level. A static scene is left as it is (its differences are noise);
     /// a slow change of light is followed before it crosses the foreground threshold. The ball at
     /// rest is foreground and stays out.
-    fn refresh_background(&mut self, t: f64, img: &Image<'_>) {
+    fn refresh_background(&mut self, t: f64, frame: &mut dyn FrameRows) {
         match self.bg_updated_t {
             None => {
                 self.bg_updated_t = Some(t);
@@ -354,6 +363,7 @@ impl Tracker {
             _ => {}
         }
         self.bg_updated_t = Some(t);
+        let img = &frame.rows(0, self.bg.height);
         let d = self.typical_diameter().unwrap_or(0.0);
         let keep_out = (2.0 * d + self.last_streak).max(8.0);
         let near_ball: Vec<(f64, f64)> = self.recent.iter().map(|p| (p.x, p.y)).collect();
@@ -427,20 +437,25 @@ impl Tracker {
         &mut self,
         index: usize,
         t: f64,
-        img: &Image<'_>,
+        frame: &mut dyn FrameRows,
         color: [f64; 3],
     ) -> Vec<(usize, Detection)> {
         let d = self.typical_diameter().unwrap_or(10.0);
         let (px, py, step) = self.predict(t).unwrap_or((0.0, 0.0, 0.0));
         let r = 1.5 * d + 2.0 * step * (1 + self.misses) as f64 + 6.0;
-        let found = Rect::around(px, py, r, img.width, img.height)
-            .and_then(|rect| self.measure_in(img, rect, color, (px, py), Some(d)))
+        let (w, h) = frame.size();
+        let found = Rect::around(px, py, r, w, h)
+            .and_then(|rect| {
+                let img = frame.rows(rect.y0, rect.y1);
+                self.measure_in(&img, rect, color, (px, py), Some(d))
+            })
             .or_else(|| {
                 // Lost in the window: the whole frame, by colour and motion.
                 if self.misses + 1 < self.cfg.window_misses {
                     return None;
                 }
-                self.search_by_color(img, color, (px, py), d)
+                let img = frame.rows(0, h);
+                self.search_by_color(&img, color, (px, py), d)
             });
         match found {
             Some((m, score)) => {

@@ -1,274 +1,345 @@
-//! Video decoding with OpenCV's FFmpeg backend (feature `video`); the only module that opens a
-//! video file. Frames are streamed one at a time into one reused buffer.
+//! The media layer (feature `video`): a recording opened once through libav (FFmpeg, via
+//! `ffmpeg-next`), whatever its container (MP4/MOV, Matroska/WebM, AVI, MPEG-TS, …), and the only
+//! module that opens a media file.
 //!
-//! Frame times: for .mp4/.mov the exact presentation time of every frame from the container's
-//! sample tables and edit list ([`crate::isobmff::video_frame_times`]), which holds for a phone's
-//! variable frame rate; elsewhere OpenCV's position property, whose failures (0 for the last
-//! frames that H.264 flushes from its B-frame decoder, BUILD-NOTES) are repaired by extending the
-//! recent frame interval. A frame that repeats the previous one (a 30 fps clip re-encoded at
-//! 60 fps) is flagged as a duplicate: no new measurement.
+//! - [`Recording::open`] reads what the container says: streams, display matrix, frame count,
+//!   camera-timing tags ([`crate::camera_tags`]);
+//! - [`Recording::frames`] streams the first video stream's frames in display order with their
+//!   presentation times from the demuxer (edit lists applied, a phone's variable frame rate as
+//!   recorded), converted to BGR and turned as a player shows them ([`crate::orientation`]): the
+//!   decoder's own rotation is not used (OpenCV 4.6 turns ±90° the wrong way, BUILD-NOTES);
+//! - [`Recording::audio`] decodes the first audio stream on the same timeline.
+//!
+//! Times: t = pts · time base − the video stream's first presentation time, the same for sound
+//! and picture: 0 is the first frame, whatever the container (ISO-BMFF edit lists are applied by
+//! the demuxer first).
 
+use crate::camera_tags::CameraTags;
 use crate::error::{Error, Result};
-use opencv::core::{Mat, MatTraitConst, MatTraitConstManual};
-use opencv::prelude::{VideoCaptureTrait, VideoCaptureTraitConst};
-use opencv::videoio;
+use crate::orientation::{DisplayMatrix, Orientation};
+use ffmpeg_next as ff;
 use std::path::{Path, PathBuf};
 
+mod audio;
+mod bgr;
+mod frames;
 pub mod render;
 pub mod track;
+mod writer;
+
+pub use frames::{Frame, VideoReader};
+pub use writer::VideoWriter;
 
 /// What a video file says of itself.
 #[derive(Debug, Clone, serde::Serialize)]
 pub struct VideoInfo {
     pub path: String,
-    /// Frame size after the rotation OpenCV applies (px).
+    /// Frame size as displayed, after the display matrix (px).
     pub width: usize,
     pub height: usize,
+    /// Frame size as stored (px): the sensor's rows are the stored rows.
+    pub stored_width: usize,
+    pub stored_height: usize,
     /// The container's nominal frame rate (Hz).
     pub nominal_fps: f64,
-    /// The container's frame count (may differ from the frames decoded).
+    /// The frames the container lists (0 when it does not say; may differ from those decoded).
     pub frame_count: usize,
-    /// Nominal duration (s).
+    /// Duration of the video stream (s).
     pub duration_s: f64,
     /// Where the frame times come from.
     pub timestamps: String,
+    /// The container (FFmpeg's demuxer name) and the video codec.
+    pub container: String,
+    pub codec: String,
+    /// The display matrix: the clockwise turn a player applies, and whether it mirrors.
+    pub rotation_cw_deg: f64,
+    pub mirrored: bool,
+    /// The camera's timing and identity, as the file states them (absent: null).
+    pub camera: CameraTags,
 }
 
-/// One decoded frame, borrowed from the reader.
-pub struct Frame<'a> {
+/// The first audio stream of a recording, as the container describes it.
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct AudioStreamInfo {
     pub index: usize,
-    /// Presentation time (s) on the movie's timeline.
-    pub t_s: f64,
-    /// True when the frame repeats the previous one (no new measurement).
-    pub duplicate: bool,
-    /// BGR, 8 bits per channel, rows of `width * 3` bytes.
-    pub bgr: &'a [u8],
-    pub width: usize,
-    pub height: usize,
+    pub codec: String,
+    pub sample_rate: u32,
+    pub channels: usize,
 }
 
-/// A streaming reader.
-pub struct VideoReader {
-    cap: videoio::VideoCapture,
-    info: VideoInfo,
-    table: Option<Vec<f64>>,
-    mat: Mat,
-    buf: Vec<u8>,
-    /// The previous frame's sampled rows and the last four frames' changes, for the duplicate
-    /// test.
-    prev_rows: Vec<u8>,
-    changes: [Option<u64>; 4],
-    index: usize,
-    last_t: Option<f64>,
-    recent_dt: Vec<f64>,
-    /// Frames whose OpenCV position had to be repaired.
-    pub repaired: usize,
-    /// Largest disagreement between the container's table and OpenCV's position (s).
-    pub table_vs_opencv_s: f64,
+/// A media file opened once: what its container says, and the demuxer for the first decoding
+/// pass.
+pub struct Recording {
+    pub info: VideoInfo,
+    pub audio: Option<AudioStreamInfo>,
+    /// What the user should know about the file before any frame (a second video stream, a
+    /// display matrix that is no quarter turn).
+    pub warnings: Vec<String>,
+    pub(crate) video_stream: usize,
+    pub(crate) orientation: Orientation,
+    /// Subtracted from every time (s): the video's first presentation time.
+    pub(crate) origin_s: f64,
+    input: Option<ff::format::context::Input>,
 }
 
-fn fail(path: &Path, message: impl Into<String>) -> Error {
+pub(crate) fn fail(path: &Path, message: impl Into<String>) -> Error {
     Error::Video {
         path: path.display().to_string(),
         message: message.into(),
     }
 }
 
-fn cv(path: &Path) -> impl Fn(opencv::Error) -> Error + '_ {
-    move |e| fail(path, format!("OpenCV: {}", e.message))
+/// libav is initialised once; its own log lines are silenced in favour of ricochet's messages
+/// unless `RICOCHET_FFMPEG_LOGLEVEL` gives a level (16 = errors, 24 = warnings, 32 = info).
+pub(crate) fn init() {
+    static ONCE: std::sync::Once = std::sync::Once::new();
+    ONCE.call_once(|| {
+        let _ = ff::init();
+        let level = std::env::var("RICOCHET_FFMPEG_LOGLEVEL")
+            .ok()
+            .and_then(|v| v.trim().parse::<i32>().ok())
+            .unwrap_or(ff::ffi::AV_LOG_QUIET);
+        unsafe { ff::ffi::av_log_set_level(level) };
+    });
 }
 
-impl VideoReader {
-    /// Opens a video; errors say what was found.
-    pub fn open(path: &Path) -> Result<Self> {
-        if !path.exists() {
-            return Err(fail(path, "no such file"));
+fn check_is_a_file(path: &Path) -> Result<()> {
+    if !path.exists() {
+        return Err(fail(path, "no such file"));
+    }
+    if path.is_dir() {
+        return Err(fail(path, "a folder, not a video file"));
+    }
+    if std::fs::metadata(path).is_ok_and(|m| m.len() == 0) {
+        return Err(fail(path, "the file is empty (0 bytes)"));
+    }
+    Ok(())
+}
+
+/// Opens the demuxer; an error says what the file is instead, as far as its bytes tell.
+pub(crate) fn open_input(path: &Path) -> Result<ff::format::context::Input> {
+    init();
+    check_is_a_file(path)?;
+    ff::format::input(&path).map_err(|_| fail(path, why_not_a_video(path)))
+}
+
+fn rational(r: ff::Rational) -> f64 {
+    if r.denominator() == 0 {
+        0.0
+    } else {
+        r.numerator() as f64 / r.denominator() as f64
+    }
+}
+
+fn codec_name(id: ff::codec::Id) -> String {
+    ff::codec::decoder::find(id).map_or_else(
+        || format!("{id:?}").to_lowercase(),
+        |c| c.name().to_string(),
+    )
+}
+
+/// The time origin (s): the video stream's first presentation time, so that every container's
+/// timeline starts at the first frame (a remux to Matroska shifts both streams by the AAC priming;
+/// an MPEG transport stream's clock starts anywhere).
+fn origin_of(input: &ff::format::context::Input, video: usize) -> f64 {
+    input
+        .stream(video)
+        .filter(|s| s.start_time() != ff::ffi::AV_NOPTS_VALUE)
+        .map_or(0.0, |s| s.start_time() as f64 * rational(s.time_base()))
+}
+
+/// The container's and the video stream's tags, and the first packets of telemetry streams.
+fn camera_tags(input: &mut ff::format::context::Input, video: usize) -> CameraTags {
+    let mut pairs: Vec<(String, String)> = input
+        .metadata()
+        .iter()
+        .map(|(k, v)| (k.to_string(), v.to_string()))
+        .collect();
+    if let Some(s) = input.stream(video) {
+        pairs.extend(
+            s.metadata()
+                .iter()
+                .map(|(k, v)| (k.to_string(), v.to_string())),
+        );
+    }
+    let mut tags = CameraTags::from_metadata(pairs.iter().map(|(k, v)| (k.as_str(), v.as_str())));
+    // GoPro's GPMF and Google's CAMM travel as data streams; their first packets say it.
+    let telemetry: Vec<(usize, &'static str)> = input
+        .streams()
+        .filter_map(|s| {
+            let tag = unsafe { (*(*s.as_ptr()).codecpar).codec_tag }.to_le_bytes();
+            match &tag {
+                b"gpmd" => Some((s.index(), "gpmf")),
+                b"camm" => Some((s.index(), "camm")),
+                _ => None,
+            }
+        })
+        .collect();
+    if telemetry.is_empty() {
+        return tags;
+    }
+    let mut seen = 0;
+    for (stream, packet) in input.packets() {
+        if let Some((_, kind)) = telemetry.iter().find(|(i, _)| *i == stream.index()) {
+            if let Some(data) = packet.data() {
+                match *kind {
+                    "gpmf" => tags.add_gpmf(data),
+                    _ => tags.add_camm(data),
+                }
+            }
+            seen += 1;
         }
-        if path.is_dir() {
-            return Err(fail(path, "a folder, not a video file"));
+        if seen >= 8 || (tags.readout_ms.is_some() && tags.exposure_ms.is_some()) {
+            break;
         }
-        if std::fs::metadata(path).is_ok_and(|m| m.len() == 0) {
-            return Err(fail(path, "the file is empty (0 bytes)"));
+    }
+    let _ = input.seek(0, ..);
+    tags
+}
+
+impl Recording {
+    /// Opens a media file and reads what its container says. Errors say what was found.
+    pub fn open(path: &Path) -> Result<Recording> {
+        let mut input = open_input(path)?;
+        let videos: Vec<usize> = input
+            .streams()
+            .filter(|s| {
+                s.parameters().medium() == ff::media::Type::Video
+                    && !s
+                        .disposition()
+                        .contains(ff::format::stream::Disposition::ATTACHED_PIC)
+            })
+            .map(|s| s.index())
+            .collect();
+        let Some(&video_stream) = videos.first() else {
+            return Err(fail(
+                path,
+                if input
+                    .streams()
+                    .any(|s| s.parameters().medium() == ff::media::Type::Audio)
+                {
+                    "a sound file, not a video: `ricochet impacts` reads it alone, or pass it with --audio beside the video"
+                } else {
+                    "the file has no video stream"
+                },
+            ));
+        };
+        let mut warnings = Vec::new();
+        if videos.len() > 1 {
+            warnings.push(format!(
+                "the file holds {} video streams: the first (stream {video_stream}) is used",
+                videos.len()
+            ));
         }
-        let name = path.to_string_lossy().into_owned();
-        let cap = videoio::VideoCapture::from_file(&name, videoio::CAP_FFMPEG).map_err(cv(path))?;
-        if !cap.is_opened().map_err(cv(path))? {
-            return Err(fail(path, why_not_a_video(path)));
-        }
-        let g = |p| cap.get(p).unwrap_or(0.0);
-        let width = g(videoio::CAP_PROP_FRAME_WIDTH) as usize;
-        let height = g(videoio::CAP_PROP_FRAME_HEIGHT) as usize;
-        let nominal_fps = g(videoio::CAP_PROP_FPS);
-        let frame_count = g(videoio::CAP_PROP_FRAME_COUNT).max(0.0) as usize;
-        if width == 0 || height == 0 {
+        let stream = input.stream(video_stream).expect("listed above");
+        let params = stream.parameters();
+        let (stored_width, stored_height) = unsafe {
+            let p = params.as_ptr();
+            ((*p).width.max(0) as usize, (*p).height.max(0) as usize)
+        };
+        if stored_width == 0 || stored_height == 0 {
             return Err(fail(path, "the file has no video stream with a frame size"));
         }
-        let table =
-            crate::isobmff::read_moov(path).and_then(|m| crate::isobmff::video_frame_times(&m));
-        let table = table.filter(|t| !t.is_empty());
-        let duration_s = match &table {
-            Some(t) if t.len() > 1 => {
-                t[t.len() - 1] - t[0] + (t[t.len() - 1] - t[0]) / (t.len() - 1) as f64
-            }
-            _ if nominal_fps > 0.0 => frame_count as f64 / nominal_fps,
-            _ => 0.0,
+        let matrix = stream
+            .side_data()
+            .find(|d| d.kind() == ff::codec::packet::side_data::Type::DisplayMatrix)
+            .and_then(|d| DisplayMatrix::from_side_data(d.data()))
+            .unwrap_or(DisplayMatrix::NONE);
+        if !matrix.exact {
+            warnings.push(format!(
+                "the display matrix turns the picture by {:.1}°, not a multiple of 90°: the frames are used turned by the nearest quarter turn; gravity's direction is measured from the ball's fall",
+                matrix.rotation_cw_deg
+            ));
+        }
+        let (width, height) = matrix
+            .orientation
+            .displayed_size(stored_width, stored_height);
+        let tb = rational(stream.time_base());
+        let nominal_fps = [stream.avg_frame_rate(), stream.rate()]
+            .into_iter()
+            .map(rational)
+            .find(|f| f.is_finite() && *f > 0.0 && *f < 10_000.0)
+            .unwrap_or(0.0);
+        let frame_count = stream.frames().max(0) as usize;
+        let duration_s = if stream.duration() > 0 {
+            stream.duration() as f64 * tb
+        } else if input.duration() > 0 {
+            input.duration() as f64 / ff::ffi::AV_TIME_BASE as f64
+        } else {
+            0.0
         };
+        let codec = codec_name(params.id());
+        let container = input.format().name().to_string();
+        let audio = input
+            .streams()
+            .find(|s| s.parameters().medium() == ff::media::Type::Audio)
+            .map(|s| {
+                let p = s.parameters();
+                let (rate, channels) = unsafe {
+                    let p = p.as_ptr();
+                    (
+                        (*p).sample_rate.max(0) as u32,
+                        (*p).ch_layout.nb_channels.max(0) as usize,
+                    )
+                };
+                AudioStreamInfo {
+                    index: s.index(),
+                    codec: codec_name(p.id()),
+                    sample_rate: rate,
+                    channels,
+                }
+            });
+        let camera = camera_tags(&mut input, video_stream);
+        let origin_s = origin_of(&input, video_stream);
         let info = VideoInfo {
-            path: name,
+            path: path.display().to_string(),
             width,
             height,
+            stored_width,
+            stored_height,
             nominal_fps,
             frame_count,
             duration_s,
-            timestamps: if table.is_some() {
-                "container sample tables (exact)".into()
-            } else {
-                "OpenCV position, repaired where it fails".into()
-            },
+            timestamps: "container timestamps (FFmpeg demuxer)".into(),
+            container,
+            codec,
+            rotation_cw_deg: matrix.rotation_cw_deg,
+            mirrored: matrix.mirrored,
+            camera,
         };
-        Ok(VideoReader {
-            cap,
+        Ok(Recording {
             info,
-            table,
-            mat: Mat::default(),
-            buf: Vec::new(),
-            prev_rows: Vec::new(),
-            changes: [None; 4],
-            index: 0,
-            last_t: None,
-            recent_dt: Vec::new(),
-            repaired: 0,
-            table_vs_opencv_s: 0.0,
+            audio,
+            warnings,
+            video_stream,
+            orientation: matrix.orientation,
+            origin_s,
+            input: Some(input),
         })
-    }
-
-    pub fn info(&self) -> &VideoInfo {
-        &self.info
-    }
-
-    /// The number of frames the container's sample table lists (None without a table).
-    pub fn listed_frames(&self) -> Option<usize> {
-        self.table.as_ref().map(|t| t.len())
     }
 
     pub fn path(&self) -> PathBuf {
         PathBuf::from(&self.info.path)
     }
 
-    /// The typical recent frame interval (s).
-    fn typical_dt(&self) -> f64 {
-        if self.recent_dt.is_empty() {
-            if self.info.nominal_fps > 0.0 {
-                1.0 / self.info.nominal_fps
-            } else {
-                1.0 / 30.0
-            }
-        } else {
-            let mut v = self.recent_dt.clone();
-            v.sort_by(|a, b| a.total_cmp(b));
-            v[v.len() / 2]
-        }
+    /// The symmetry applied to every stored frame to show it.
+    pub fn orientation(&self) -> Orientation {
+        self.orientation
     }
 
-    /// The next frame, or None at the end.
-    pub fn next_frame(&mut self) -> Result<Option<Frame<'_>>> {
-        let path = Path::new(&self.info.path);
-        let ok = self.cap.read(&mut self.mat).map_err(cv(path))?;
-        if !ok || self.mat.empty() {
-            return Ok(None);
-        }
-        let (w, h) = (self.mat.cols() as usize, self.mat.rows() as usize);
-        let channels = self.mat.channels() as usize;
-        if channels != 3 {
-            return Err(fail(
-                path,
-                format!("frames have {channels} channels; expected BGR"),
-            ));
-        }
-        // With the container's table, OpenCV's position is only read for the first frames, to
-        // check the two agree (the query is not free on every frame).
-        let pos_ms = if self.table.is_none() || self.index < 30 {
-            self.cap.get(videoio::CAP_PROP_POS_MSEC).unwrap_or(0.0)
-        } else {
-            0.0
+    /// A reader of the video's frames: the first call uses the demuxer opened by
+    /// [`Recording::open`], later ones (another pass) open it anew.
+    pub fn frames(&mut self) -> Result<VideoReader> {
+        let input = match self.input.take() {
+            Some(i) => i,
+            None => open_input(&self.path())?,
         };
-        // The frame is read in place from the decoder's buffer when it is continuous (it is,
-        // for FFmpeg's output); only a strided one is copied.
-        let continuous = self.mat.is_continuous();
-        if !continuous {
-            self.buf.clear();
-            for r in 0..h as i32 {
-                let row = self.mat.row(r).map_err(cv(path))?;
-                let row = row.try_clone().map_err(cv(path))?;
-                self.buf
-                    .extend_from_slice(row.data_bytes().map_err(cv(path))?);
-            }
-        }
-        let from_cv = pos_ms / 1000.0;
-        let t = match self.table.as_ref().and_then(|t| t.get(self.index)) {
-            Some(&t) => {
-                if from_cv > 0.0 {
-                    self.table_vs_opencv_s = self.table_vs_opencv_s.max((t - from_cv).abs());
-                }
-                t
-            }
-            None => match self.last_t {
-                Some(last) if from_cv.is_nan() || from_cv <= last => {
-                    // OpenCV's position failed (0 for flushed frames, or not increasing).
-                    self.repaired += 1;
-                    last + self.typical_dt()
-                }
-                _ => from_cv,
-            },
-        };
-        if let Some(last) = self.last_t {
-            let dt = t - last;
-            if dt > 0.0 {
-                self.recent_dt.push(dt);
-                if self.recent_dt.len() > 15 {
-                    self.recent_dt.remove(0);
-                }
-            }
-        }
-        self.last_t = Some(t);
-        let bgr: &[u8] = if continuous {
-            self.mat.data_bytes().map_err(cv(path))?
-        } else {
-            &self.buf
-        };
-        // Duplicates: a re-encoded repeat differs from its original only by the encoder's small
-        // residuals, and repeats come in a cadence (every other frame for 30 fps shown at 60):
-        // a frame is a repeat when its change is under a tenth of the frame before's, and the
-        // same held two frames earlier. One small change alone (after a keyframe, or as the ball
-        // slows) is no repeat.
-        let change = change_and_keep(&mut self.prev_rows, bgr, w * 3);
-        let c = &mut self.changes;
-        c.rotate_left(1);
-        c[3] = change;
-        let small_after_big = |small: Option<u64>, big: Option<u64>| matches!((small, big), (Some(s), Some(b)) if b > MIN_CHANGE && s * 10 <= b);
-        let duplicate = small_after_big(c[3], c[2]) && small_after_big(c[1], c[0]);
-        let index = self.index;
-        self.index += 1;
-        Ok(Some(Frame {
-            index,
-            t_s: t,
-            duplicate,
-            bgr,
-            width: w,
-            height: h,
-        }))
+        VideoReader::new(self, input)
     }
 
-    /// Skips one frame without converting it (cheaper than reading it); false at the end.
-    pub fn skip_frame(&mut self) -> Result<bool> {
-        let path = self.path();
-        let ok = self.cap.grab().map_err(cv(&path))?;
-        if ok {
-            self.index += 1;
-            self.prev_rows.clear();
-            self.changes = [None; 4];
-        }
-        Ok(ok)
+    /// The first audio stream decoded to mono on the video's timeline (see [`audio`]).
+    pub fn audio(&self) -> Result<crate::audio::AudioTrack> {
+        audio::decode(self)
     }
 }
 
@@ -295,107 +366,5 @@ fn why_not_a_video(path: &Path) -> &'static str {
          beside the video"
     } else {
         "not a video that FFmpeg can decode (is it a video file?)"
-    }
-}
-
-/// Every eighth row of a frame is compared with the previous frame's.
-const DUPLICATE_ROW_STEP: usize = 8;
-
-/// Least change of the previous frame for the comparison to mean anything (a few pixels of a
-/// moving ball).
-const MIN_CHANGE: u64 = 200;
-
-/// Grey levels of difference that count as no change (decoder rounding).
-const CHANGE_FLOOR: u8 = 2;
-
-/// How much a frame changed from the one whose rows were kept (the sum over the sampled rows of
-/// the byte differences beyond [`CHANGE_FLOOR`]; None when nothing comparable was kept), keeping
-/// this frame's rows in their place: one pass over the sampled rows.
-fn change_and_keep(kept: &mut Vec<u8>, frame: &[u8], row_bytes: usize) -> Option<u64> {
-    let rows = frame.len() / row_bytes.max(1);
-    let len = rows.div_ceil(DUPLICATE_ROW_STEP) * row_bytes;
-    let comparable = kept.len() == len && len > 0;
-    if !comparable {
-        kept.clear();
-        kept.resize(len, 0);
-    }
-    let mut total = 0u64;
-    for (k, r) in (0..rows).step_by(DUPLICATE_ROW_STEP).enumerate() {
-        let a = &mut kept[k * row_bytes..(k + 1) * row_bytes];
-        let b = &frame[r * row_bytes..(r + 1) * row_bytes];
-        // In chunks whose sum fits u16 (64 × 253), which the compiler vectorises.
-        for (ca, cb) in a.chunks_mut(64).zip(b.chunks(64)) {
-            let mut sum = 0u16;
-            for (x, y) in ca.iter_mut().zip(cb) {
-                sum += x.abs_diff(*y).saturating_sub(CHANGE_FLOOR) as u16;
-                *x = *y;
-            }
-            total += sum as u64;
-        }
-    }
-    comparable.then_some(total)
-}
-
-/// Writes BGR frames to a video file (H.264 in .mp4 by default).
-pub struct VideoWriter {
-    writer: videoio::VideoWriter,
-    mat: Mat,
-    path: PathBuf,
-}
-
-impl VideoWriter {
-    /// Creates a writer; `fourcc` like "avc1" (H.264), "mp4v", "MJPG".
-    pub fn create(
-        path: &Path,
-        fourcc: &str,
-        fps: f64,
-        width: usize,
-        height: usize,
-    ) -> Result<Self> {
-        let c: Vec<char> = fourcc.chars().collect();
-        if c.len() != 4 {
-            return Err(fail(
-                path,
-                format!("a fourcc has four characters, not '{fourcc}'"),
-            ));
-        }
-        let code = videoio::VideoWriter::fourcc(c[0], c[1], c[2], c[3]).map_err(cv(path))?;
-        let size = opencv::core::Size::new(width as i32, height as i32);
-        let writer =
-            videoio::VideoWriter::new(path.to_string_lossy().into_owned(), code, fps, size, true)
-                .map_err(cv(path))?;
-        if !opencv::prelude::VideoWriterTraitConst::is_opened(&writer).map_err(cv(path))? {
-            return Err(fail(path, format!("cannot write a {fourcc} video here")));
-        }
-        let mat = Mat::new_rows_cols_with_default(
-            height as i32,
-            width as i32,
-            opencv::core::CV_8UC3,
-            opencv::core::Scalar::all(0.0),
-        )
-        .map_err(cv(path))?;
-        Ok(VideoWriter {
-            writer,
-            mat,
-            path: path.to_path_buf(),
-        })
-    }
-
-    /// Appends one BGR frame of the writer's size.
-    pub fn write(&mut self, bgr: &[u8]) -> Result<()> {
-        let path = self.path.clone();
-        let dst =
-            opencv::prelude::MatTraitManual::data_bytes_mut(&mut self.mat).map_err(cv(&path))?;
-        if dst.len() != bgr.len() {
-            return Err(fail(&path, "a frame of the wrong size"));
-        }
-        dst.copy_from_slice(bgr);
-        opencv::prelude::VideoWriterTrait::write(&mut self.writer, &self.mat).map_err(cv(&path))
-    }
-
-    /// Finishes the file.
-    pub fn finish(mut self) -> Result<()> {
-        let path = self.path.clone();
-        opencv::prelude::VideoWriterTrait::release(&mut self.writer).map_err(cv(&path))
     }
 }

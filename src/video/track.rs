@@ -1,11 +1,10 @@
 //! `ricochet track`: a video in, the ball's track out (the video edge of the pipeline).
 
-use super::{VideoInfo, VideoReader};
+use super::{Recording, VideoInfo};
 use crate::error::{Error, Result};
 use crate::track::background::Background;
 use crate::track::clean::TrackRow;
 use crate::track::tracker::{Tracker, TrackerConfig};
-use crate::track::Image;
 use std::path::Path;
 
 /// Frames sampled for the background model, about 30 per second of the clip's start.
@@ -40,8 +39,9 @@ pub trait Progress {
 pub struct Silent;
 impl Progress for Silent {}
 
-fn build_background(path: &Path) -> Result<Background> {
-    let mut reader = VideoReader::open(path)?;
+fn build_background(rec: &mut Recording) -> Result<Background> {
+    let path = &rec.path();
+    let mut reader = rec.frames()?;
     let fps = reader.info().nominal_fps;
     let stride = ((fps / 30.0).round() as usize).max(1);
     let (mut frames, mut w, mut h) = (Vec::new(), 0, 0);
@@ -55,10 +55,12 @@ fn build_background(path: &Path) -> Result<Background> {
             k += 1;
             continue;
         }
-        let Some(f) = reader.next_frame()? else { break };
+        let Some(mut f) = reader.next_frame()? else {
+            break;
+        };
         w = f.width;
         h = f.height;
-        frames.push(f.bgr.to_vec());
+        frames.push(f.bgr().to_vec());
         k += 1;
     }
     if frames.is_empty() {
@@ -84,20 +86,31 @@ fn no_frames(path: &Path, listed: Option<usize>) -> Error {
     }
 }
 
-/// Tracks the ball through a video.
+/// Tracks the ball through a video file.
 pub fn track_video(
     path: &Path,
     cfg: TrackerConfig,
     progress: &mut dyn Progress,
 ) -> Result<TrackResult> {
-    let background = build_background(path)?;
-    let mut reader = VideoReader::open(path)?;
+    track_recording(&mut Recording::open(path)?, cfg, progress)
+}
+
+/// Tracks the ball through an opened recording: a pass over its first half-second for the
+/// background, then one over every frame.
+pub fn track_recording(
+    rec: &mut Recording,
+    cfg: TrackerConfig,
+    progress: &mut dyn Progress,
+) -> Result<TrackResult> {
+    let path = &rec.path();
+    let background = build_background(rec)?;
+    let mut reader = rec.frames()?;
     let info = reader.info().clone();
     let mut tracker = Tracker::new(background.clone(), cfg);
     let mut rows: Vec<TrackRow> = Vec::new();
     let mut duplicates = 0;
     progress.start(info.frame_count);
-    while let Some(f) = reader.next_frame()? {
+    while let Some(mut f) = reader.next_frame()? {
         let mut row = TrackRow {
             t_s: f.t_s,
             frame: f.index,
@@ -106,9 +119,10 @@ pub fn track_video(
         };
         if f.duplicate {
             duplicates += 1;
-        } else if let Some(img) = Image::new(f.bgr, f.width, f.height) {
-            for (idx, det) in tracker.process(f.index, f.t_s, &img) {
-                if idx == f.index {
+        } else {
+            let (index, t_s) = (f.index, f.t_s);
+            for (idx, det) in tracker.process(index, t_s, &mut f) {
+                if idx == index {
                     row.detection = Some(det);
                 } else if let Some(r) = rows.iter_mut().rev().take(8).find(|r| r.frame == idx) {
                     r.detection = Some(det);
@@ -147,7 +161,7 @@ pub fn track_video(
     } else {
         info.nominal_fps
     };
-    let mut warnings = Vec::new();
+    let mut warnings = rec.warnings.clone();
     if let Some(listed) = reader.listed_frames() {
         // The decoder may hold back the last frame or two of a complete file.
         if frames + 2 < listed {
@@ -159,8 +173,14 @@ pub fn track_video(
     }
     if reader.repaired > 0 {
         warnings.push(format!(
-            "{} frame times were repaired (OpenCV gave none)",
+            "{} frame(s) had no timestamp of their own, or one not after the frame before: given the recent frame interval",
             reader.repaired
+        ));
+    }
+    if reader.damaged_packets > 0 {
+        warnings.push(format!(
+            "{} damaged video packet(s) could not be decoded",
+            reader.damaged_packets
         ));
     }
     Ok(TrackResult {

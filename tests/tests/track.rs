@@ -118,8 +118,8 @@ fn throw(
     let mut dets: Vec<Option<Found>> = vec![None; frames];
     for k in 0..frames {
         let f = render(k);
-        let img = Image::new(&f, W, H).unwrap();
-        for (idx, d) in tracker.process(k, k as f64 / 60.0, &img) {
+        let mut img = Image::new(&f, W, H).unwrap();
+        for (idx, d) in tracker.process(k, k as f64 / 60.0, &mut img) {
             dets[idx] = Some((d.x_px, d.y_px, d.diameter_px));
         }
     }
@@ -174,10 +174,10 @@ fn nothing_moving_means_no_detection() {
     for k in 0..30 {
         let mut f = scene.clone();
         add_noise(&mut f, 2.0, k);
-        let img = Image::new(&f, W, H).unwrap();
+        let mut img = Image::new(&f, W, H).unwrap();
         assert!(
             tracker
-                .process(k as usize, k as f64 / 30.0, &img)
+                .process(k as usize, k as f64 / 30.0, &mut img)
                 .is_empty(),
             "frame {k}"
         );
@@ -234,8 +234,8 @@ fn the_background_follows_a_slow_change_of_light() {
     let mut found = vec![None; frames];
     for k in 0..frames {
         let f = render(k);
-        let img = Image::new(&f, W, H).unwrap();
-        for (idx, d) in tracker.process(k, k as f64 / fps, &img) {
+        let mut img = Image::new(&f, W, H).unwrap();
+        for (idx, d) in tracker.process(k, k as f64 / fps, &mut img) {
             found[idx] = Some((d.x_px, d.y_px));
         }
     }

@@ -1,4 +1,4 @@
-//! The OpenCV edge (feature `video`): decoding, frame times, duplicates, and tracking on real clips.
+//! The media edge (feature `video`): decoding, frame times, duplicates, and tracking on real clips.
 #![cfg(feature = "video")]
 
 use ricochet::track::clean::parabola_rms_px;
@@ -20,8 +20,31 @@ fn shared(name: &str) -> Option<PathBuf> {
     p.exists().then_some(p)
 }
 
+/// The frame times ffprobe reads from a file's first video stream (s; NaN where it has none):
+/// the oracle of the demuxer's times.
+pub fn ffprobe_frame_times(path: &Path) -> Vec<f64> {
+    let out = std::process::Command::new("ffprobe")
+        .args(["-v", "error", "-select_streams", "v:0", "-show_entries"])
+        .args(["frame=best_effort_timestamp_time", "-of", "csv=p=0"])
+        .arg(path)
+        .output()
+        .expect("ffprobe (scripts/setup installs it)");
+    assert!(out.status.success(), "ffprobe failed on {}", path.display());
+    String::from_utf8_lossy(&out.stdout)
+        .lines()
+        .filter(|l| !l.trim().is_empty())
+        // A frame ffprobe gives no time (N/A) is NaN, so that the count stays the frames'.
+        .map(|l| {
+            l.trim()
+                .trim_end_matches(',')
+                .parse::<f64>()
+                .unwrap_or(f64::NAN)
+        })
+        .collect()
+}
+
 #[test]
-fn frame_times_come_from_the_container_and_agree_with_opencv() {
+fn frame_times_come_from_the_container_and_agree_with_ffprobe() {
     let mut r = VideoReader::open(&fixture("audio/clicks48000.mp4")).unwrap();
     assert_eq!((r.info().width, r.info().height), (64, 64));
     assert!(r.info().timestamps.contains("container"));
@@ -35,11 +58,12 @@ fn frame_times_come_from_the_container_and_agree_with_opencv() {
     for (k, t) in times.iter().enumerate() {
         assert!((t - k as f64 / 30.0).abs() < 1e-9, "frame {k} at {t}");
     }
-    assert!(
-        r.table_vs_opencv_s < 1e-3,
-        "OpenCV's positions differ by {} s",
-        r.table_vs_opencv_s
-    );
+    let oracle = ffprobe_frame_times(&fixture("audio/clicks48000.mp4"));
+    assert_eq!(oracle.len(), times.len());
+    for (a, b) in times.iter().zip(&oracle) {
+        // ffprobe prints 6 decimals.
+        assert!((a - b).abs() <= 1e-6, "{a} vs ffprobe {b}");
+    }
     // A still (black) scene has no pace to tell a repeat by: nothing is flagged.
     assert_eq!(duplicates, 0);
 }
@@ -374,8 +398,8 @@ fn a_30fps_clip_re_encoded_at_60fps_shows_its_repeats_as_duplicates() {
 #[test]
 fn avi_mkv_mov_hevc_mjpeg_and_mpeg4_are_decoded_timed_and_tracked() {
     // One rendered clip (30 fps, 640×360, 60 frames) re-encoded by ffmpeg
-    // (scripts/make-video-fixtures). Times: the container's tables for MP4, OpenCV's position
-    // elsewhere; Matroska stores milliseconds, hence its tolerance.
+    // (scripts/make-video-fixtures). Times: each container's timestamps; Matroska stores
+    // milliseconds, hence its tolerance.
     for (file, time_tol_s, min_found) in [
         ("video/va_30fps_360p.mp4", 1e-6, 57),
         ("video/va_30fps_360p_mjpeg.avi", 1e-6, 57),
@@ -392,10 +416,9 @@ fn avi_mkv_mov_hevc_mjpeg_and_mpeg4_are_decoded_timed_and_tracked() {
         let lossy_hevc = file.contains("hevc");
         let (a, res) = accuracy_of(file, "va_30fps_360p");
         assert_eq!(a.frames, 60, "{file}");
-        let from_table = file.ends_with(".mp4") || file.ends_with(".mov");
-        assert_eq!(
+        // Every container's own timestamps, through the demuxer.
+        assert!(
             res.info.timestamps.contains("container"),
-            from_table,
             "{file}: {}",
             res.info.timestamps
         );
@@ -440,31 +463,86 @@ fn ricochet_track(video: &Path, out: &Path, extra: &[&str]) -> (Option<i32>, Str
 }
 
 #[test]
-fn a_rotated_phone_clip_is_decoded_turned_and_tracked_in_its_turned_frame() {
-    // The 360p clip with a display rotation of 90° (a phone held upright): OpenCV turns the
-    // frames, the size is given after the turn, and the track is in the turned image.
-    let r = VideoReader::open(&fixture("video/va_30fps_360p_rot90.mp4")).unwrap();
-    assert_eq!((r.info().width, r.info().height), (360, 640));
-    let res = track_video(
-        &fixture("video/va_30fps_360p_rot90.mp4"),
-        TrackerConfig::default(),
-        &mut Silent,
-    )
-    .unwrap();
+fn a_rotated_phone_clip_is_decoded_as_ffmpeg_shows_it_and_tracked_in_the_turned_frame() {
+    // The 360p clip with a display rotation (a phone held upright, `rotate=90` when written):
+    // the frames are those ffmpeg renders (the oracle), 360×640, and the track is the truth
+    // moved as the display matrix moves points.
+    let clip = fixture("video/va_30fps_360p_rot90.mp4");
+    let rec = ricochet::video::Recording::open(&clip).unwrap();
+    assert_eq!((rec.info.width, rec.info.height), (360, 640));
+    assert_eq!((rec.info.stored_width, rec.info.stored_height), (640, 360));
+    assert_eq!(rec.info.rotation_cw_deg.abs(), 90.0);
+    assert_frames_match_ffmpeg(&clip, 60);
+    let o = rec.orientation();
+    let res = track_video(&clip, TrackerConfig::default(), &mut Silent).unwrap();
     assert_eq!((res.background.width, res.background.height), (360, 640));
     let truth = truth("va_30fps_360p");
     assert_eq!(res.rows.len(), truth.len());
     let (mut ss, mut found) = (0.0, 0);
     for (r, t) in res.rows.iter().zip(&truth) {
         if let Some(d) = r.detection {
-            // Turned a quarter: x′ = H − y, y′ = x (H = 360, the unturned height).
-            ss += (d.x_px - (360.0 - t.1)).powi(2) + (d.y_px - t.0).powi(2);
+            let (x, y) = o.displayed_point(t.0, t.1, 640, 360);
+            ss += (d.x_px - x).powi(2) + (d.y_px - y).powi(2);
             found += 1;
         }
     }
     assert!(found >= 57, "{found} of 60");
     let rms = (ss / found as f64).sqrt();
     assert!(rms < 0.5, "RMS {rms} px");
+}
+
+/// The first `n` frames as ffmpeg renders them (display matrix applied, BGR24), the oracle of
+/// the decoded orientation.
+pub fn ffmpeg_frames_bgr(path: &Path, n: usize, filter: Option<&str>) -> Vec<Vec<u8>> {
+    let mut cmd = std::process::Command::new("ffmpeg");
+    cmd.args(["-v", "error", "-nostdin", "-i"]).arg(path);
+    if let Some(f) = filter {
+        cmd.args(["-vf", f]);
+    }
+    let out = cmd
+        .args([
+            "-frames:v",
+            &n.to_string(),
+            "-f",
+            "rawvideo",
+            "-pix_fmt",
+            "bgr24",
+            "-",
+        ])
+        .output()
+        .expect("ffmpeg (scripts/setup installs it)");
+    assert!(out.status.success(), "ffmpeg failed on {}", path.display());
+    let info = ricochet::video::Recording::open(path).unwrap().info;
+    let size = info.width * info.height * 3;
+    out.stdout.chunks_exact(size).map(|c| c.to_vec()).collect()
+}
+
+/// Every one of the first `n` decoded frames equals ffmpeg's rendering of it (mean absolute
+/// difference under one level), given the same size.
+pub fn assert_frames_match_ffmpeg_with(path: &Path, n: usize, filter: Option<&str>) {
+    let oracle = ffmpeg_frames_bgr(path, n, filter);
+    assert_eq!(oracle.len(), n, "{}", path.display());
+    let mut r = VideoReader::open(path).unwrap();
+    for (k, want) in oracle.iter().enumerate() {
+        let mut f = r.next_frame().unwrap().expect("a frame");
+        let got = f.bgr();
+        assert_eq!(got.len(), want.len(), "{} frame {k}: size", path.display());
+        let mad = got
+            .iter()
+            .zip(want)
+            .map(|(a, b)| a.abs_diff(*b) as f64)
+            .sum::<f64>()
+            / got.len() as f64;
+        assert!(
+            mad < 1.0,
+            "{} frame {k}: mean difference {mad} levels",
+            path.display()
+        );
+    }
+}
+
+pub fn assert_frames_match_ffmpeg(path: &Path, n: usize) {
+    assert_frames_match_ffmpeg_with(path, n, None)
 }
 
 #[test]
@@ -581,4 +659,51 @@ fn track_command_with_a_ball_colour() {
     // A malformed colour range is a setting error.
     let (code, _) = ricochet_track(&video, &dir.path().join("bad"), &["--ball-color", "1,2:3"]);
     assert_eq!(code, Some(2));
+}
+
+/// Every video fixture, in every container.
+fn video_fixtures() -> Vec<PathBuf> {
+    let mut out = Vec::new();
+    for dir in ["video", "analyze", "audio"] {
+        for e in std::fs::read_dir(fixture(dir)).unwrap() {
+            let p = e.unwrap().path();
+            let ext = p.extension().map(|e| e.to_string_lossy().to_lowercase());
+            if matches!(ext.as_deref(), Some("mp4" | "mov" | "mkv" | "avi")) {
+                out.push(p);
+            }
+        }
+    }
+    out.sort();
+    out
+}
+
+#[test]
+fn every_fixtures_frame_times_are_ffprobes_to_a_microsecond() {
+    // ffprobe (the oracle) prints 6 decimals; ricochet's times start at the first frame. The
+    // hand-written ISO-BMFF tables this replaced agreed with the demuxer to under 1 µs on all
+    // 25 MP4/MOV fixtures before they were deleted.
+    let files = video_fixtures();
+    assert!(files.len() >= 25, "{files:?}");
+    for p in files {
+        let mut oracle = ffprobe_frame_times(&p);
+        let Some(&first) = oracle.first() else {
+            // A sound in a video container (audio/clicks44100.mkv): no video to time.
+            assert!(VideoReader::open(&p).is_err(), "{}", p.display());
+            continue;
+        };
+        oracle.iter_mut().for_each(|t| *t -= first);
+        let mut r = VideoReader::open(&p).unwrap();
+        let mut times = Vec::new();
+        while r.skip_frame().unwrap() {
+            times.push(r.last_time_s().unwrap());
+        }
+        assert_eq!(times.len(), oracle.len(), "{}", p.display());
+        let worst = times
+            .iter()
+            .zip(&oracle)
+            .map(|(a, b)| (a - b).abs())
+            .fold(0.0, f64::max);
+        // 6 printed decimals, each side rounded.
+        assert!(worst <= 1.5e-6, "{}: {worst} s", p.display());
+    }
 }

@@ -1,0 +1,475 @@
+//! Streaming a recording's video frames: decoded by libav on the machine's cores, timed by
+//! their presentation timestamps, converted to BGR, turned as displayed, and checked for repeats.
+
+use super::bgr::ToBgr;
+use super::{fail, Recording, VideoInfo};
+use crate::error::Result;
+use crate::orientation::Orientation;
+use crate::track::{FrameRows, Image};
+use ffmpeg_next as ff;
+use std::path::{Path, PathBuf};
+
+/// One decoded frame, borrowed from the reader. Its BGR pixels are made when asked for:
+/// [`Frame::bgr`] makes them all, [`FrameRows::rows`] only a band of rows (the tracker's window).
+pub struct Frame<'a> {
+    pub index: usize,
+    /// Presentation time (s) on the movie's timeline.
+    pub t_s: f64,
+    /// True when the frame repeats the previous one (no new measurement).
+    pub duplicate: bool,
+    /// Size as displayed (px).
+    pub width: usize,
+    pub height: usize,
+    pixels: Pixels<'a>,
+}
+
+/// The decoded frame and what its BGR rows are made into.
+struct Pixels<'a> {
+    decoded: &'a ff::frame::Video,
+    to_bgr: &'a mut ToBgr,
+    stored: &'a mut Vec<u8>,
+    made: &'a mut Vec<bool>,
+    turned: &'a mut Vec<u8>,
+    orientation: Orientation,
+}
+
+impl Pixels<'_> {
+    /// Makes the stored rows `y0..y1` (stored frame), band by band.
+    fn make(&mut self, y0: usize, y1: usize) {
+        let rows = self.to_bgr.band_rows();
+        let last = self.made.len();
+        for k in y0 / rows..y1.div_ceil(rows).min(last) {
+            if !self.made[k] {
+                unsafe {
+                    self.to_bgr
+                        .convert_band(self.decoded.as_ptr(), k, self.stored)
+                };
+                self.made[k] = true;
+            }
+        }
+    }
+
+    /// The displayed frame with rows `y0..y1` made (all rows when the frame is turned: a
+    /// displayed row is then a stored column).
+    fn rows(&mut self, y0: usize, y1: usize) -> &[u8] {
+        if self.orientation == Orientation::IDENTITY {
+            self.make(y0, y1);
+            return self.stored;
+        }
+        if self.made.iter().all(|m| *m) && !self.turned.is_empty() {
+            return self.turned;
+        }
+        let (w, h) = (
+            self.decoded.width() as usize,
+            self.decoded.height() as usize,
+        );
+        self.make(0, h);
+        self.orientation.apply(self.stored, w, h, 3, self.turned);
+        self.turned
+    }
+}
+
+impl Frame<'_> {
+    /// Every BGR row of the displayed frame (rows of `width * 3` bytes).
+    pub fn bgr(&mut self) -> &[u8] {
+        self.pixels.rows(0, usize::MAX)
+    }
+}
+
+impl FrameRows for Frame<'_> {
+    fn size(&self) -> (usize, usize) {
+        (self.width, self.height)
+    }
+
+    fn rows(&mut self, y0: usize, y1: usize) -> Image<'_> {
+        let (w, h) = (self.width, self.height);
+        let bgr = self.pixels.rows(y0, y1);
+        Image {
+            bgr,
+            width: w,
+            height: h,
+        }
+    }
+}
+
+/// A streaming reader of one video stream.
+pub struct VideoReader {
+    input: ff::format::context::Input,
+    decoder: ff::decoder::Video,
+    stream: usize,
+    time_base_s: f64,
+    origin_s: f64,
+    /// For a container without presentation times (AVI): the first frame is at 0.
+    first_frame_is_zero: bool,
+    orientation: Orientation,
+    info: VideoInfo,
+    decoded: ff::frame::Video,
+    packet: ff::Packet,
+    to_bgr: ToBgr,
+    stored: Vec<u8>,
+    made: Vec<bool>,
+    turned: Vec<u8>,
+    flushing: bool,
+    finished: bool,
+    /// The previous frame's sampled rows and the last four frames' changes, for the duplicate
+    /// test.
+    prev_rows: Vec<u8>,
+    sample: Vec<u8>,
+    changes: [Option<u64>; 4],
+    index: usize,
+    last_t: Option<f64>,
+    recent_dt: Vec<f64>,
+    /// Frames without a timestamp, given one from the recent frame interval.
+    pub repaired: usize,
+    /// Packets the decoder refused (damaged data).
+    pub damaged_packets: usize,
+    /// Why the demuxer stopped before the end, if it did (a file cut short).
+    pub read_error: Option<String>,
+}
+
+impl VideoReader {
+    /// Opens a video file for one pass over its frames.
+    pub fn open(path: &Path) -> Result<Self> {
+        Recording::open(path)?.frames()
+    }
+
+    pub(super) fn new(rec: &Recording, mut input: ff::format::context::Input) -> Result<Self> {
+        let path = rec.path();
+        let stream = rec.video_stream;
+        let st = input
+            .stream(stream)
+            .ok_or_else(|| fail(&path, "the video stream is gone"))?;
+        let time_base_s = super::rational(st.time_base());
+        let mut ctx = ff::codec::context::Context::from_parameters(st.parameters())
+            .map_err(|e| fail(&path, format!("the video stream cannot be decoded ({e})")))?;
+        unsafe { (*ctx.as_mut_ptr()).pkt_timebase = st.time_base().into() };
+        ctx.set_threading(ff::codec::threading::Config {
+            kind: ff::codec::threading::Type::Frame,
+            count: 0,
+            ..Default::default()
+        });
+        let decoder = ctx.decoder().video().map_err(|e| {
+            fail(
+                &path,
+                format!(
+                    "no decoder for the video codec {} ({e}): convert the file to H.264 (e.g. ffmpeg -i FILE -c:v libx264 out.mp4)",
+                    rec.info.codec
+                ),
+            )
+        })?;
+        // Only the video stream's packets are needed in this pass.
+        unsafe {
+            let fmt = input.as_mut_ptr();
+            for i in 0..(*fmt).nb_streams as usize {
+                if i != stream {
+                    (**(*fmt).streams.add(i)).discard = ff::ffi::AVDiscard::AVDISCARD_ALL;
+                }
+            }
+        }
+        Ok(VideoReader {
+            input,
+            decoder,
+            stream,
+            time_base_s,
+            origin_s: rec.origin_s,
+            first_frame_is_zero: rec.info.container == "avi",
+            orientation: rec.orientation,
+            info: rec.info.clone(),
+            decoded: ff::frame::Video::empty(),
+            packet: ff::Packet::empty(),
+            to_bgr: ToBgr::new(),
+            stored: Vec::new(),
+            made: Vec::new(),
+            turned: Vec::new(),
+            flushing: false,
+            finished: false,
+            prev_rows: Vec::new(),
+            sample: Vec::new(),
+            changes: [None; 4],
+            index: 0,
+            last_t: None,
+            recent_dt: Vec::new(),
+            repaired: 0,
+            damaged_packets: 0,
+            read_error: None,
+        })
+    }
+
+    pub fn info(&self) -> &VideoInfo {
+        &self.info
+    }
+
+    /// The number of frames the container lists (None when it does not say).
+    pub fn listed_frames(&self) -> Option<usize> {
+        (self.info.frame_count > 0).then_some(self.info.frame_count)
+    }
+
+    pub fn path(&self) -> PathBuf {
+        PathBuf::from(&self.info.path)
+    }
+
+    /// Decodes the next frame into `self.decoded`; false at the end.
+    fn decode_next(&mut self) -> bool {
+        if self.finished {
+            return false;
+        }
+        loop {
+            match self.decoder.receive_frame(&mut self.decoded) {
+                Ok(()) => return true,
+                Err(ff::Error::Eof) => {
+                    self.finished = true;
+                    return false;
+                }
+                Err(ff::Error::Other { errno }) if errno == ff::ffi::EAGAIN => {}
+                Err(_) => {
+                    // A frame the decoder could not finish: count it and go on.
+                    self.damaged_packets += 1;
+                    continue;
+                }
+            }
+            if self.flushing {
+                self.finished = true;
+                return false;
+            }
+            self.feed_one_packet();
+        }
+    }
+
+    /// Sends the next packet of the video stream to the decoder, or the end of the stream.
+    fn feed_one_packet(&mut self) {
+        loop {
+            match self.packet.read(&mut self.input) {
+                Ok(()) if self.packet.stream() == self.stream => {
+                    if self.decoder.send_packet(&self.packet).is_err() {
+                        self.damaged_packets += 1;
+                        continue;
+                    }
+                    return;
+                }
+                Ok(()) => continue,
+                Err(e) => {
+                    if !matches!(e, ff::Error::Eof) {
+                        self.read_error = Some(e.to_string());
+                    }
+                    let _ = self.decoder.send_eof();
+                    self.flushing = true;
+                    return;
+                }
+            }
+        }
+    }
+
+    /// The time of the frame read or skipped last (s).
+    pub fn last_time_s(&self) -> Option<f64> {
+        self.last_t
+    }
+
+    /// The typical recent frame interval (s).
+    fn typical_dt(&self) -> f64 {
+        if self.recent_dt.is_empty() {
+            if self.info.nominal_fps > 0.0 {
+                1.0 / self.info.nominal_fps
+            } else {
+                1.0 / 30.0
+            }
+        } else {
+            let mut v = self.recent_dt.clone();
+            v.sort_by(|a, b| a.total_cmp(b));
+            v[v.len() / 2]
+        }
+    }
+
+    /// The decoded frame's time: its best-effort timestamp, or (none, or not after the last)
+    /// the last time plus the recent interval.
+    fn frame_time(&mut self) -> f64 {
+        let stamp = self.decoded.timestamp().or(self.decoded.pts());
+        let raw = stamp.map(|p| p as f64 * self.time_base_s);
+        if self.first_frame_is_zero && self.last_t.is_none() {
+            // AVI stores no presentation times: its first frame is shown at 0, and libav's
+            // guess from decoding times runs a frame or two late after B-frames.
+            self.origin_s = raw.unwrap_or(0.0);
+        }
+        let from_pts = raw.map(|t| t - self.origin_s);
+        let t = match (from_pts, self.last_t) {
+            (Some(t), Some(last)) if t > last => t,
+            (Some(t), None) => t,
+            (_, Some(last)) => {
+                self.repaired += 1;
+                last + self.typical_dt()
+            }
+            (None, None) => {
+                self.repaired += 1;
+                0.0
+            }
+        };
+        if let Some(last) = self.last_t {
+            self.recent_dt.push(t - last);
+            if self.recent_dt.len() > 15 {
+                self.recent_dt.remove(0);
+            }
+        }
+        self.last_t = Some(t);
+        t
+    }
+
+    /// The next frame, or None at the end.
+    pub fn next_frame(&mut self) -> Result<Option<Frame<'_>>> {
+        if !self.decode_next() {
+            return Ok(None);
+        }
+        let t = self.frame_time();
+        let src = unsafe { self.decoded.as_ptr() };
+        if !unsafe { self.to_bgr.prepare(src) } {
+            return Err(fail(
+                Path::new(&self.info.path),
+                format!(
+                    "frames of pixel format {:?} cannot be converted to BGR",
+                    self.decoded.format()
+                ),
+            ));
+        }
+        let (sw, sh) = (
+            self.decoded.width() as usize,
+            self.decoded.height() as usize,
+        );
+        self.stored.resize(sw * sh * 3, 0);
+        self.made.clear();
+        self.made.resize(self.to_bgr.bands(sh), false);
+        self.turned.clear();
+        let (w, h) = self.orientation.displayed_size(sw, sh);
+        let mut pixels = Pixels {
+            decoded: &self.decoded,
+            to_bgr: &mut self.to_bgr,
+            stored: &mut self.stored,
+            made: &mut self.made,
+            turned: &mut self.turned,
+            orientation: self.orientation,
+        };
+        // Duplicates: a re-encoded repeat differs from its original only by the encoder's small
+        // residuals, and repeats come in a cadence (every other frame for 30 fps shown at 60):
+        // a frame is a repeat when its change is under a tenth of the frame before's, and the
+        // same held two frames earlier. One small change alone (after a keyframe, or as the ball
+        // slows) is no repeat. The luma plane is compared where there is one (one byte a pixel
+        // where BGR has three).
+        // The sampled rows: of the decoded planes for 8-bit YUV (no conversion needed), else
+        // of the BGR frame.
+        self.sample.clear();
+        let change = match pixels.to_bgr.yuv8_subsampling() {
+            Some((shift_w, shift_h)) => unsafe {
+                let f = self.decoded.as_ptr();
+                let cw = sw.div_ceil(1 << shift_w);
+                for r in (0..sh).step_by(DUPLICATE_ROW_STEP) {
+                    for (p, row, bytes) in
+                        [(0, r, sw), (1, r >> shift_h, cw), (2, r >> shift_h, cw)]
+                    {
+                        let at = (*f).data[p].add(row * (*f).linesize[p] as usize);
+                        self.sample
+                            .extend_from_slice(std::slice::from_raw_parts(at, bytes));
+                    }
+                }
+                yuv_change_and_keep(&mut self.prev_rows, &self.sample, sw, shift_w)
+            },
+            None => {
+                let bgr = pixels.rows(0, sh);
+                for r in (0..sh).step_by(DUPLICATE_ROW_STEP) {
+                    self.sample
+                        .extend_from_slice(&bgr[r * sw * 3..(r + 1) * sw * 3]);
+                }
+                change_and_keep(&mut self.prev_rows, &self.sample)
+            }
+        };
+        let c = &mut self.changes;
+        c.rotate_left(1);
+        c[3] = change;
+        let small_after_big = |small: Option<u64>, big: Option<u64>| matches!((small, big), (Some(s), Some(b)) if b > MIN_CHANGE && s * 10 <= b);
+        let duplicate = small_after_big(c[3], c[2]) && small_after_big(c[1], c[0]);
+        let index = self.index;
+        self.index += 1;
+        Ok(Some(Frame {
+            index,
+            t_s: t,
+            duplicate,
+            width: w,
+            height: h,
+            pixels,
+        }))
+    }
+
+    /// Decodes one frame without converting it (cheaper than reading it); false at the end.
+    pub fn skip_frame(&mut self) -> Result<bool> {
+        if !self.decode_next() {
+            return Ok(false);
+        }
+        self.frame_time();
+        self.index += 1;
+        self.prev_rows.clear();
+        self.changes = [None; 4];
+        Ok(true)
+    }
+}
+
+/// Every eighth row of a frame is compared with the previous frame's.
+const DUPLICATE_ROW_STEP: usize = 8;
+
+/// Least change of the previous frame for the comparison to mean anything (a few pixels of a
+/// moving ball), as a sum over the sampled rows' BGR bytes.
+const MIN_CHANGE: u64 = 200;
+
+/// Levels of difference that count as no change (decoder rounding).
+const CHANGE_FLOOR: u8 = 2;
+
+/// How much a frame's sampled bytes changed from the kept ones (the sum of the byte differences
+/// beyond [`CHANGE_FLOOR`]; None when nothing comparable was kept), keeping the new ones in their
+/// place: one pass.
+fn change_and_keep(kept: &mut Vec<u8>, sample: &[u8]) -> Option<u64> {
+    let comparable = kept.len() == sample.len() && !sample.is_empty();
+    if !comparable {
+        kept.clear();
+        kept.resize(sample.len(), 0);
+    }
+    let mut total = 0u64;
+    // In chunks whose sum fits u16 (64 × 253), which the compiler vectorises.
+    for (ca, cb) in kept.chunks_mut(64).zip(sample.chunks(64)) {
+        let mut sum = 0u16;
+        for (x, y) in ca.iter_mut().zip(cb) {
+            sum += x.abs_diff(*y).saturating_sub(CHANGE_FLOOR) as u16;
+            *x = *y;
+        }
+        total += sum as u64;
+    }
+    comparable.then_some(total)
+}
+
+/// [`change_and_keep`] for sampled rows of 8-bit YUV (each a luma row of `w` bytes, then its
+/// two chroma rows, subsampled by 2^`shift_w` across): the change is measured as the BGR bytes
+/// it makes (BT.601: ΔR = 1.164ΔY + 1.596ΔV, ΔG = 1.164ΔY − 0.392ΔU − 0.813ΔV,
+/// ΔB = 1.164ΔY + 2.017ΔU), so that the thresholds mean the same as for a BGR frame.
+fn yuv_change_and_keep(kept: &mut Vec<u8>, sample: &[u8], w: usize, shift_w: u8) -> Option<u64> {
+    let comparable = kept.len() == sample.len() && !sample.is_empty();
+    if !comparable {
+        kept.clear();
+        kept.resize(sample.len(), 0);
+    }
+    let cw = w.div_ceil(1 << shift_w);
+    let row = w + 2 * cw;
+    let floor = CHANGE_FLOOR as i32 * 1024;
+    let mut total = 0u64;
+    for (a, b) in kept.chunks_exact_mut(row).zip(sample.chunks_exact(row)) {
+        if comparable {
+            let (ya, ua, va) = (&a[..w], &a[w..w + cw], &a[w + cw..]);
+            let (yb, ub, vb) = (&b[..w], &b[w..w + cw], &b[w + cw..]);
+            for x in 0..w {
+                let c = x >> shift_w;
+                let dy = 1192 * (yb[x] as i32 - ya[x] as i32);
+                let du = ub[c] as i32 - ua[c] as i32;
+                let dv = vb[c] as i32 - va[c] as i32;
+                let beyond = |d: i32| (d.abs() - floor).max(0) as u64;
+                total += beyond(dy + 1634 * dv)
+                    + beyond(dy - 401 * du - 833 * dv)
+                    + beyond(dy + 2066 * du);
+            }
+        }
+        a.copy_from_slice(b);
+    }
+    comparable.then_some(total / 1024)
+}
