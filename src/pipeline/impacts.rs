@@ -73,6 +73,10 @@ pub struct RejectedImpact {
     pub reason: String,
 }
 
+/// An audio–video offset worth a warning when not applied (s): the accuracy an impact time must
+/// meet.
+const OFFSET_WORTH_SAYING_S: f64 = 1e-3;
+
 /// The audio–video offset (audio − video, s) that best explains the track: the median over the
 /// sounds matched to the track's impacts.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
@@ -255,11 +259,16 @@ pub(super) fn fuse(
         warnings.push("--sync auto: too few sounds match the track's impacts to estimate the audio–video offset; none applied".into());
     }
     if let (Some(o), Sync::None) = (offset, opts.sync) {
-        if o.offset_s.abs() > 0.5 * search.frame_dt && o.pairs >= 3 {
+        // Said when it is both measured (three times its spread) and larger than the 1 ms an
+        // impact time must meet: a few ms moves r̂ by several hundredths (a 7 ms early Opus
+        // sound gave 0.799 for 0.752).
+        if o.offset_s.abs() > (3.0 * o.spread_s).max(OFFSET_WORTH_SAYING_S) && o.pairs >= 3 {
             warnings.push(format!(
-                "the sounds come {:.1} ms after the track's impacts (median of {} pairs): --sync auto applies that offset",
-                1e3 * o.offset_s,
-                o.pairs
+                "the sounds come {:.1} ms {} the track's impacts (median of {} pairs, spread {:.2} ms): the impact times and r̂ carry that offset; --sync auto removes it",
+                1e3 * o.offset_s.abs(),
+                if o.offset_s > 0.0 { "after" } else { "before" },
+                o.pairs,
+                1e3 * o.spread_s
             ));
         }
     }

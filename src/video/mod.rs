@@ -148,8 +148,9 @@ fn origin_of(input: &ff::format::context::Input, video: usize) -> f64 {
         .map_or(0.0, |s| s.start_time() as f64 * rational(s.time_base()))
 }
 
-/// The container's and the video stream's tags, and the first packets of telemetry streams.
-fn camera_tags(input: &mut ff::format::context::Input, video: usize) -> CameraTags {
+/// The container's and the video stream's tags, and the first packets of telemetry streams;
+/// true when packets were read (the demuxer is then past the file's start).
+fn camera_tags(input: &mut ff::format::context::Input, video: usize) -> (CameraTags, bool) {
     let mut pairs: Vec<(String, String)> = input
         .metadata()
         .iter()
@@ -176,7 +177,7 @@ fn camera_tags(input: &mut ff::format::context::Input, video: usize) -> CameraTa
         })
         .collect();
     if telemetry.is_empty() {
-        return tags;
+        return (tags, false);
     }
     let mut seen = 0;
     for (stream, packet) in input.packets() {
@@ -193,8 +194,7 @@ fn camera_tags(input: &mut ff::format::context::Input, video: usize) -> CameraTa
             break;
         }
     }
-    let _ = input.seek(0, ..);
-    tags
+    (tags, true)
 }
 
 impl Recording {
@@ -289,7 +289,7 @@ impl Recording {
                     channels,
                 }
             });
-        let camera = camera_tags(&mut input, video_stream);
+        let (camera, read_packets) = camera_tags(&mut input, video_stream);
         let origin_s = origin_of(&input, video_stream);
         let info = VideoInfo {
             path: path.display().to_string(),
@@ -314,7 +314,9 @@ impl Recording {
             video_stream,
             orientation: matrix.orientation,
             origin_s,
-            input: Some(input),
+            // A demuxer that has read packets is not handed on: the first pass opens its own
+            // rather than trusting a seek back to the start.
+            input: (!read_packets).then_some(input),
         })
     }
 

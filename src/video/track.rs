@@ -177,6 +177,12 @@ pub fn track_recording(
             reader.repaired
         ));
     }
+    if let Some(e) = &reader.read_error {
+        warnings.push(format!(
+            "reading stopped at {:.3} s, before the end of the file ({e}): the file is damaged or cut short",
+            rows[frames - 1].t_s
+        ));
+    }
     if reader.damaged_packets > 0 {
         warnings.push(format!(
             "{} damaged video packet(s) could not be decoded",

@@ -148,7 +148,7 @@ fn every_display_matrix_is_shown_as_ffmpeg_shows_it_and_analysed_as_the_original
     let clip = mirrored_copy(dir.path());
     let mut rec = ricochet::video::Recording::open(&clip).unwrap();
     assert!(rec.info.mirrored);
-    let oracle = ffmpeg_frames_of(&plate(), 12, "hflip");
+    let oracle = crate::video::ffmpeg_frames_bgr(&plate(), 12, Some("hflip"));
     let mut r = rec.frames().unwrap();
     for (k, want) in oracle.iter().enumerate() {
         let mut fr = r.next_frame().unwrap().unwrap();
@@ -172,10 +172,6 @@ fn every_display_matrix_is_shown_as_ffmpeg_shows_it_and_analysed_as_the_original
     assert!(s["input"]["video"]["mirrored"].as_bool().unwrap());
     // And no tag at all is the identity.
     assert_frames_match_ffmpeg_with(&plate(), 3, None);
-}
-
-fn ffmpeg_frames_of(path: &Path, n: usize, filter: &str) -> Vec<Vec<u8>> {
-    crate::video::ffmpeg_frames_bgr(path, n, Some(filter))
 }
 
 #[test]
@@ -266,13 +262,6 @@ fn every_container_gives_the_same_times_sound_and_estimates() {
             worst <= time_tol + 1e-6,
             "{name}: frame times {worst} s from ffprobe's"
         );
-        if name.ends_with(".webm") {
-            // Not asserted further: ffmpeg 5.1's WebM muxer and demuxer place the Opus sound
-            // 7.0 ms before the picture (the stream starts at −7 ms, the video at +7 ms, the
-            // pre-skip is 6.5 ms), so impacts come 7 ms early and r̂ is 0.799 for 0.752. An
-            // open question of the media layer (the closing note of issue 11), not hidden here.
-            continue;
-        }
         let (mut summary, mut stderr) = analyze(&out, &dir.path().join(format!("{name}.out")));
         if name == "plate_mpeg4_mp3.avi" {
             // Said, but not compared with the MP4: ffmpeg's MPEG-4 encode into AVI moves every
@@ -281,19 +270,30 @@ fn every_container_gives_the_same_times_sound_and_estimates() {
             assert!(stderr.contains("states no mp3"), "{stderr}");
             continue;
         }
-        if let Some(delay) = [("plate_h264_aac.avi", 1024.0)]
-            .iter()
-            .find(|(n, _)| *n == name)
-            .map(|(_, d)| d / 48000.0)
-        {
-            // AVI states no encoder delay: the priming (FFmpeg's AAC 1024 samples, LAME's MP3
-            // 1105) is heard as sound, the impacts come late by it, and ricochet says so; the
-            // offset the track measures (`--sync auto`) removes it.
-            assert!(stderr.contains("states no"), "{stderr}");
+        // Sound placed off the picture by the file: AVI states no AAC encoder delay (FFmpeg's
+        // priming, 1024 samples, is heard as sound and the impacts come 21.3 ms late); ffmpeg
+        // 5.1's WebM puts the Opus sound 7.0 ms early (its stream starts at −7 ms, the video at
+        // +7 ms, the pre-skip is 6.5 ms: r̂ 0.799 for 0.752 as it stands). Each is said, with
+        // the offset the track measures, and `--sync auto` removes it.
+        let off_sync = [
+            ("plate_h264_aac.avi", 1024.0 / 48000.0),
+            ("plate.webm", -0.007),
+        ];
+        if let Some(&(_, expected)) = off_sync.iter().find(|(n, _)| *n == name) {
+            assert!(stderr.contains("the sounds come"), "{name}: {stderr}");
             let offset = f(&summary["audio_video_offset"], "estimate_s");
-            assert!((offset - delay).abs() < 1e-3, "{name}: offset {offset} s");
-            (summary, stderr) =
-                analyze_with(&out, &dir.path().join("avi-sync"), &["--sync", "auto"]);
+            assert!(
+                (offset - expected).abs() < 1e-3,
+                "{name}: offset {offset} s"
+            );
+            (summary, stderr) = analyze_with(
+                &out,
+                &dir.path().join(format!("{name}.sync")),
+                &["--sync", "auto"],
+            );
+        }
+        if name == "plate_h264_aac.avi" {
+            assert!(stderr.contains("states no aac"), "{name}: {stderr}");
         }
         let impacts = impact_times(&summary);
         assert_eq!(
