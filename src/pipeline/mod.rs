@@ -245,12 +245,12 @@ impl GravityTurn {
 
     fn warning(&self) -> String {
         let (toward, turn) = match self.quarters % 4 {
-            1 => ("the image's left", "a quarter clockwise"),
+            1 => ("the image's right", "a quarter clockwise"),
             2 => (
                 "the image's top (the picture is upside down)",
                 "a half turn",
             ),
-            _ => ("the image's right", "a quarter counter-clockwise"),
+            _ => ("the image's left", "a quarter counter-clockwise"),
         };
         format!(
             "the ball falls toward {toward}: the video's rotation tag is wrong or missing, or the camera lay on its side; the track is analysed turned {turn}, so that it falls down, and α is measured from that turned image's horizontal"
@@ -697,6 +697,13 @@ mod tests {
             let turn = super::gravity_turn(&falling(gravity), 1.0 / 60.0).expect("a turn");
             assert_eq!(turn.quarters, quarters, "{gravity:?}");
             let (gx, gy) = turn.apply(gravity.0, gravity.1);
+            // The warning names where the ball falls in the picture.
+            let toward = match quarters {
+                1 => "toward the image's right",
+                2 => "toward the image's top",
+                _ => "toward the image's left",
+            };
+            assert!(turn.warning().contains(toward), "{}", turn.warning());
             assert!(
                 gy > 0.9 * g && gx.abs() < 0.3 * g,
                 "{gravity:?} → ({gx}, {gy})"
