@@ -452,24 +452,81 @@ fn yuv_change_and_keep(kept: &mut Vec<u8>, sample: &[u8], w: usize, shift_w: u8)
     }
     let cw = w.div_ceil(1 << shift_w);
     let row = w + 2 * cw;
-    let floor = CHANGE_FLOOR as i32 * 1024;
     let mut total = 0u64;
+    let mut scratch = RowScratch::default();
     for (a, b) in kept.chunks_exact_mut(row).zip(sample.chunks_exact(row)) {
         if comparable {
             let (ya, ua, va) = (&a[..w], &a[w..w + cw], &a[w + cw..]);
             let (yb, ub, vb) = (&b[..w], &b[w..w + cw], &b[w + cw..]);
-            for x in 0..w {
-                let c = x >> shift_w;
-                let dy = 1192 * (yb[x] as i32 - ya[x] as i32);
-                let du = ub[c] as i32 - ua[c] as i32;
-                let dv = vb[c] as i32 - va[c] as i32;
-                let beyond = |d: i32| (d.abs() - floor).max(0) as u64;
-                total += beyond(dy + 1634 * dv)
-                    + beyond(dy - 401 * du - 833 * dv)
-                    + beyond(dy + 2066 * du);
-            }
+            let luma = (ya, yb);
+            let chroma = ((ua, ub), (va, vb));
+            total += match shift_w {
+                0 => row_change::<1>(luma, chroma, &mut scratch),
+                1 => row_change::<2>(luma, chroma, &mut scratch),
+                _ => row_change::<4>(luma, chroma, &mut scratch),
+            };
         }
         a.copy_from_slice(b);
     }
     comparable.then_some(total / 1024)
+}
+
+/// Buffers of [`row_change`], kept between rows: each chroma sample's shares of ΔR, ΔG, ΔB, and
+/// the same spread over the luma pixels.
+#[derive(Default)]
+struct RowScratch {
+    shares: [Vec<i32>; 3],
+    spread: [Vec<i32>; 3],
+}
+
+/// One sampled row's change in BGR units ×1024 (see [`yuv_change_and_keep`]): luma (before,
+/// after), chroma ((U before, after), (V before, after)), each chroma sample covering `N` luma
+/// pixels. Three loops the compiler vectorises: each chroma sample's share of ΔR, ΔG, ΔB; the
+/// shares spread over their `N` pixels; the pixels.
+fn row_change<const N: usize>(
+    (ya, yb): (&[u8], &[u8]),
+    ((ua, ub), (va, vb)): ((&[u8], &[u8]), (&[u8], &[u8])),
+    scratch: &mut RowScratch,
+) -> u64 {
+    let w = ya.len().min(yb.len());
+    let cw = ua.len().min(ub.len()).min(va.len()).min(vb.len());
+    let RowScratch { shares, spread } = scratch;
+    for s in shares.iter_mut() {
+        s.resize(cw, 0);
+    }
+    let [sr, sg, sb] = shares;
+    let diffs = ua[..cw].iter().zip(&ub[..cw]).zip(va[..cw].iter().zip(&vb[..cw]));
+    for ((((u0, u1), (v0, v1)), r), (g, b)) in diffs.zip(sr.iter_mut()).zip(sg.iter_mut().zip(sb.iter_mut())) {
+        let du = *u1 as i32 - *u0 as i32;
+        let dv = *v1 as i32 - *v0 as i32;
+        *r = 1634 * dv;
+        *g = -401 * du - 833 * dv;
+        *b = 2066 * du;
+    }
+    for (full, s) in spread.iter_mut().zip(shares.iter()) {
+        full.resize(w, 0);
+        let mut chunks = full.chunks_exact_mut(N);
+        for (d, v) in (&mut chunks).zip(s) {
+            for x in d.iter_mut() {
+                *x = *v;
+            }
+        }
+        let last = s.last().copied().unwrap_or(0);
+        chunks.into_remainder().fill(last);
+    }
+    let floor = CHANGE_FLOOR as i32 * 1024;
+    let beyond = |d: i32| (d.abs() - floor).max(0);
+    let mut total = 0u64;
+    // In blocks whose sum fits i32 (64 pixels × 3 × (1192 + 2066) · 255).
+    let blocks = ya[..w].chunks(64).zip(yb[..w].chunks(64));
+    let shares = spread[0].chunks(64).zip(spread[1].chunks(64)).zip(spread[2].chunks(64));
+    for ((pa, pb), ((r, g), b)) in blocks.zip(shares) {
+        let mut sum = 0i32;
+        for i in 0..pa.len() {
+            let dy = 1192 * (pb[i] as i32 - pa[i] as i32);
+            sum += beyond(dy + r[i]) + beyond(dy + g[i]) + beyond(dy + b[i]);
+        }
+        total += sum as u64;
+    }
+    total
 }
