@@ -495,8 +495,14 @@ fn row_change<const N: usize>(
         s.resize(cw, 0);
     }
     let [sr, sg, sb] = shares;
-    let diffs = ua[..cw].iter().zip(&ub[..cw]).zip(va[..cw].iter().zip(&vb[..cw]));
-    for ((((u0, u1), (v0, v1)), r), (g, b)) in diffs.zip(sr.iter_mut()).zip(sg.iter_mut().zip(sb.iter_mut())) {
+    let diffs = ua[..cw]
+        .iter()
+        .zip(&ub[..cw])
+        .zip(va[..cw].iter().zip(&vb[..cw]));
+    for ((((u0, u1), (v0, v1)), r), (g, b)) in diffs
+        .zip(sr.iter_mut())
+        .zip(sg.iter_mut().zip(sb.iter_mut()))
+    {
         let du = *u1 as i32 - *u0 as i32;
         let dv = *v1 as i32 - *v0 as i32;
         *r = 1634 * dv;
@@ -519,7 +525,10 @@ fn row_change<const N: usize>(
     let mut total = 0u64;
     // In blocks whose sum fits i32 (64 pixels × 3 × (1192 + 2066) · 255).
     let blocks = ya[..w].chunks(64).zip(yb[..w].chunks(64));
-    let shares = spread[0].chunks(64).zip(spread[1].chunks(64)).zip(spread[2].chunks(64));
+    let shares = spread[0]
+        .chunks(64)
+        .zip(spread[1].chunks(64))
+        .zip(spread[2].chunks(64));
     for ((pa, pb), ((r, g), b)) in blocks.zip(shares) {
         let mut sum = 0i32;
         for i in 0..pa.len() {

@@ -326,3 +326,97 @@ fn every_container_gives_the_same_times_sound_and_estimates() {
         assert!((r - r0).abs() < R_AGREE, "{name}: r̂ {r} vs {r0}");
     }
 }
+
+#[test]
+fn a_sound_stream_that_cannot_be_decoded_is_said_and_the_track_gives_the_impacts() {
+    // The plate fixture in MPEG-TS with every byte of its AAC stream's packets scrambled after
+    // their TS headers: the stream is there, nothing in it decodes.
+    let dir = tempfile::tempdir().unwrap();
+    let ts = dir.path().join("plate.ts");
+    ffmpeg(&[
+        "-i",
+        plate().to_str().unwrap(),
+        "-map",
+        "0",
+        "-c",
+        "copy",
+        ts.to_str().unwrap(),
+    ]);
+    let mut bytes = std::fs::read(&ts).unwrap();
+    // ffmpeg's MPEG-TS muxer gives the second stream PID 0x101.
+    let mut scrambled = 0;
+    for packet in bytes.chunks_exact_mut(188) {
+        let pid = ((packet[1] as u16 & 0x1f) << 8) | packet[2] as u16;
+        if packet[0] == 0x47 && pid == 0x101 {
+            for b in &mut packet[4..] {
+                *b = b.wrapping_mul(37).wrapping_add(11);
+            }
+            scrambled += 1;
+        }
+    }
+    assert!(scrambled > 100, "{scrambled} audio packets");
+    let bad = dir.path().join("plate_bad_sound.ts");
+    std::fs::write(&bad, bytes).unwrap();
+    let (s, stderr) = analyze(&bad, &dir.path().join("out"));
+    assert!(
+        stderr.contains("the video's sound cannot be used"),
+        "{stderr}"
+    );
+    let sources: Vec<&str> = s["impacts"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|i| i["source"].as_str().unwrap())
+        .collect();
+    assert!(
+        sources.len() >= 2 && sources.iter().all(|s| *s == "video"),
+        "{sources:?}"
+    );
+    // The truth is r = 0.75 (fixtures/analyze/plate8_60fps_1080p.impacts.csv); from the track
+    // alone the issue-5 floor for impacts from the track is 0.03.
+    let r = f(&s, "restitution");
+    assert!((r - 0.75).abs() < 0.03, "r̂ {r}");
+}
+
+#[test]
+fn a_file_that_grows_while_it_is_read_is_read_without_a_panic() {
+    // A recording still being copied: the faststart fixture (index first) opened when 90 % of it
+    // is there, the rest appended after the first frame is read. Whatever libav makes of the
+    // new bytes, the frames come in time order, no more than the index lists.
+    let whole =
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("fixtures/video/va_30fps_360p_faststart.mp4");
+    let bytes = std::fs::read(&whole).unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    let growing = dir.path().join("growing.mp4");
+    std::fs::write(&growing, &bytes[..bytes.len() * 9 / 10]).unwrap();
+    let mut rec = ricochet::video::Recording::open(&growing).unwrap();
+    let listed = rec.info.frame_count;
+    assert_eq!(listed, 60);
+    let mut r = rec.frames().unwrap();
+    let mut times = Vec::new();
+    assert!(r.skip_frame().unwrap());
+    times.push(r.last_time_s().unwrap());
+    {
+        use std::io::Write;
+        let mut f = std::fs::OpenOptions::new()
+            .append(true)
+            .open(&growing)
+            .unwrap();
+        f.write_all(&bytes[bytes.len() * 9 / 10..]).unwrap();
+    }
+    while let Ok(true) = r.skip_frame() {
+        times.push(r.last_time_s().unwrap());
+    }
+    assert!(times.len() <= listed, "{} frames", times.len());
+    assert!(times.windows(2).all(|w| w[1] > w[0]), "{times:?}");
+    // Opened again once it is whole: every frame.
+    let mut r = ricochet::video::Recording::open(&growing)
+        .unwrap()
+        .frames()
+        .unwrap();
+    let mut n = 0;
+    while r.skip_frame().unwrap() {
+        n += 1;
+    }
+    assert_eq!(n, 60);
+}
