@@ -295,7 +295,7 @@ pub fn gravity_turn(
     };
     let se = standard_error(&ax, g[0]).hypot(standard_error(&ay, g[1]));
     let magnitude = g[0].hypot(g[1]);
-    if !(magnitude > 5.0 * se) || g[1] >= 0.5 * magnitude {
+    if magnitude.is_nan() || magnitude <= 5.0 * se || g[1] >= 0.5 * magnitude {
         return None;
     }
     (1..4u8)

@@ -471,6 +471,9 @@ fn yuv_change_and_keep(kept: &mut Vec<u8>, sample: &[u8], w: usize, shift_w: u8)
     comparable.then_some(total / 1024)
 }
 
+/// A sampled row of one plane: (the kept frame's, this frame's).
+type RowPair<'a> = (&'a [u8], &'a [u8]);
+
 /// Buffers of [`row_change`], kept between rows: each chroma sample's shares of ΔR, ΔG, ΔB, and
 /// the same spread over the luma pixels.
 #[derive(Default)]
@@ -484,8 +487,8 @@ struct RowScratch {
 /// pixels. Three loops the compiler vectorises: each chroma sample's share of ΔR, ΔG, ΔB; the
 /// shares spread over their `N` pixels; the pixels.
 fn row_change<const N: usize>(
-    (ya, yb): (&[u8], &[u8]),
-    ((ua, ub), (va, vb)): ((&[u8], &[u8]), (&[u8], &[u8])),
+    (ya, yb): RowPair<'_>,
+    ((ua, ub), (va, vb)): (RowPair<'_>, RowPair<'_>),
     scratch: &mut RowScratch,
 ) -> u64 {
     let w = ya.len().min(yb.len());
