@@ -52,6 +52,9 @@ impl NumOrWord {
 #[derive(Debug, Clone, Default, Deserialize)]
 #[serde(deny_unknown_fields)]
 struct Defaults {
+    ball: Option<String>,
+    ball_mass_kg: Option<f64>,
+    drag: Option<NumOrWord>,
     ball_diameter_m: Option<f64>,
     ball_color: Option<String>,
     known_alpha_deg: Option<f64>,
@@ -66,6 +69,9 @@ struct Defaults {
 #[derive(Debug, Clone, Default, Deserialize)]
 #[serde(deny_unknown_fields)]
 struct ExperimentFile {
+    ball: Option<String>,
+    ball_mass_kg: Option<f64>,
+    drag: Option<NumOrWord>,
     ball_diameter_m: Option<f64>,
     ball_color: Option<String>,
     known_alpha_deg: Option<f64>,
@@ -84,6 +90,9 @@ struct ExperimentFile {
 impl ExperimentFile {
     fn settings(&self) -> Defaults {
         Defaults {
+            ball: self.ball.clone(),
+            ball_mass_kg: self.ball_mass_kg,
+            drag: self.drag.clone(),
             ball_diameter_m: self.ball_diameter_m,
             ball_color: self.ball_color.clone(),
             known_alpha_deg: self.known_alpha_deg,
@@ -100,6 +109,9 @@ impl Defaults {
     /// `self` with `over`'s keys where it sets them.
     fn overlaid(&self, over: &Defaults) -> Defaults {
         Defaults {
+            ball: over.ball.clone().or(self.ball.clone()),
+            ball_mass_kg: over.ball_mass_kg.or(self.ball_mass_kg),
+            drag: over.drag.clone().or(self.drag.clone()),
             ball_diameter_m: over.ball_diameter_m.or(self.ball_diameter_m),
             ball_color: over.ball_color.clone().or(self.ball_color.clone()),
             known_alpha_deg: over.known_alpha_deg.or(self.known_alpha_deg),
@@ -118,14 +130,14 @@ impl Defaults {
             message: format!("{key}: {e}"),
         };
         let mut o = AnalyzeOptions::default();
-        if let Some(d) = self.ball_diameter_m {
-            if !(d.is_finite() && d > 0.0 && d < 2.0) {
-                return Err(bad(
-                    "ball_diameter_m",
-                    Error::invalid("ball_diameter_m", d, "a diameter in metres, e.g. 0.04"),
-                ));
-            }
-            o.ball_diameter_m = d;
+        (o.ball_diameter_m, o.ball) = crate::cli::ball_settings(
+            self.ball.as_deref(),
+            self.ball_diameter_m,
+            self.ball_mass_kg,
+        )
+        .map_err(|e| bad("ball", e))?;
+        if let Some(d) = &self.drag {
+            o.drag = d.text().parse().map_err(|e| bad("drag", e))?;
         }
         if let Some(a) = self.known_alpha_deg {
             if !(a.is_finite() && a.abs() < 90.0) {

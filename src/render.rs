@@ -6,7 +6,8 @@
 
 use crate::error::{Error, Result};
 use crate::hybrid::examples::{drop_onto_line, example, Example, ExampleName};
-use crate::hybrid::{solve, HybridArc, SolveOptions};
+use crate::drag::{drag_constant, DragArc};
+use crate::hybrid::{solve, HybridArc, Jump, LinearPlant, SolveOptions};
 use crate::track::synth::{add_noise, draw_ball_path, fill_rect, wall};
 
 /// Ball colours by name (BGR).
@@ -42,6 +43,8 @@ pub struct RenderOptions {
     pub clap_at_s: Option<f64>,
     /// Write the sound of the impacts (`<stem>.wav`, 48 kHz) beside the video.
     pub write_audio: bool,
+    /// Air drag on the ball: its terminal speed (m/s); None for none (the paper's free flight).
+    pub terminal_speed_mps: Option<f64>,
 }
 
 /// A ball dropped onto a straight surface ([`drop_onto_line`]).
@@ -71,6 +74,7 @@ impl Default for RenderOptions {
             drop: None,
             clap_at_s: None,
             write_audio: false,
+            terminal_speed_mps: None,
         }
     }
 }
@@ -86,11 +90,44 @@ pub struct FrameTruth {
     pub diameter_px: f64,
 }
 
+/// The exact trajectory: the plant's own flow, or flights with air drag.
+pub enum Motion {
+    Free(HybridArc),
+    Drag(DragArc),
+}
+
+impl Motion {
+    pub fn jumps(&self) -> &[Jump] {
+        match self {
+            Motion::Free(a) => &a.jumps,
+            Motion::Drag(a) => &a.jumps,
+        }
+    }
+
+    pub fn t_end(&self) -> f64 {
+        match self {
+            Motion::Free(a) => a.t_end,
+            Motion::Drag(a) => a.t_end,
+        }
+    }
+
+    /// Position and velocity of the ball at t (m, m/s).
+    pub fn state_at(&self, plant: &LinearPlant, t: f64) -> ([f64; 2], [f64; 2]) {
+        match self {
+            Motion::Free(a) => {
+                let x = a.state_at(plant, t);
+                ([x.q[0], x.q[1]], [x.v[0], x.v[1]])
+            }
+            Motion::Drag(a) => a.state_at(t),
+        }
+    }
+}
+
 /// A prepared scene: the camera, the exact trajectory and the static background.
 pub struct Scene {
     pub opts: RenderOptions,
     pub example: Example,
-    pub arc: HybridArc,
+    pub motion: Motion,
     pub px_per_m: f64,
     /// Image coordinates of world (0, 0) (px).
     pub origin_px: (f64, f64),
@@ -155,19 +192,34 @@ impl Scene {
                 "an example with one planar ball: ex1, ex2, ex5, ex6 or va",
             ));
         }
-        let arc = solve(
-            &ex.plant,
-            0.0,
-            ex.x0.clone(),
-            &SolveOptions {
-                t_end: opts.duration_s,
-                ..SolveOptions::default()
-            },
-        );
+        let motion = match opts.terminal_speed_mps {
+            None => Motion::Free(solve(
+                &ex.plant,
+                0.0,
+                ex.x0.clone(),
+                &SolveOptions {
+                    t_end: opts.duration_s,
+                    ..SolveOptions::default()
+                },
+            )),
+            Some(vt) if vt.is_finite() && vt > 0.5 => Motion::Drag(DragArc::solve(
+                &ex.plant,
+                &ex.x0,
+                drag_constant(vt),
+                opts.duration_s,
+            )?),
+            Some(vt) => {
+                return Err(Error::invalid(
+                    "terminal speed",
+                    vt,
+                    "the ball's terminal speed in m/s, above 0.5 (a table-tennis ball's is about 9)",
+                ))
+            }
+        };
         // The trajectory's extent, to fit the camera.
         let (mut x0, mut y0, mut x1, mut y1) = (f64::MAX, f64::MAX, f64::MIN, f64::MIN);
         for k in 0..=400 {
-            let q = arc.state_at(&ex.plant, arc.t_end * k as f64 / 400.0).q;
+            let (q, _) = motion.state_at(&ex.plant, motion.t_end() * k as f64 / 400.0);
             x0 = x0.min(q[0]);
             x1 = x1.max(q[0]);
             y0 = y0.min(q[1]);
@@ -224,7 +276,7 @@ impl Scene {
         Ok(Scene {
             opts,
             example: ex,
-            arc,
+            motion,
             px_per_m,
             origin_px,
             background,
@@ -255,14 +307,14 @@ impl Scene {
         let n = (self.opts.duration_s * sr).ceil() as usize;
         let mut x = crate::audio::synth::room_noise(n, sr, 0.002, self.opts.seed ^ 0xa0d1);
         let plant = &self.example.plant;
-        let speed = |j: &crate::hybrid::Jump| {
+        let speed = |j: &Jump| {
             plant.constraints[j.constraint]
                 .normal
                 .dot(&j.before.v)
                 .abs()
         };
-        let hardest = self.arc.jumps.iter().map(speed).fold(1e-9, f64::max);
-        for j in &self.arc.jumps {
+        let hardest = self.motion.jumps().iter().map(speed).fold(1e-9, f64::max);
+        for j in self.motion.jumps() {
             let v = speed(j);
             if v >= 0.05 {
                 crate::audio::synth::add_click(&mut x, sr, j.t, 0.8 * v / hardest);
@@ -282,8 +334,8 @@ impl Scene {
         let open = self.opts.exposure / self.opts.fps;
         let d = self.diameter_px();
         // Sub-frame samples: enough that consecutive ones are under half a pixel apart.
-        let v = self.arc.state_at(&self.example.plant, t).v;
-        let blur_px = v.norm() * open * self.px_per_m;
+        let (_, v) = self.motion.state_at(&self.example.plant, t);
+        let blur_px = v[0].hypot(v[1]) * open * self.px_per_m;
         let n = ((blur_px * 2.0).ceil() as usize).clamp(1, 512);
         let path: Vec<(f64, f64)> = (0..n)
             .map(|i| {
@@ -292,7 +344,7 @@ impl Scene {
                 } else {
                     t - open / 2.0 + open * i as f64 / (n - 1) as f64
                 };
-                let q = self.arc.state_at(&self.example.plant, s.max(0.0)).q;
+                let (q, _) = self.motion.state_at(&self.example.plant, s.max(0.0));
                 self.to_px(q[0], q[1])
             })
             .collect();

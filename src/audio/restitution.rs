@@ -1,5 +1,7 @@
 //! The acoustic restitution coefficient: for a vertical bounce on a level floor without drag the
-//! flight time is T = 2v/g, so r = T_{n+1}/T_n (the method of phyphox's "(In)elastic collision").
+//! flight time is T = 2v/g, so r = T_{n+1}/T_n (the method of phyphox's "(In)elastic collision");
+//! with drag, each flight time is inverted to its launch speed first
+//! ([`acoustic_restitution_with_drag`]).
 //!
 //! The robust estimate fits log Tₙ = a + n·log r by least squares over all flight times of the
 //! bounce rhythm, drops the points whose residual exceeds 3 robust standard deviations (a missed
@@ -18,6 +20,8 @@ pub struct AcousticRestitution {
     /// Number of flight times kept by the robust fit.
     pub used: usize,
 }
+
+use crate::drag::VerticalFlight;
 
 fn fit(points: &[(f64, f64)]) -> Option<(f64, f64, f64)> {
     let n = points.len() as f64;
@@ -41,17 +45,58 @@ fn fit(points: &[(f64, f64)]) -> Option<(f64, f64, f64)> {
 /// Estimates r from impact onset times (s) of one bounce sequence. None with fewer than four
 /// impacts (three flight times).
 pub fn acoustic_restitution(times_s: &[f64]) -> Option<AcousticRestitution> {
-    let flights: Vec<f64> = times_s
-        .windows(2)
-        .map(|w| w[1] - w[0])
-        .filter(|d| *d > 0.0)
-        .collect();
+    let flights = flight_times(times_s);
     let points: Vec<(f64, f64)> = flights
         .iter()
         .enumerate()
         .map(|(i, t)| (i as f64, t.ln()))
         .collect();
-    let (a, b, _) = fit(&points)?;
+    let per_bounce = flights.windows(2).map(|w| w[1] / w[0]).collect();
+    robust_rate(&points, flights, per_bounce)
+}
+
+/// The acoustic r of a ball with quadratic drag of terminal speed `terminal_speed_mps`: drag
+/// shortens each flight (T < 2u/g) and lands it slower than it left (w < u), so the plain
+/// ratio T_{n+1}/T_n reads low. Each flight time is inverted to its launch speed u_n
+/// ([`VerticalFlight::launch_speed`]), and r_n = u_{n+1}/w_n. With constant r,
+/// y_n = ln u_n + Σ_{m<n} ln(u_m/w_m) grows by ln r per bounce, and is fitted as ln T_n is
+/// without drag (to which it reduces when v_t → ∞).
+pub fn acoustic_restitution_with_drag(
+    times_s: &[f64],
+    terminal_speed_mps: f64,
+) -> Option<AcousticRestitution> {
+    let flight = VerticalFlight { terminal_speed_mps };
+    let flights = flight_times(times_s);
+    let launch: Vec<f64> = flights
+        .iter()
+        .map(|&t| flight.launch_speed(t))
+        .collect::<Option<_>>()?;
+    let landing: Vec<f64> = launch.iter().map(|&u| flight.landing_speed(u)).collect();
+    let mut lost = 0.0;
+    let mut points = Vec::with_capacity(launch.len());
+    for (i, (u, w)) in launch.iter().zip(&landing).enumerate() {
+        points.push((i as f64, u.ln() + lost));
+        lost += (u / w).ln();
+    }
+    let per_bounce = (1..launch.len()).map(|i| launch[i] / landing[i - 1]).collect();
+    robust_rate(&points, flights, per_bounce)
+}
+
+fn flight_times(times_s: &[f64]) -> Vec<f64> {
+    times_s
+        .windows(2)
+        .map(|w| w[1] - w[0])
+        .filter(|d| *d > 0.0)
+        .collect()
+}
+
+/// r = exp(slope) of the line through (n, y_n), with the outliers of a first fit left out.
+fn robust_rate(
+    points: &[(f64, f64)],
+    flights: Vec<f64>,
+    per_bounce: Vec<f64>,
+) -> Option<AcousticRestitution> {
+    let (a, b, _) = fit(points)?;
     let mut resid: Vec<f64> = points.iter().map(|p| (p.1 - a - b * p.0).abs()).collect();
     resid.sort_by(|x, y| x.total_cmp(y));
     let mad = resid[resid.len() / 2] * 1.4826;
@@ -60,12 +105,12 @@ pub fn acoustic_restitution(times_s: &[f64]) -> Option<AcousticRestitution> {
         .copied()
         .filter(|p| (p.1 - a - b * p.0).abs() <= (3.0 * mad).max(0.02))
         .collect();
-    let (_, b, se) = fit(&keep).or(fit(&points))?;
+    let (_, b, se) = fit(&keep).or(fit(points))?;
     let r = b.exp();
     Some(AcousticRestitution {
         r,
         r_std: r * se,
-        per_bounce: flights.windows(2).map(|w| w[1] / w[0]).collect(),
+        per_bounce,
         used: keep.len(),
         flight_times_s: flights,
     })

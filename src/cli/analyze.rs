@@ -93,11 +93,22 @@ pub fn analyze(args: &AnalyzeArgs) -> Result<()> {
             };
             let _ = writeln!(err, "surface angle α̂ = {:.3}°{known}", a.to_degrees());
         }
+        if let Some(line) = drag_line(&analysis.drag, analysis.restitution) {
+            let _ = writeln!(err, "{line}");
+        }
         if let Some(a) = &analysis.acoustic {
             let _ = writeln!(
                 err,
-                "acoustic r (flight-time ratios) = {:.4} ± {:.4}",
-                a.r, a.r_std
+                "acoustic r (flight-time ratios) = {:.4} ± {:.4}{}",
+                a.r,
+                a.r_std,
+                analysis
+                    .acoustic_with_drag
+                    .as_ref()
+                    .map_or(String::new(), |d| format!(
+                        "; with the drag's shorter flights undone {:.4} ± {:.4}",
+                        d.r, d.r_std
+                    ))
             );
         }
         if let Some(o) = analysis.offset {
@@ -146,4 +157,32 @@ pub fn analyze(args: &AnalyzeArgs) -> Result<()> {
         }
     }
     Ok(())
+}
+
+/// The air drag the analysis used and how much it moved r̂, in one line.
+fn drag_line(d: &crate::pipeline::DragModel, r_hat: Option<f64>) -> Option<String> {
+    use crate::pipeline::DragSource;
+    let vt = d.terminal_speed_mps()?;
+    let source = match (d.source, d.estimate) {
+        (DragSource::Estimated, Some(e)) => format!(
+            "estimated from {} flight(s), ± {:.2} m/s",
+            e.flights,
+            e.terminal_speed_sd_mps()
+        ),
+        (DragSource::Ball, _) => format!(
+            "the {} ball's typical value",
+            d.ball.map_or("given", |b| b.name)
+        ),
+        _ => "given".into(),
+    };
+    let change = match (r_hat, d.restitution_without_drag) {
+        (Some(r), Some(r0)) => {
+            let size = if (r - r0).abs() < 0.002 { ": small" } else { "" };
+            format!("; without drag r̂ would be {r0:.4} (a correction of {:+.4}{size})", r - r0)
+        }
+        _ => String::new(),
+    };
+    Some(format!(
+        "air drag: terminal speed {vt:.1} m/s ({source}){change}"
+    ))
 }

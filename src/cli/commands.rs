@@ -229,7 +229,7 @@ pub fn render(args: &RenderArgs) -> Result<()> {
         scene.opts.height,
         scene.px_per_m,
         scene.diameter_px(),
-        scene.arc.jumps.len()
+        scene.motion.jumps().len()
     );
     for p in written {
         let _ = writeln!(err, "wrote {}", p.display());

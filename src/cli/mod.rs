@@ -142,9 +142,21 @@ pub struct AnalyzeArgs {
     /// on the video's timeline.
     #[arg(long, value_name = "FILE")]
     pub audio: Option<PathBuf>,
-    /// The ball's real diameter (m); 0.04 is a table-tennis ball.
-    #[arg(long, value_name = "M", default_value_t = 0.04)]
-    pub ball_diameter: f64,
+    /// The ball's real diameter (m) [default: the --ball preset's; 0.04, a table-tennis ball].
+    #[arg(long, value_name = "M")]
+    pub ball_diameter: Option<f64>,
+    /// The kind of ball, for its diameter, mass and typical drag: table-tennis (the default),
+    /// tennis, golf, rubber, squash, football, basketball.
+    #[arg(long, value_name = "NAME")]
+    pub ball: Option<String>,
+    /// The ball's mass (kg), for its terminal speed [default: the --ball preset's].
+    #[arg(long, value_name = "KG")]
+    pub ball_mass: Option<f64>,
+    /// Air drag on the flights: auto (estimated from the flights where they determine it, else
+    /// the ball's typical drag), none (free flight, the paper's model), or the ball's terminal
+    /// speed in m/s.
+    #[arg(long, value_name = "auto|none|VT_MPS", default_value = "auto")]
+    pub drag: String,
     /// Narrow the search to a colour (as for `ricochet track`).
     #[arg(long, value_name = "NAME|HSV:HSV")]
     pub ball_color: Option<String>,
@@ -194,14 +206,8 @@ impl AnalyzeArgs {
         if let crate::pipeline::Eps::Fixed(e) = eps {
             crate::observer::ObserverConfig::new(e, Scheme::Exact)?;
         }
-        if !(self.ball_diameter.is_finite() && self.ball_diameter > 0.0 && self.ball_diameter < 2.0)
-        {
-            return Err(Error::invalid(
-                "ball-diameter",
-                self.ball_diameter,
-                "the ball's diameter in metres, e.g. 0.04 (table tennis), 0.067 (tennis)",
-            ));
-        }
+        let (ball_diameter_m, ball) =
+            ball_settings(self.ball.as_deref(), self.ball_diameter, self.ball_mass)?;
         let known_alpha_rad = match self.known_alpha {
             Some(a) if a.is_finite() && a.abs() < 90.0 => Some(a.to_radians()),
             Some(a) => {
@@ -214,7 +220,9 @@ impl AnalyzeArgs {
             None => None,
         };
         Ok(crate::pipeline::AnalyzeOptions {
-            ball_diameter_m: self.ball_diameter,
+            ball_diameter_m,
+            ball,
+            drag: self.drag.parse()?,
             eps,
             scheme: self.scheme.parse()?,
             known_alpha_rad,
@@ -223,6 +231,56 @@ impl AnalyzeArgs {
             gravity: self.gravity.parse()?,
         })
     }
+}
+
+/// The ball's diameter and its preset from `--ball`, `--ball-diameter` and `--ball-mass`: no
+/// `--ball` is a table-tennis ball when the diameter is not given or is its 0.04 m, and an
+/// unknown kind (no typical drag) otherwise.
+pub fn ball_settings(
+    name: Option<&str>,
+    diameter_m: Option<f64>,
+    mass_kg: Option<f64>,
+) -> Result<(f64, Option<crate::drag::Ball>)> {
+    use crate::drag::{Ball, BALLS};
+    let table_tennis = BALLS[0];
+    let preset = match (name, diameter_m) {
+        (Some(n), _) => Some(Ball::named(n)?),
+        (None, None) => Some(table_tennis),
+        (None, Some(d)) if (d - table_tennis.diameter_m).abs() < 5e-4 => Some(table_tennis),
+        (None, Some(_)) => None,
+    };
+    let diameter = diameter_m.or(preset.map(|b| b.diameter_m)).unwrap_or(0.04);
+    if !(diameter.is_finite() && diameter > 0.0 && diameter < 2.0) {
+        return Err(Error::invalid(
+            "ball-diameter",
+            diameter,
+            "the ball's diameter in metres, e.g. 0.04 (table tennis), 0.067 (tennis)",
+        ));
+    }
+    let ball = match (preset, mass_kg) {
+        (Some(b), Some(m)) => Some(
+            Ball {
+                diameter_m: diameter,
+                ..b
+            }
+            .with_mass(m)?,
+        ),
+        (Some(b), None) => Some(Ball {
+            diameter_m: diameter,
+            ..b
+        }),
+        (None, Some(m)) => Some(
+            Ball {
+                name: "given",
+                diameter_m: diameter,
+                mass_kg: m,
+                drag_coefficient: 0.47,
+            }
+            .with_mass(m)?,
+        ),
+        (None, None) => None,
+    };
+    Ok((diameter, ball))
 }
 
 #[derive(Debug, clap::Args)]
@@ -277,6 +335,10 @@ pub struct RenderArgs {
     /// Add a hand clap to the sound at this time (s).
     #[arg(long, value_name = "S")]
     pub clap_at: Option<f64>,
+    /// Air drag on the ball, as its terminal speed (m/s; a table-tennis ball's is about 9), or
+    /// none (free flight, the paper's model).
+    #[arg(long, value_name = "VT_MPS|none", default_value = "none")]
+    pub drag: String,
     /// The video to write (.mp4).
     #[arg(long, value_name = "FILE")]
     pub out: PathBuf,
@@ -323,6 +385,12 @@ impl RenderArgs {
             }),
             clap_at_s: self.clap_at,
             write_audio: self.audio || self.clap_at.is_some(),
+            terminal_speed_mps: match self.drag.as_str() {
+                "none" => None,
+                v => Some(v.parse::<f64>().map_err(|_| {
+                    Error::invalid("drag", v, "none, or the ball's terminal speed in m/s")
+                })?),
+            },
         })
     }
 }

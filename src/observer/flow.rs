@@ -17,12 +17,14 @@
 use nalgebra::{DMatrix, DVector};
 use std::collections::HashMap;
 
-/// The part of the plant the observer knows: a(q) = M q + a₀ (M = −B⁻¹K, a₀ = B⁻¹u) and B⁻¹.
+/// The part of the plant the observer knows: a(q) = M q + a₀ (M = −B⁻¹K, a₀ = B⁻¹u) and B⁻¹,
+/// and for a single ball the air drag −k‖v‖v (`drag_k`, 1/m; 0 for the paper's linear flow).
 #[derive(Debug, Clone)]
 pub struct ObserverModel {
     pub accel_matrix: DMatrix<f64>,
     pub accel_offset: DVector<f64>,
     pub inv_mass: DVector<f64>,
+    pub drag_k: f64,
 }
 
 impl ObserverModel {
@@ -32,6 +34,15 @@ impl ObserverModel {
             accel_matrix: DMatrix::zeros(2, 2),
             accel_offset: DVector::from_column_slice(&accel),
             inv_mass: DVector::from_element(2, 1.0),
+            drag_k: 0.0,
+        }
+    }
+
+    /// A ball under a constant acceleration with air drag: v̇ = a₀ − k‖v‖v ([`crate::drag`]).
+    pub fn point_mass_with_drag(accel: [f64; 2], drag_k: f64) -> Self {
+        ObserverModel {
+            drag_k,
+            ..Self::point_mass(accel)
         }
     }
 
@@ -42,6 +53,7 @@ impl ObserverModel {
             accel_matrix: m,
             accel_offset: a0,
             inv_mass: plant.mass.map(|x| 1.0 / x),
+            drag_k: 0.0,
         }
     }
 
@@ -52,6 +64,16 @@ impl ObserverModel {
     /// a(q) = M q + a₀.
     pub fn accel(&self, q: &DVector<f64>) -> DVector<f64> {
         &self.accel_matrix * q + &self.accel_offset
+    }
+
+    /// a(q, v) = M q + a₀ − k‖v‖v: the drag at velocity v added (nothing when k = 0).
+    pub fn accel_with_drag(&self, q: &DVector<f64>, v: &DVector<f64>) -> DVector<f64> {
+        let a = self.accel(q);
+        if self.drag_k == 0.0 {
+            a
+        } else {
+            a - v * (self.drag_k * v.norm())
+        }
     }
 }
 
@@ -86,6 +108,10 @@ impl Gains {
 pub enum SignalKind {
     /// q(s) = p + ṗ s + p̈ s²/2 per coordinate: z = [p; ṗ; p̈; 1].
     Parabola,
+    /// The same parabola, whose curvature p̈ is also the acceleration the observer integrates
+    /// (instead of the model's a(q)): a flow with drag, whose acceleration is taken constant over
+    /// each sample interval at its value for the interval's mean velocity.
+    DrivingParabola,
     /// The plant's own flow: z = [q; v; 1], ż = A z.
     Plant,
 }
@@ -123,6 +149,18 @@ impl Signal {
             z0,
             q_offset: 0,
             one: 3 * d,
+        }
+    }
+
+    /// [`Signal::parabola`] whose curvature drives the observer's velocity (SignalKind::DrivingParabola).
+    pub fn driving_parabola(
+        q0: &DVector<f64>,
+        slope: &DVector<f64>,
+        curvature: &DVector<f64>,
+    ) -> Self {
+        Signal {
+            kind: SignalKind::DrivingParabola,
+            ..Self::parabola(q0, slope, curvature)
         }
     }
 
@@ -167,13 +205,17 @@ impl ExactFlow {
             j[(iq + i, iv + i)] = 1.0;
             j[(iq + i, iq + i)] = -gains.k1;
             j[(iq + i, zq)] += gains.k1;
-            // v̂̇ = M q + a₀ + k₂(q − q̂)
+            // v̂̇ = M q + a₀ + k₂(q − q̂), or p̈ + k₂(q − q̂) for a driving parabola
             j[(iv + i, iq + i)] = -gains.k2;
             j[(iv + i, zq)] += gains.k2;
-            for k in 0..d {
-                j[(iv + i, sig.q_offset + k)] += model.accel_matrix[(i, k)];
+            if sig.kind == SignalKind::DrivingParabola {
+                j[(iv + i, 2 * d + i)] += 1.0;
+            } else {
+                for k in 0..d {
+                    j[(iv + i, sig.q_offset + k)] += model.accel_matrix[(i, k)];
+                }
+                j[(iv + i, sig.one)] += model.accel_offset[i];
             }
-            j[(iv + i, sig.one)] += model.accel_offset[i];
             // ν̂̇ = k₂(q − q̂)
             j[(inu + i, iq + i)] = -gains.k2;
             j[(inu + i, zq)] += gains.k2;
@@ -216,7 +258,8 @@ impl ExactFlow {
 }
 
 /// One forward-Euler step of length dt with the measurement q held from the start of the step:
-/// the paper's Section V-A scheme (ERRATA E11: stable for 0 < dt·k₁/2 < 2 with k₁ = 2/ε).
+/// the paper's Section V-A scheme (ERRATA E11: stable for 0 < dt·k₁/2 < 2 with k₁ = 2/ε). With
+/// drag, the drag is that of the estimated velocity v̂ (the one velocity this scheme has).
 pub fn euler_step(
     model: &ObserverModel,
     gains: Gains,
@@ -225,7 +268,7 @@ pub fn euler_step(
     dt: f64,
 ) {
     let q_tilde = q - &x.q_hat;
-    let a = model.accel(q);
+    let a = model.accel_with_drag(q, &x.v_hat);
     let dq = (&x.v_hat + &q_tilde * gains.k1) * dt;
     let dv = (a + &q_tilde * gains.k2) * dt;
     let dnu = &q_tilde * (gains.k2 * dt);

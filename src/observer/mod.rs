@@ -200,6 +200,8 @@ enum LawState {
 struct Anchor {
     q: DVector<f64>,
     slope: Option<DVector<f64>>,
+    /// The acceleration of the interpolant that ends here (None at the first sample or an impact).
+    curvature: Option<DVector<f64>>,
 }
 
 /// The streaming hybrid observer.
@@ -494,7 +496,11 @@ impl Observer {
                 let Some(anchor) = self.anchor.take() else {
                     // First sample: the initial estimates are taken to hold at it.
                     self.t = self.t.max(t);
-                    self.anchor = Some(Anchor { q, slope: None });
+                    self.anchor = Some(Anchor {
+                        q,
+                        slope: None,
+                        curvature: None,
+                    });
                     return Ok(Vec::new());
                 };
                 let dt = t - self.t;
@@ -512,15 +518,21 @@ impl Observer {
                 }
                 // The parabola through the anchor and the new sample whose curvature is the
                 // model acceleration: exact on samples of a constant-force flow (ERRATA E11).
-                let curvature = self.model.accel(&((&anchor.q + &q) * 0.5));
-                let slope0 = (&q - &anchor.q) / dt - &curvature * (0.5 * dt);
-                let sig = Signal::parabola(&anchor.q, &slope0, &curvature);
+                // With drag the acceleration is that of the chord's velocity (the interval's
+                // mean velocity, measured): the midpoint rule, second order in dt, and the
+                // noise of successive chords telescopes instead of accumulating in ν̂.
+                let mid = (&anchor.q + &q) * 0.5;
+                let chord = (&q - &anchor.q) / dt;
+                let curvature = self.model.accel_with_drag(&mid, &chord);
+                let slope0 = &chord - &curvature * (0.5 * dt);
+                let sig = self.interpolant(&anchor.q, &slope0, &curvature);
                 self.exact
                     .advance(&self.model, self.gains, &mut self.x, &sig, dt);
                 self.t = t;
                 self.anchor = Some(Anchor {
                     slope: Some(&slope0 + &curvature * dt),
                     q,
+                    curvature: Some(curvature),
                 });
                 Ok(Vec::new())
             }
@@ -568,6 +580,21 @@ impl Observer {
         }
     }
 
+    /// The measured signal over one sample interval: the model's own acceleration drives the
+    /// observer without drag (the paper's flow); with drag the interpolant's curvature does.
+    fn interpolant(
+        &self,
+        q0: &DVector<f64>,
+        slope: &DVector<f64>,
+        curvature: &DVector<f64>,
+    ) -> Signal {
+        if self.model.drag_k > 0.0 {
+            Signal::driving_parabola(q0, slope, curvature)
+        } else {
+            Signal::parabola(q0, slope, curvature)
+        }
+    }
+
     /// Signals an impact on slot `k` at time t (between the last sample and the next). The exact
     /// scheme flows to t along the extension of the last interpolant and jumps there; the Euler
     /// scheme applies the jump at the next sample. Returns the jump if it was applied now.
@@ -599,8 +626,11 @@ impl Observer {
                     ),
                     None => (self.x.q_hat.clone(), self.x.v_hat.clone()),
                 };
-                let curvature = self.model.accel(&q0);
-                let sig = Signal::parabola(&q0, &slope, &curvature);
+                let curvature = match self.anchor.as_ref().and_then(|a| a.curvature.clone()) {
+                    Some(c) if self.model.drag_k > 0.0 => c,
+                    _ => self.model.accel_with_drag(&q0, &slope),
+                };
+                let sig = self.interpolant(&q0, &slope, &curvature);
                 self.exact
                     .advance(&self.model, self.gains, &mut self.x, &sig, dt);
                 self.t = t;
@@ -608,6 +638,7 @@ impl Observer {
                 self.anchor = Some(Anchor {
                     q: q_at,
                     slope: None,
+                    curvature: None,
                 });
                 Ok(Some(self.jump_for(t, slot)?))
             }

@@ -10,18 +10,22 @@
 //! [`analyze`] is pure (it takes a finished track and decoded audio) so it is tested on simulated
 //! tracks; `recording::analyze_to_dir` adds the video and audio decoding (feature `video`).
 
+pub mod drag;
 pub mod impacts;
 
 use crate::audio::impacts::Detection as AudioDetection;
-use crate::audio::restitution::{acoustic_restitution, AcousticRestitution};
+use crate::audio::restitution::{
+    acoustic_restitution, acoustic_restitution_with_drag, AcousticRestitution,
+};
 use crate::audio::AudioTrack;
 use crate::error::{num, Error, Result};
 use crate::hybrid::Constraint;
 use crate::observer::impact_map::wrap_half_turn;
 use crate::observer::{Law, Observer, ObserverConfig, ObserverModel, Scheme};
 use crate::scale::{Scale, WorldFrame, GRAVITY_MPS2};
-use crate::track::arcs::{fit_arc, fit_free_acceleration, ImpactSearch, Point};
+use crate::track::arcs::{fit_arc_with_drag, fit_free_flight, ImpactSearch, Point};
 use crate::track::clean::TrackRow;
+pub use drag::{DragModel, DragOption, DragSource};
 pub use impacts::{AcceptedImpact, ImpactSource, OffsetEstimate, RejectedImpact, Source};
 
 /// The noise floor of a tracked centre (px) assumed by the arc tests when a fit leaves less.
@@ -116,6 +120,10 @@ pub struct AnalyzeOptions {
     pub impacts: ImpactSource,
     pub sync: Sync,
     pub gravity: GravityModel,
+    /// Air drag on the flights: `--drag auto|none|VT_MPS`.
+    pub drag: DragOption,
+    /// The kind of ball, for its drag when the flights do not determine it (None: unknown).
+    pub ball: Option<crate::drag::Ball>,
 }
 
 impl Default for AnalyzeOptions {
@@ -128,6 +136,8 @@ impl Default for AnalyzeOptions {
             impacts: ImpactSource::Auto,
             sync: Sync::None,
             gravity: GravityModel::Track,
+            drag: DragOption::Auto,
+            ball: Some(crate::drag::BALLS[0]),
         }
     }
 }
@@ -195,6 +205,9 @@ pub struct Analysis {
     pub restitution_sd: Option<f64>,
     pub alpha_rad: Option<f64>,
     pub acoustic: Option<AcousticRestitution>,
+    /// The acoustic r with the drag's shorter flights undone (None without drag).
+    pub acoustic_with_drag: Option<AcousticRestitution>,
+    pub drag: DragModel,
     pub gravity: Option<GravityCheck>,
     pub warnings: Vec<String>,
 }
@@ -333,36 +346,19 @@ fn frame_interval(rows: &[TrackRow]) -> Option<f64> {
     median(&d)
 }
 
-/// The free acceleration of each clean flight (at least 8 frames, one arc within the track's
-/// noise), their componentwise median against gravity.
+/// The free acceleration of each clean flight (at least 8 frames, fitted with the search's drag),
+/// their componentwise median against gravity.
 fn gravity_check(
     points: &[Point],
     impacts: &[f64],
     frame: &WorldFrame,
     search: &ImpactSearch,
 ) -> Option<GravityCheck> {
-    let guard = search.guard_s;
-    let mut bounds = vec![f64::NEG_INFINITY];
-    bounds.extend_from_slice(impacts);
-    bounds.push(f64::INFINITY);
-    let (mut ax, mut ay) = (Vec::new(), Vec::new());
-    for w in bounds.windows(2) {
-        let Some(end) = search.flight_end(points, w[0], w[1]) else {
-            continue;
-        };
-        let pts: Vec<Point> = points
-            .iter()
-            .copied()
-            .filter(|p| p.t > w[0] + guard && p.t <= end)
-            .collect();
-        if pts.len() < 8 {
-            continue;
-        }
-        if let Some(a) = fit_free_acceleration(&pts) {
-            ax.push(a[0]);
-            ay.push(a[1]);
-        }
-    }
+    let (ax, ay): (Vec<f64>, Vec<f64>) = drag::flights(points, impacts, search)
+        .iter()
+        .filter_map(|f| fit_free_flight(f, search.drag_k))
+        .map(|(a, _)| (a[0], a[1]))
+        .unzip();
     let flights = ax.len();
     let a = [median(&ax)?, median(&ay)?];
     let g = a[0].hypot(a[1]);
@@ -430,20 +426,34 @@ pub fn analyze(
         .collect();
     let floor = CENTRE_NOISE_FLOOR_PX / scale.px_per_m;
     let mut search = ImpactSearch::new([0.0, -GRAVITY_MPS2], frame_dt, floor);
+    search.drag_k = drag::prior_k(opts.drag, opts.ball);
     search.sigma = search.estimate_noise(&points);
 
-    // Impacts: the track's own, the audio's checked against them.
-    let fused = impacts::fuse(&points, &search, audio, opts, &mut warnings);
-    let accepted = fused.accepted;
+    // Impacts: the track's own, the audio's checked against them; with the drag the flights
+    // show, when it differs from the one they were first searched with.
+    let mut fuse_warnings = Vec::new();
+    let mut fused = impacts::fuse(&points, &search, audio, opts, &mut fuse_warnings);
+    let mut drag_warnings = Vec::new();
+    let drag_estimate = (opts.drag == DragOption::Auto)
+        .then(|| {
+            let times: Vec<f64> = fused.accepted.iter().map(|i| i.time_s).collect();
+            drag::estimate(&until_stop(&points, &fused, &search), &times, &search)
+        })
+        .flatten();
+    let mut drag = drag::choose(opts.drag, opts.ball, drag_estimate, &mut drag_warnings);
+    if drag.k_per_m != search.drag_k {
+        search.drag_k = drag.k_per_m;
+        search.sigma = floor;
+        search.sigma = search.estimate_noise(&points);
+        fuse_warnings.clear();
+        fused = impacts::fuse(&points, &search, audio, opts, &mut fuse_warnings);
+    }
+    warnings.extend(fuse_warnings);
+    warnings.extend(drag_warnings);
+    let accepted = fused.accepted.clone();
     let offset_applied = fused.offset_applied_s;
     // The observer follows the track up to the end of the resolvable bounce sequence.
-    let points: Vec<Point> = match fused.t_stop {
-        Some(ts) => points
-            .into_iter()
-            .filter(|p| p.t < ts - search.guard_s)
-            .collect(),
-        None => points,
-    };
+    let points = until_stop(&points, &fused, &search);
     if points.len() < 3 {
         return Err(Error::Analysis(
             "the ball was tracked in too few frames before its bounces became too short to resolve"
@@ -454,28 +464,9 @@ pub fn analyze(
     let times: Vec<f64> = accepted.iter().map(|i| i.time_s).collect();
     let gravity = gravity_check(&points, &times, &frame, &search);
     if let Some(g) = &gravity {
-        let ratio = g.implied_px_per_m / scale.px_per_m;
-        if (ratio - 1.0).abs() > 0.1 {
-            warnings.push(format!(
-                "the flights fall at {:.2} m/s² at the scale of the ball's size ({:.1} px/m): is the ball diameter ({} m) right? Gravity implies {:.1} px/m",
-                g.acceleration_mps2[0].hypot(g.acceleration_mps2[1]),
-                scale.px_per_m,
-                num(opts.ball_diameter_m),
-                g.implied_px_per_m
-            ));
-        }
-        if g.tilt_deg.abs() > 3.0 {
-            warnings.push(format!(
-                "the ball falls {:.1}° off the image's vertical: the camera is rolled, and α is measured against the image's horizontal",
-                g.tilt_deg
-            ));
-        }
+        warnings.extend(gravity_warnings(g, &scale, opts));
     }
-
-    let accel = match (&gravity, opts.gravity) {
-        (Some(g), GravityModel::Track) if g.flights >= 2 => g.acceleration_mps2,
-        _ => [0.0, -GRAVITY_MPS2],
-    };
+    let accel = model_acceleration(gravity.as_ref(), opts);
 
     // ε.
     let flights: Vec<f64> = times.windows(2).map(|w| w[1] - w[0]).collect();
@@ -496,117 +487,29 @@ pub fn analyze(
         ));
     }
 
-    // The observer, initialised by the arc through the first frames.
-    let first_impact = times.first().copied().unwrap_or(f64::INFINITY);
-    let init: Vec<Point> = points
-        .iter()
-        .copied()
-        .take_while(|p| p.t < first_impact - search.guard_s)
-        .take(10)
-        .collect();
-    let init = if init.len() >= 3 {
-        init
-    } else {
-        points[..3].to_vec()
-    };
-    let t0 = points[0].t;
-    let arc0 = fit_arc(&init, accel, t0)
-        .ok_or_else(|| Error::Analysis("the first frames of the track are degenerate".into()))?;
-    let law = match opts.known_alpha_rad {
-        None => Law::UnknownLines { slot_mass: vec![0] },
-        Some(a) => Law::KnownConstraints {
-            normals: vec![Constraint::line(a, 0.0, 1.0, 0, 1, "surface").normal],
-            alpha_rad: vec![Some(wrap_half_turn(a))],
-            // Remark 8: any initial r̂; the first impact's own estimate replaces it.
-            r_initial: 0.8,
-        },
-    };
-    let mut obs = Observer::new(
-        ObserverModel::point_mass(accel),
-        law,
+    let run = Run {
+        points: &points,
+        detections: &detections,
+        accepted: &accepted,
+        search: &search,
         cfg,
-        t0,
-        &arc0.p,
-        &arc0.v,
-    )?;
-    let mut records = Vec::new();
-    let mut series = Vec::with_capacity(points.len());
-    let mut next = accepted
-        .iter()
-        .position(|i| i.time_s > t0)
-        .unwrap_or(accepted.len());
-    for (p, (_, frame_index, _)) in points.iter().zip(&detections) {
-        while next < accepted.len() && accepted[next].time_s < p.t {
-            if let Some(rec) = obs.impact(accepted[next].time_s, 0)? {
-                records.push(rec);
-            }
-            next += 1;
-        }
-        if p.t > obs.time() {
-            records.extend(obs.measure(p.t, &p.q)?);
-        }
-        let e = obs.estimate();
-        series.push(AnalysisRow {
-            t_s: p.t,
-            frame: *frame_index,
-            q: p.q,
-            q_hat: [e.q_hat[0], e.q_hat[1]],
-            v_hat: [e.v_hat[0], e.v_hat[1]],
-            alpha_hat_rad: e.slots[0].alpha_hat_rad,
-            r_hat: e.slots[0].r_hat,
-        });
-    }
-
-    // Per impact: its own r̂ and α̂ are the observer's live estimate at the end of the flight
-    // after it (ERRATA E4/E7: ν̂ ≈ v(t_i⁺) against w = v̂(t_i⁻)), which is what the next jump
-    // freezes. The flight ends at the next impact or where the track leaves its arc (a bounce
-    // too short to resolve), whichever comes first.
-    let mut estimates: Vec<ImpactEstimate> = Vec::new();
-    for (k, imp) in accepted.iter().enumerate() {
-        let Some(rec) = records.iter().find(|r| r.t_s == imp.time_s) else {
-            continue;
+        opts,
+    };
+    let (series, estimates) = run.observe(accel, drag.k_per_m)?;
+    let (restitution, restitution_sd, alpha_rad) = final_estimates(&estimates, opts);
+    if drag.k_per_m > 0.0 {
+        // The same impacts through the drag-free model: the size of the correction.
+        let mut free = search;
+        free.drag_k = 0.0;
+        let gravity_free = gravity_check(&points, &times, &frame, &free);
+        let accel_free = model_acceleration(gravity_free.as_ref(), opts);
+        let run_free = Run {
+            search: &free,
+            ..run
         };
-        let t_next = accepted.get(k + 1).map_or(f64::INFINITY, |n| n.time_s);
-        let end = search.flight_end(&points, imp.time_s, t_next);
-        let own = end.and_then(|te| series.iter().rev().find(|r| r.t_s <= te));
-        let converged = end.is_some_and(|te| te - imp.time_s >= 4.0 * eps);
-        estimates.push(ImpactEstimate {
-            impact: imp.clone(),
-            r_hat: own.and_then(|r| r.r_hat),
-            alpha_hat_rad: if opts.known_alpha_rad.is_some() {
-                None
-            } else {
-                own.and_then(|r| r.alpha_hat_rad)
-            },
-            estimated_at_s: own.map(|r| r.t_s),
-            converged,
-            v_minus_mps: [rec.v_minus[0], rec.v_minus[1]],
-            v_plus_mps: [rec.v_plus[0], rec.v_plus[1]],
-        });
+        let (_, estimates_free) = run_free.observe(accel_free, 0.0)?;
+        drag.restitution_without_drag = final_estimates(&estimates_free, opts).0;
     }
-    let pick = |f: &dyn Fn(&ImpactEstimate) -> Option<f64>| -> Vec<f64> {
-        let conv: Vec<f64> = estimates
-            .iter()
-            .filter(|e| e.converged)
-            .filter_map(f)
-            .collect();
-        if conv.is_empty() {
-            estimates.iter().filter_map(f).collect()
-        } else {
-            conv
-        }
-    };
-    let rs = pick(&|e| e.r_hat);
-    let alphas = pick(&|e| e.alpha_hat_rad);
-    let (restitution, restitution_sd, alpha_rad) = if estimates.len() >= 2 {
-        (
-            median(&rs),
-            sd(&rs),
-            opts.known_alpha_rad.or(median(&alphas)),
-        )
-    } else {
-        (None, None, opts.known_alpha_rad)
-    };
     if estimates.iter().any(|e| !e.converged) && estimates.len() >= 2 {
         let n = estimates.iter().filter(|e| !e.converged).count();
         warnings.push(format!(
@@ -620,6 +523,9 @@ pub fn analyze(
         .filter_map(|i| i.audio_time_s)
         .collect();
     let acoustic = acoustic_restitution(&audio_times);
+    let acoustic_with_drag = drag
+        .terminal_speed_mps()
+        .and_then(|vt| acoustic_restitution_with_drag(&audio_times, vt));
     if let (Some(_), Some(a)) = (&acoustic, alpha_rad) {
         if a.abs() > 2f64.to_radians() {
             warnings.push(format!(
@@ -644,9 +550,206 @@ pub fn analyze(
         restitution_sd,
         alpha_rad,
         acoustic,
+        acoustic_with_drag,
+        drag,
         gravity,
         warnings,
     })
+}
+
+/// The points the observer uses: up to the end of the resolvable bounce sequence.
+fn until_stop(points: &[Point], fused: &impacts::Fused, search: &ImpactSearch) -> Vec<Point> {
+    match fused.t_stop {
+        Some(ts) => points
+            .iter()
+            .copied()
+            .filter(|p| p.t < ts - search.guard_s)
+            .collect(),
+        None => points.to_vec(),
+    }
+}
+
+/// What the gravity check says about the scale and the camera's roll.
+fn gravity_warnings(g: &GravityCheck, scale: &Scale, opts: &AnalyzeOptions) -> Vec<String> {
+    let mut out = Vec::new();
+    let ratio = g.implied_px_per_m / scale.px_per_m;
+    if (ratio - 1.0).abs() > 0.1 {
+        out.push(format!(
+            "the flights fall at {:.2} m/s² at the scale of the ball's size ({:.1} px/m): is the ball diameter ({} m) right? Gravity implies {:.1} px/m",
+            g.acceleration_mps2[0].hypot(g.acceleration_mps2[1]),
+            scale.px_per_m,
+            num(opts.ball_diameter_m),
+            g.implied_px_per_m
+        ));
+    }
+    if g.tilt_deg.abs() > 3.0 {
+        out.push(format!(
+            "the ball falls {:.1}° off the image's vertical: the camera is rolled, and α is measured against the image's horizontal",
+            g.tilt_deg
+        ));
+    }
+    out
+}
+
+/// The observer's acceleration: the track's free fall (`--gravity track`, two flights or more)
+/// or 9.81 m/s² down.
+fn model_acceleration(gravity: Option<&GravityCheck>, opts: &AnalyzeOptions) -> [f64; 2] {
+    match (gravity, opts.gravity) {
+        (Some(g), GravityModel::Track) if g.flights >= 2 => g.acceleration_mps2,
+        _ => [0.0, -GRAVITY_MPS2],
+    }
+}
+
+/// The final estimates: medians over the converged impacts (all impacts when none converged);
+/// r̂ only from two impacts on.
+fn final_estimates(
+    estimates: &[ImpactEstimate],
+    opts: &AnalyzeOptions,
+) -> (Option<f64>, Option<f64>, Option<f64>) {
+    let pick = |f: &dyn Fn(&ImpactEstimate) -> Option<f64>| -> Vec<f64> {
+        let conv: Vec<f64> = estimates
+            .iter()
+            .filter(|e| e.converged)
+            .filter_map(f)
+            .collect();
+        if conv.is_empty() {
+            estimates.iter().filter_map(f).collect()
+        } else {
+            conv
+        }
+    };
+    let rs = pick(&|e| e.r_hat);
+    let alphas = pick(&|e| e.alpha_hat_rad);
+    if estimates.len() >= 2 {
+        (
+            median(&rs),
+            sd(&rs),
+            opts.known_alpha_rad.or(median(&alphas)),
+        )
+    } else {
+        (None, None, opts.known_alpha_rad)
+    }
+}
+
+/// One observer run over a finished track and its impacts.
+#[derive(Clone, Copy)]
+struct Run<'a> {
+    points: &'a [Point],
+    detections: &'a [(f64, usize, crate::track::Detection)],
+    accepted: &'a [AcceptedImpact],
+    search: &'a ImpactSearch,
+    cfg: ObserverConfig,
+    opts: &'a AnalyzeOptions,
+}
+
+impl Run<'_> {
+    /// The observer with acceleration `accel` and drag `drag_k`, initialised by the arc through
+    /// the first frames: its time series and each impact's estimates.
+    fn observe(
+        &self,
+        accel: [f64; 2],
+        drag_k: f64,
+    ) -> Result<(Vec<AnalysisRow>, Vec<ImpactEstimate>)> {
+        let (points, accepted, search, opts) = (self.points, self.accepted, self.search, self.opts);
+        let first_impact = accepted.first().map_or(f64::INFINITY, |i| i.time_s);
+        let init: Vec<Point> = points
+            .iter()
+            .copied()
+            .take_while(|p| p.t < first_impact - search.guard_s)
+            .take(10)
+            .collect();
+        let init = if init.len() >= 3 {
+            init
+        } else {
+            points[..3].to_vec()
+        };
+        let t0 = points[0].t;
+        let arc0 = fit_arc_with_drag(&init, accel, drag_k, t0).ok_or_else(|| {
+            Error::Analysis("the first frames of the track are degenerate".into())
+        })?;
+        let law = match opts.known_alpha_rad {
+            None => Law::UnknownLines { slot_mass: vec![0] },
+            Some(a) => Law::KnownConstraints {
+                normals: vec![Constraint::line(a, 0.0, 1.0, 0, 1, "surface").normal],
+                alpha_rad: vec![Some(wrap_half_turn(a))],
+                // Remark 8: any initial r̂; the first impact's own estimate replaces it.
+                r_initial: 0.8,
+            },
+        };
+        let mut obs = Observer::new(
+            ObserverModel::point_mass_with_drag(accel, drag_k),
+            law,
+            self.cfg,
+            t0,
+            &arc0.p,
+            &arc0.v,
+        )?;
+        let mut records = Vec::new();
+        let mut series = Vec::with_capacity(points.len());
+        let mut next = accepted
+            .iter()
+            .position(|i| i.time_s > t0)
+            .unwrap_or(accepted.len());
+        for (p, (_, frame_index, _)) in points.iter().zip(self.detections) {
+            while next < accepted.len() && accepted[next].time_s < p.t {
+                if let Some(rec) = obs.impact(accepted[next].time_s, 0)? {
+                    records.push(rec);
+                }
+                next += 1;
+            }
+            if p.t > obs.time() {
+                records.extend(obs.measure(p.t, &p.q)?);
+            }
+            let e = obs.estimate();
+            series.push(AnalysisRow {
+                t_s: p.t,
+                frame: *frame_index,
+                q: p.q,
+                q_hat: [e.q_hat[0], e.q_hat[1]],
+                v_hat: [e.v_hat[0], e.v_hat[1]],
+                alpha_hat_rad: e.slots[0].alpha_hat_rad,
+                r_hat: e.slots[0].r_hat,
+            });
+        }
+        let estimates = self.impact_estimates(&records, &series);
+        Ok((series, estimates))
+    }
+
+    /// Per impact: its own r̂ and α̂ are the observer's live estimate at the end of the flight
+    /// after it (ERRATA E4/E7: ν̂ ≈ v(t_i⁺) against w = v̂(t_i⁻)), which is what the next jump
+    /// freezes. The flight ends at the next impact or where the track leaves its arc (a bounce
+    /// too short to resolve), whichever comes first.
+    fn impact_estimates(
+        &self,
+        records: &[crate::observer::JumpRecord],
+        series: &[AnalysisRow],
+    ) -> Vec<ImpactEstimate> {
+        let eps = self.cfg.eps;
+        let mut estimates: Vec<ImpactEstimate> = Vec::new();
+        for (k, imp) in self.accepted.iter().enumerate() {
+            let Some(rec) = records.iter().find(|r| r.t_s == imp.time_s) else {
+                continue;
+            };
+            let t_next = self.accepted.get(k + 1).map_or(f64::INFINITY, |n| n.time_s);
+            let end = self.search.flight_end(self.points, imp.time_s, t_next);
+            let own = end.and_then(|te| series.iter().rev().find(|r| r.t_s <= te));
+            let converged = end.is_some_and(|te| te - imp.time_s >= 4.0 * eps);
+            estimates.push(ImpactEstimate {
+                impact: imp.clone(),
+                r_hat: own.and_then(|r| r.r_hat),
+                alpha_hat_rad: if self.opts.known_alpha_rad.is_some() {
+                    None
+                } else {
+                    own.and_then(|r| r.alpha_hat_rad)
+                },
+                estimated_at_s: own.map(|r| r.t_s),
+                converged,
+                v_minus_mps: [rec.v_minus[0], rec.v_minus[1]],
+                v_plus_mps: [rec.v_plus[0], rec.v_plus[1]],
+            });
+        }
+        estimates
+    }
 }
 
 #[cfg(feature = "video")]

@@ -63,6 +63,9 @@ pub fn summary(a: &Analysis, input: Value) -> Value {
         "frame_interval_s": a.frame_dt_s,
         "acoustic_restitution": a.acoustic.as_ref().map(|x| x.r),
         "acoustic_restitution_sd": a.acoustic.as_ref().map(|x| x.r_std),
+        "acoustic_restitution_with_drag": a.acoustic_with_drag.as_ref().map(|x| x.r),
+        "acoustic_restitution_with_drag_sd": a.acoustic_with_drag.as_ref().map(|x| x.r_std),
+        "drag": drag_summary(&a.drag),
         "audio_video_offset": {
             "estimate_s": a.offset.map(|x| x.offset_s),
             "spread_s": a.offset.map(|x| x.spread_s),
@@ -71,6 +74,28 @@ pub fn summary(a: &Analysis, input: Value) -> Value {
         },
         "gravity_check": a.gravity,
         "warnings": a.warnings,
+    })
+}
+
+/// The `drag` block: the terminal speed used (m/s, null for none), where it came from, the
+/// flights' own estimate and the r̂ the drag-free model reads from the same impacts.
+fn drag_summary(d: &crate::pipeline::DragModel) -> Value {
+    let finite = |x: f64| x.is_finite().then_some(x);
+    json!({
+        "terminal_speed_mps": d.terminal_speed_mps(),
+        "sd": d.terminal_speed_sd_mps(),
+        "source": d.source,
+        "k_per_m": d.k_per_m,
+        "ball": d.ball,
+        "estimate": d.estimate.map(|e| json!({
+            "terminal_speed_mps": finite(e.terminal_speed_mps()),
+            "terminal_speed_sd_mps": finite(e.terminal_speed_sd_mps()),
+            "k_per_m": e.k_per_m,
+            "k_sd_per_m": finite(e.k_sd_per_m),
+            "flights": e.flights,
+            "determined": e.determined,
+        })),
+        "restitution_without_drag": d.restitution_without_drag,
     })
 }
 

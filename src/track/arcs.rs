@@ -1,10 +1,13 @@
 //! Ballistic arcs of a track (pure): between impacts the ball flies under gravity alone, so each
-//! flight is a parabola with a known acceleration. Fitting one on each side of a time tells
+//! flight is a parabola with a known acceleration — or, for a light ball, the flight with air
+//! drag of [`crate::drag`] (q̈ = g − k‖q̇‖q̇), fitted by Gauss–Newton from the parabola. Fitting one on each side of a time tells
 //! whether the ball's velocity jumped there (an impact) and where the two arcs meet (the impact
 //! time, to a fraction of a frame); this is how the track checks the audio's impacts and finds
 //! impacts itself when there is no sound.
 //!
 //! Coordinates are the world's (m, q₁ right, q₂ up) but nothing here depends on it.
+
+use crate::drag::{fly, fly_to_each};
 
 /// One measured position.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -13,13 +16,16 @@ pub struct Point {
     pub q: [f64; 2],
 }
 
-/// A least-squares arc q(t) = p + v (t − t_ref) + ½ a (t − t_ref)² with a known a.
+/// A least-squares arc q(t) = p + v (t − t_ref) + ½ a (t − t_ref)² with a known a, or with drag
+/// (`drag_k` > 0) the flight through (p, v) at t_ref under a and the drag.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ArcFit {
     pub t_ref: f64,
     pub p: [f64; 2],
     pub v: [f64; 2],
     pub accel: [f64; 2],
+    /// k of the drag (1/m); 0 for a parabola.
+    pub drag_k: f64,
     /// RMS residual per coordinate (m), pooled over both.
     pub rms: f64,
     pub n: usize,
@@ -33,11 +39,17 @@ pub struct ArcFit {
 impl ArcFit {
     pub fn position(&self, t: f64) -> [f64; 2] {
         let s = t - self.t_ref;
+        if self.drag_k > 0.0 {
+            return fly(self.accel, self.drag_k, self.p, self.v, s).0;
+        }
         [0, 1].map(|i| self.p[i] + self.v[i] * s + 0.5 * self.accel[i] * s * s)
     }
 
     pub fn velocity(&self, t: f64) -> [f64; 2] {
         let s = t - self.t_ref;
+        if self.drag_k > 0.0 {
+            return fly(self.accel, self.drag_k, self.p, self.v, s).1;
+        }
         [0, 1].map(|i| self.v[i] + self.accel[i] * s)
     }
 
@@ -46,6 +58,109 @@ impl ArcFit {
         let s = t - self.t_ref - self.s_mean;
         1.0 / self.n as f64 + s * s / self.s_ss.max(1e-300)
     }
+}
+
+/// Fits an arc with acceleration `accel` and drag `drag_k` (0 for none) through `points` (at
+/// least two at distinct times).
+pub fn fit_arc_with_drag(
+    points: &[Point],
+    accel: [f64; 2],
+    drag_k: f64,
+    t_ref: f64,
+) -> Option<ArcFit> {
+    let parabola = fit_arc(points, accel, t_ref)?;
+    if drag_k == 0.0 {
+        return Some(parabola);
+    }
+    let offsets: Vec<f64> = points.iter().map(|p| p.t - t_ref).collect();
+    let (p, v) = fit_flight(points, parabola.v, &|v| {
+        fly_to_each(accel, drag_k, [0.0; 2], *v, &offsets)
+    })?;
+    let mut fit = ArcFit {
+        p,
+        v,
+        drag_k,
+        ..parabola
+    };
+    fit.rms = rms_residual(points, &fit);
+    Some(fit)
+}
+
+/// Gauss–Newton for the parameters θ of a flight whose displacement from its start is
+/// `displacement(θ)` at each point; the start position p enters linearly and is eliminated
+/// (drag does not depend on position). The Jacobian (by forward differences) is computed at the
+/// start and every third step: drag is a correction to a parabola, so it changes little.
+/// Returns (p, θ).
+fn fit_flight<const N: usize>(
+    points: &[Point],
+    theta: [f64; N],
+    displacement: &dyn Fn(&[f64; N]) -> Vec<[f64; 2]>,
+) -> Option<([f64; 2], [f64; N])> {
+    let n = points.len() as f64;
+    // Residuals q − D(θ), centred (the mean is p's), flattened.
+    let centred_residuals = |d: &[[f64; 2]]| -> (Vec<f64>, [f64; 2]) {
+        let mut m = [0.0; 2];
+        for (p, x) in points.iter().zip(d) {
+            m[0] += (p.q[0] - x[0]) / n;
+            m[1] += (p.q[1] - x[1]) / n;
+        }
+        let e = points
+            .iter()
+            .zip(d)
+            .flat_map(|(p, x)| [p.q[0] - x[0] - m[0], p.q[1] - x[1] - m[1]])
+            .collect();
+        (e, m)
+    };
+    let mut theta = theta;
+    let mut d = displacement(&theta);
+    let mut jacobian: Option<nalgebra::DMatrix<f64>> = None;
+    for iteration in 0..20 {
+        if jacobian.is_none() || iteration % 3 == 0 {
+            let mut j = nalgebra::DMatrix::<f64>::zeros(2 * points.len(), N);
+            for c in 0..N {
+                let h = 1e-6 * (1.0 + theta[c].abs());
+                let mut shifted = theta;
+                shifted[c] += h;
+                let (moved, _) = centred_residuals(&displacement(&shifted));
+                let (base, _) = centred_residuals(&d);
+                for (r, (a, b)) in moved.iter().zip(&base).enumerate() {
+                    // The residual falls as D rises: J = −∂e/∂θ.
+                    j[(r, c)] = (b - a) / h;
+                }
+            }
+            jacobian = Some(j);
+        }
+        let j = jacobian.as_ref()?;
+        let (e, _) = centred_residuals(&d);
+        let e = nalgebra::DVector::from_vec(e);
+        let step = (j.transpose() * j).lu().solve(&(j.transpose() * e))?;
+        for c in 0..N {
+            theta[c] += step[c];
+        }
+        if theta.iter().any(|x| !x.is_finite()) {
+            return None;
+        }
+        d = displacement(&theta);
+        let scale = 1.0 + theta.iter().map(|x| x.abs()).fold(0.0, f64::max);
+        if step.norm() <= 1e-11 * scale {
+            break;
+        }
+    }
+    let (_, p) = centred_residuals(&d);
+    Some((p, theta))
+}
+
+/// RMS residual per coordinate of `fit` at `points` (two parameters per coordinate).
+fn rms_residual(points: &[Point], fit: &ArcFit) -> f64 {
+    let ss: f64 = points
+        .iter()
+        .map(|pt| {
+            let q = fit.position(pt.t);
+            (pt.q[0] - q[0]).powi(2) + (pt.q[1] - q[1]).powi(2)
+        })
+        .sum();
+    let dof = (2 * points.len()).saturating_sub(4).max(1) as f64;
+    (ss / dof).sqrt()
 }
 
 /// Fits an arc with acceleration `accel` through `points` (at least two at distinct times).
@@ -84,22 +199,14 @@ pub fn fit_arc(points: &[Point], accel: [f64; 2], t_ref: f64) -> Option<ArcFit> 
         p,
         v,
         accel,
+        drag_k: 0.0,
         rms: 0.0,
         n,
         v_factor: nf / det,
         s_mean: s1 / nf,
         s_ss: s2 - s1 * s1 / nf,
     };
-    let ss: f64 = points
-        .iter()
-        .map(|pt| {
-            let q = fit.position(pt.t);
-            (pt.q[0] - q[0]).powi(2) + (pt.q[1] - q[1]).powi(2)
-        })
-        .sum();
-    // Two parameters per coordinate.
-    let dof = (2 * n).saturating_sub(4).max(1) as f64;
-    fit.rms = (ss / dof).sqrt();
+    fit.rms = rms_residual(points, &fit);
     Some(fit)
 }
 
@@ -108,11 +215,12 @@ pub fn fit_arc(points: &[Point], accel: [f64; 2], t_ref: f64) -> Option<ArcFit> 
 pub fn fit_arc_robust(
     points: &[Point],
     accel: [f64; 2],
+    drag_k: f64,
     t_ref: f64,
     sigma: f64,
     k: f64,
 ) -> Option<ArcFit> {
-    let first = fit_arc(points, accel, t_ref)?;
+    let first = fit_arc_with_drag(points, accel, drag_k, t_ref)?;
     let limit = k * first.rms.max(sigma);
     let kept: Vec<Point> = points
         .iter()
@@ -125,7 +233,7 @@ pub fn fit_arc_robust(
     if kept.len() == points.len() || kept.len() < 3 {
         return Some(first);
     }
-    fit_arc(&kept, accel, t_ref)
+    fit_arc_with_drag(&kept, accel, drag_k, t_ref)
 }
 
 /// Least-squares parabola with a free acceleration through `points` (at least four): the
@@ -164,6 +272,39 @@ pub struct Meeting {
 }
 
 pub fn meeting(before: &ArcFit, after: &ArcFit) -> Option<Meeting> {
+    let linear = meeting_of_parabolas(before, after)?;
+    if before.drag_k == 0.0 && after.drag_k == 0.0 {
+        return Some(linear);
+    }
+    // With drag d(t) is not linear: Gauss–Newton on |d(t)|² from the parabolas' meeting,
+    // d'(t) = Δv(t).
+    let mut t = linear.t;
+    let diff = |t: f64| {
+        let (pa, pb) = (after.position(t), before.position(t));
+        let (va, vb) = (after.velocity(t), before.velocity(t));
+        ([pa[0] - pb[0], pa[1] - pb[1]], [va[0] - vb[0], va[1] - vb[1]])
+    };
+    for _ in 0..8 {
+        let (d, dv) = diff(t);
+        let dv2 = dv[0] * dv[0] + dv[1] * dv[1];
+        if !(dv2 > 0.0) {
+            return None;
+        }
+        let step = (d[0] * dv[0] + d[1] * dv[1]) / dv2;
+        t -= step;
+        if step.abs() < 1e-12 {
+            break;
+        }
+    }
+    let (d, dv) = diff(t);
+    Some(Meeting {
+        t,
+        miss: d[0].hypot(d[1]),
+        dv,
+    })
+}
+
+fn meeting_of_parabolas(before: &ArcFit, after: &ArcFit) -> Option<Meeting> {
     let t_ref = before.t_ref;
     let pa = after.position(t_ref);
     let va = after.velocity(t_ref);
@@ -180,6 +321,41 @@ pub fn meeting(before: &ArcFit, after: &ArcFit) -> Option<Meeting> {
         miss,
         dv,
     })
+}
+
+/// Least-squares flight with a free acceleration and drag `drag_k` through `points` (at least
+/// five): the acceleration a (units of q per s²) and the residual sum of squares. For k = 0 the
+/// flight is a free parabola ([`fit_free_acceleration`]'s); with drag, Gauss–Newton over (v, a)
+/// from it, the start position eliminated.
+pub fn fit_free_flight(points: &[Point], drag_k: f64) -> Option<([f64; 2], f64)> {
+    if points.len() < 5 {
+        return None;
+    }
+    let a0 = fit_free_acceleration(points)?;
+    let t_ref = points.iter().map(|p| p.t).sum::<f64>() / points.len() as f64;
+    let mut fit = fit_arc(points, a0, t_ref)?;
+    if drag_k > 0.0 {
+        let offsets: Vec<f64> = points.iter().map(|p| p.t - t_ref).collect();
+        let start = [fit.v[0], fit.v[1], a0[0], a0[1]];
+        let (p, theta) = fit_flight(points, start, &|x| {
+            fly_to_each([x[2], x[3]], drag_k, [0.0; 2], [x[0], x[1]], &offsets)
+        })?;
+        fit = ArcFit {
+            p,
+            v: [theta[0], theta[1]],
+            accel: [theta[2], theta[3]],
+            drag_k,
+            ..fit
+        };
+    }
+    let ss: f64 = points
+        .iter()
+        .map(|p| {
+            let q = fit.position(p.t);
+            (p.q[0] - q[0]).powi(2) + (p.q[1] - q[1]).powi(2)
+        })
+        .sum();
+    Some((fit.accel, ss))
 }
 
 /// What the track says about a velocity jump at one time.
@@ -210,14 +386,15 @@ pub fn jump_evidence(
     before: &[Point],
     after: &[Point],
     accel: [f64; 2],
+    drag_k: f64,
     sigma: f64,
 ) -> Option<JumpEvidence> {
     if before.len() < 3 || after.len() < 3 {
         return None;
     }
     let t_ref = 0.5 * (before.last()?.t + after.first()?.t);
-    let b = fit_arc_robust(before, accel, t_ref, sigma, 4.0)?;
-    let a = fit_arc_robust(after, accel, t_ref, sigma, 4.0)?;
+    let b = fit_arc_robust(before, accel, drag_k, t_ref, sigma, 4.0)?;
+    let a = fit_arc_robust(after, accel, drag_k, t_ref, sigma, 4.0)?;
     let m = meeting(&b, &a)?;
     let noise = |f: &ArcFit| f.rms.max(sigma);
     let sd = (noise(&b).powi(2) * b.v_factor + noise(&a).powi(2) * a.v_factor).sqrt();
@@ -244,6 +421,8 @@ pub const CLEAN_ARC_NOISE: f64 = 4.0;
 #[derive(Debug, Clone, Copy)]
 pub struct ImpactSearch {
     pub accel: [f64; 2],
+    /// The drag of the flights (k, 1/m; 0 for parabolas).
+    pub drag_k: f64,
     /// Nominal frame interval (s).
     pub frame_dt: f64,
     /// Noise of a position (m): a floor, or the track's own ([`ImpactSearch::estimate_noise`]).
@@ -262,6 +441,7 @@ impl ImpactSearch {
     pub fn new(accel: [f64; 2], frame_dt: f64, sigma: f64) -> Self {
         ImpactSearch {
             accel,
+            drag_k: 0.0,
             frame_dt,
             sigma,
             min_z: 8.0,
@@ -296,7 +476,7 @@ impl ImpactSearch {
     pub fn evidence_at(&self, pts: &[Point], t: f64, lo: f64, hi: f64) -> Option<JumpEvidence> {
         let before = self.side(pts, lo, t - self.guard_s, true);
         let after = self.side(pts, t + self.guard_s, hi, false);
-        jump_evidence(&before, &after, self.accel, self.sigma)
+        jump_evidence(&before, &after, self.accel, self.drag_k, self.sigma)
     }
 
     /// Whether both arcs are clean flights: residuals within [`CLEAN_ARC_NOISE`] noise levels
@@ -317,7 +497,7 @@ impl ImpactSearch {
         let mut rms: Vec<f64> = pts
             .windows(2 * m)
             .step_by(m)
-            .filter_map(|w| fit_arc(w, self.accel, w[0].t).map(|f| f.rms))
+            .filter_map(|w| fit_arc_with_drag(w, self.accel, self.drag_k, w[0].t).map(|f| f.rms))
             .collect();
         if rms.is_empty() {
             return self.sigma;
@@ -357,7 +537,8 @@ impl ImpactSearch {
         let mut end = 3;
         while end < flight.len() {
             let from = end.saturating_sub(recent);
-            let fit = fit_arc(&flight[from..end], self.accel, flight[from].t)?;
+            let fit =
+                fit_arc_with_drag(&flight[from..end], self.accel, self.drag_k, flight[from].t)?;
             if off(&fit, &flight[end]) && flight.get(end + 1).is_none_or(|p| off(&fit, p)) {
                 break;
             }
@@ -382,7 +563,7 @@ impl ImpactSearch {
             if after[0].t - before[m - 1].t > 4.0 * self.frame_dt {
                 continue;
             }
-            if let Some(e) = jump_evidence(before, after, self.accel, self.sigma) {
+            if let Some(e) = jump_evidence(before, after, self.accel, self.drag_k, self.sigma) {
                 if self.is_impact(&e) {
                     scores.push((k, e.z));
                 }
@@ -488,7 +669,7 @@ mod tests {
                 }
             })
             .collect();
-        let e = jump_evidence(&before, &after, G, 1e-4).unwrap();
+        let e = jump_evidence(&before, &after, G, 0.0, 1e-4).unwrap();
         assert!((e.meeting.t - ti).abs() < 1e-9, "{}", e.meeting.t);
         assert!(e.meeting.miss < 1e-9);
         assert!(e.reverses);
@@ -499,7 +680,7 @@ mod tests {
     fn no_jump_in_one_flight() {
         let pts = arc_points(0.0, 0.6, 1.0 / 30.0, [0.0, 1.0], [0.2, 2.0]);
         let (b, a) = pts.split_at(9);
-        let e = jump_evidence(b, a, G, 1e-3).unwrap();
+        let e = jump_evidence(b, a, G, 0.0, 1e-3).unwrap();
         assert!(e.z < 1.0, "z {}", e.z);
         let search = ImpactSearch::new(G, 1.0 / 30.0, 1e-3);
         assert!(search.find(&pts).is_empty());

@@ -56,7 +56,7 @@ pub fn write_recording(
     let impacts_path = dir.join(format!("{stem}.impacts.csv"));
     write_atomic(&impacts_path, |f| {
         writeln!(f, "time_s,r,alpha_rad")?;
-        for j in &scene.arc.jumps {
+        for j in scene.motion.jumps() {
             let c = &scene.example.plant.constraints[j.constraint];
             writeln!(
                 f,
@@ -102,6 +102,7 @@ pub fn write_recording(
         "restitution": scene.example.plant.constraints.first().map(|c| c.restitution),
         "drop": scene.opts.drop.map(|d| serde_json::json!({"alpha_rad": d.alpha_rad, "restitution": d.restitution, "height_m": d.height_m, "vx_mps": d.vx_mps})),
         "clap_at_s": scene.opts.clap_at_s,
+        "terminal_speed_mps": scene.opts.terminal_speed_mps,
     });
     write_atomic(&camera_path, |f| {
         writeln!(
