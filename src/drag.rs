@@ -76,10 +76,14 @@ impl Ball {
     /// The preset called `name` (case-insensitive).
     pub fn named(name: &str) -> Result<Ball> {
         let wanted = name.to_ascii_lowercase();
-        BALLS.iter().copied().find(|b| b.name == wanted).ok_or_else(|| {
-            let names: Vec<&str> = BALLS.iter().map(|b| b.name).collect();
-            Error::invalid("ball", name, format!("one of {}", names.join(", ")))
-        })
+        BALLS
+            .iter()
+            .copied()
+            .find(|b| b.name == wanted)
+            .ok_or_else(|| {
+                let names: Vec<&str> = BALLS.iter().map(|b| b.name).collect();
+                Error::invalid("ball", name, format!("one of {}", names.join(", ")))
+            })
     }
 
     /// A ball of this diameter with a given mass and the preset's drag coefficient.
@@ -165,7 +169,13 @@ pub fn fly(g: [f64; 2], k: f64, q: [f64; 2], v: [f64; 2], s: f64) -> ([f64; 2], 
 }
 
 /// [`fly`] to each of `offsets` (s from the start state, any order), in one sweep each way.
-pub fn fly_to_each(g: [f64; 2], k: f64, q: [f64; 2], v: [f64; 2], offsets: &[f64]) -> Vec<[f64; 2]> {
+pub fn fly_to_each(
+    g: [f64; 2],
+    k: f64,
+    q: [f64; 2],
+    v: [f64; 2],
+    offsets: &[f64],
+) -> Vec<[f64; 2]> {
     let mut order: Vec<usize> = (0..offsets.len()).collect();
     order.sort_by(|&a, &b| offsets[a].total_cmp(&offsets[b]));
     let mut out = vec![[0.0; 2]; offsets.len()];

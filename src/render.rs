@@ -4,9 +4,9 @@
 //! noise, clutter (a static box the colour of the ball) and a moving distractor.
 //! `ricochet render` encodes the frames (H.264 through OpenCV) and writes the truth beside them.
 
+use crate::drag::{drag_constant, DragArc};
 use crate::error::{Error, Result};
 use crate::hybrid::examples::{drop_onto_line, example, Example, ExampleName};
-use crate::drag::{drag_constant, DragArc};
 use crate::hybrid::{solve, HybridArc, Jump, LinearPlant, SolveOptions};
 use crate::track::synth::{add_noise, draw_ball_path, fill_rect, wall};
 
@@ -208,13 +208,11 @@ impl Scene {
                 drag_constant(vt),
                 opts.duration_s,
             )?),
-            Some(vt) => {
-                return Err(Error::invalid(
-                    "terminal speed",
-                    vt,
-                    "the ball's terminal speed in m/s, above 0.5 (a table-tennis ball's is about 9)",
-                ))
-            }
+            Some(vt) => return Err(Error::invalid(
+                "terminal speed",
+                vt,
+                "the ball's terminal speed in m/s, above 0.5 (a table-tennis ball's is about 9)",
+            )),
         };
         // The trajectory's extent, to fit the camera.
         let (mut x0, mut y0, mut x1, mut y1) = (f64::MAX, f64::MAX, f64::MIN, f64::MIN);

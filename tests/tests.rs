@@ -8,6 +8,8 @@ mod audio;
 mod batch;
 #[path = "tests/cli.rs"]
 mod cli;
+#[path = "tests/drag.rs"]
+mod drag;
 #[path = "tests/examples.rs"]
 mod examples;
 #[path = "tests/hybrid.rs"]

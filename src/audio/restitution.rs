@@ -78,7 +78,9 @@ pub fn acoustic_restitution_with_drag(
         points.push((i as f64, u.ln() + lost));
         lost += (u / w).ln();
     }
-    let per_bounce = (1..launch.len()).map(|i| launch[i] / landing[i - 1]).collect();
+    let per_bounce = (1..launch.len())
+        .map(|i| launch[i] / landing[i - 1])
+        .collect();
     robust_rate(&points, flights, per_bounce)
 }
 
@@ -119,6 +121,24 @@ fn robust_rate(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_drag_correction_recovers_r_from_the_flight_times_of_a_ball_with_drag() {
+        let ex = crate::hybrid::examples::drop_onto_line(0.0, 0.85, 1.0, 0.0);
+        let arc =
+            crate::drag::DragArc::solve(&ex.plant, &ex.x0, crate::drag::drag_constant(8.5), 4.0)
+                .unwrap();
+        let times: Vec<f64> = arc.jumps.iter().map(|j| j.t).collect();
+        let plain = acoustic_restitution(&times).unwrap();
+        let corrected = acoustic_restitution_with_drag(&times, 8.5).unwrap();
+        // Drag shortens the early, fast flights most: the plain ratio reads low.
+        assert!(0.85 - plain.r > 0.01, "{}", plain.r);
+        assert!((corrected.r - 0.85).abs() < 1e-6, "{}", corrected.r);
+        assert!(corrected.per_bounce.iter().all(|r| (r - 0.85).abs() < 1e-6));
+        // An infinite terminal speed is the plain estimate.
+        let inf = acoustic_restitution_with_drag(&times, f64::INFINITY).unwrap();
+        assert!((inf.r - plain.r).abs() < 1e-12 && (inf.r_std - plain.r_std).abs() < 1e-12);
+    }
 
     #[test]
     fn exact_geometric_sequence() {

@@ -177,8 +177,15 @@ fn drag_line(d: &crate::pipeline::DragModel, r_hat: Option<f64>) -> Option<Strin
     };
     let change = match (r_hat, d.restitution_without_drag) {
         (Some(r), Some(r0)) => {
-            let size = if (r - r0).abs() < 0.002 { ": small" } else { "" };
-            format!("; without drag r̂ would be {r0:.4} (a correction of {:+.4}{size})", r - r0)
+            let size = match (r - r0).abs() {
+                d if d < 0.002 => ": negligible",
+                d if d < 0.01 => ": small",
+                _ => "",
+            };
+            format!(
+                "; without drag r̂ would be {r0:.4} (a correction of {:+.4}{size})",
+                r - r0
+            )
         }
         _ => String::new(),
     };

@@ -282,7 +282,10 @@ pub fn meeting(before: &ArcFit, after: &ArcFit) -> Option<Meeting> {
     let diff = |t: f64| {
         let (pa, pb) = (after.position(t), before.position(t));
         let (va, vb) = (after.velocity(t), before.velocity(t));
-        ([pa[0] - pb[0], pa[1] - pb[1]], [va[0] - vb[0], va[1] - vb[1]])
+        (
+            [pa[0] - pb[0], pa[1] - pb[1]],
+            [va[0] - vb[0], va[1] - vb[1]],
+        )
     };
     for _ in 0..8 {
         let (d, dv) = diff(t);
@@ -674,6 +677,66 @@ mod tests {
         assert!(e.meeting.miss < 1e-9);
         assert!(e.reverses);
         assert!((e.v_minus[1] + 3.0).abs() < 1e-9 && (e.v_plus[1] - 2.4).abs() < 1e-9);
+    }
+
+    /// Points of a bounce with drag: the flight that ends at t_i with v⁻ and the one that
+    /// starts there with v⁺, sampled at `dt` (the first sample after the impact 7 ms late).
+    fn drag_bounce(
+        k: f64,
+        v_minus: [f64; 2],
+        v_plus: [f64; 2],
+        dt: f64,
+    ) -> (Vec<Point>, Vec<Point>) {
+        let ti = 0.5;
+        let before = (0..30)
+            .map(|j| {
+                let t = ti - 0.003 - j as f64 * dt;
+                Point {
+                    t,
+                    q: fly(G, k, [0.0; 2], v_minus, t - ti).0,
+                }
+            })
+            .rev()
+            .collect();
+        let after = (0..20)
+            .map(|j| {
+                let t = ti + 0.007 + j as f64 * dt;
+                Point {
+                    t,
+                    q: fly(G, k, [0.0; 2], v_plus, t - ti).0,
+                }
+            })
+            .collect();
+        (before, after)
+    }
+
+    #[test]
+    fn arcs_with_drag_fit_a_flight_with_drag_exactly_and_meet_at_its_impact() {
+        let k = crate::drag::drag_constant(8.5);
+        let (before, after) = drag_bounce(k, [0.3, -3.0], [0.3, 2.4], 1.0 / 60.0);
+        let f = fit_arc_with_drag(&after, G, k, 0.5).unwrap();
+        assert!(
+            (f.v[0] - 0.3).abs() < 1e-7 && (f.v[1] - 2.4).abs() < 1e-7,
+            "{:?}",
+            f.v
+        );
+        assert!(f.rms < 1e-8, "{}", f.rms);
+        let e = jump_evidence(&before, &after, G, k, 1e-4).unwrap();
+        assert!((e.meeting.t - 0.5).abs() < 1e-7, "{}", e.meeting.t);
+        assert!(e.meeting.miss < 1e-7 && e.reverses);
+        assert!((e.v_minus[1] + 3.0).abs() < 1e-6 && (e.v_plus[1] - 2.4).abs() < 1e-6);
+        // The parabolas miss it: their velocities are off by the drag over half a second.
+        let free = jump_evidence(&before, &after, G, 0.0, 1e-4).unwrap();
+        assert!(free.before.rms > 1e-3, "{}", free.before.rms);
+        // A free acceleration with the true k is gravity; without drag it is not.
+        let (a, ss) = fit_free_flight(&before, k).unwrap();
+        assert!(
+            (a[1] + 9.81).abs() < 1e-5 && a[0].abs() < 1e-5 && ss < 1e-12,
+            "{a:?} {ss}"
+        );
+        let (a0, ss0) = fit_free_flight(&before, 0.0).unwrap();
+        // (0.16 m/s² low over this falling half second.)
+        assert!((a0[1] + 9.81).abs() > 0.1 && ss0 > 1e-6, "{a0:?} {ss0}");
     }
 
     #[test]

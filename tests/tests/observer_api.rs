@@ -158,3 +158,62 @@ fn the_exact_scheme_tracks_a_parabola_exactly_from_samples() {
         assert!((e.v_hat[1] + G * t).abs() < 1e-12, "sample {k}");
     }
 }
+
+/// r̂ after each impact of a drop with drag (v_t = 8.5 m/s, r = 0.9) sampled exactly at `fps`,
+/// for an observer whose model has drag `model_k`.
+fn drag_drop_estimates(fps: f64, model_k: f64, scheme: Scheme) -> Vec<f64> {
+    let ex = ricochet::hybrid::examples::drop_onto_line(0.0, 0.9, 0.9, 0.2);
+    let arc =
+        ricochet::drag::DragArc::solve(&ex.plant, &ex.x0, ricochet::drag::drag_constant(8.5), 2.5)
+            .unwrap();
+    let mut obs = Observer::new(
+        ObserverModel::point_mass_with_drag([0.0, -G], model_k),
+        Law::UnknownLines { slot_mass: vec![0] },
+        ObserverConfig::new(0.05, scheme).unwrap(),
+        0.0,
+        &[0.0, 0.9],
+        &[0.2, 0.0],
+    )
+    .unwrap();
+    let mut next = 0;
+    let mut frozen = Vec::new();
+    for k in 0..(2.5 * fps) as usize {
+        let t = k as f64 / fps;
+        while next < arc.jumps.len() && arc.jumps[next].t <= t {
+            let rec = obs.impact(arc.jumps[next].t, 0).unwrap();
+            // What the jump froze: the previous impact's estimate over its whole flight.
+            if let Some(r) = rec.and_then(|r| r.used.r_hat) {
+                frozen.push(r);
+            }
+            next += 1;
+        }
+        obs.measure(t, &arc.state_at(t).0).unwrap();
+        let _ = obs.estimate();
+    }
+    frozen
+}
+
+#[test]
+fn with_the_drag_in_its_model_the_observer_reads_r_of_a_ball_with_drag() {
+    // The exact scheme integrates each interval's drag at its chord velocity: r̂ is exact to
+    // the interpolant's error. Without drag in the model it reads low.
+    let k = ricochet::drag::drag_constant(8.5);
+    for fps in [60.0, 240.0] {
+        let with = drag_drop_estimates(fps, k, Scheme::Exact);
+        assert!(with.len() >= 2, "{with:?}");
+        for r in &with {
+            assert!((r - 0.9).abs() < 5e-4, "{fps} fps: r̂ {r}");
+        }
+        let without = drag_drop_estimates(fps, 0.0, Scheme::Exact);
+        assert!(without.iter().all(|r| 0.9 - r > 0.02), "{without:?}");
+    }
+    // The paper's Euler scheme takes the drag at v̂: closer with it than without.
+    let euler = drag_drop_estimates(240.0, k, Scheme::Euler);
+    let euler_free = drag_drop_estimates(240.0, 0.0, Scheme::Euler);
+    for (a, b) in euler.iter().zip(&euler_free) {
+        assert!(
+            (a - 0.9).abs() < (b - 0.9).abs(),
+            "euler {a} vs drag-free {b}"
+        );
+    }
+}

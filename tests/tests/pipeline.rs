@@ -9,7 +9,9 @@ use ricochet::audio::synth::{add_clap, add_click, room_noise};
 use ricochet::audio::AudioTrack;
 use ricochet::hybrid::examples::drop_onto_line;
 use ricochet::hybrid::{solve, SolveOptions};
-use ricochet::pipeline::{analyze, AnalyzeOptions, ImpactSource, Source, Sync};
+use ricochet::pipeline::{
+    analyze, AnalyzeOptions, DragOption, DragSource, ImpactSource, Source, Sync,
+};
 use ricochet::track::clean::TrackRow;
 use ricochet::track::Detection;
 
@@ -33,6 +35,57 @@ fn film(alpha_deg: f64, r: f64, fps: f64, duration: f64, noise_px: f64, seed: u6
             ..SolveOptions::default()
         },
     );
+    let position = |t: f64| {
+        let q = arc.state_at(&ex.plant, t).q;
+        [q[0], q[1]]
+    };
+    let impacts = arc.jumps.iter().map(|j| j.t).collect();
+    camera(&position, impacts, BALL_M, fps, duration, noise_px, seed)
+}
+
+/// The track of a ball of diameter `ball_m` with air drag (terminal speed `vt`), dropped from
+/// `height` with a horizontal speed of 0.3 m/s.
+#[allow(clippy::too_many_arguments)]
+fn film_with_drag(
+    alpha_deg: f64,
+    r: f64,
+    height: f64,
+    vt: f64,
+    ball_m: f64,
+    fps: f64,
+    duration: f64,
+    noise_px: f64,
+) -> Scene {
+    let ex = drop_onto_line(alpha_deg.to_radians(), r, height, 0.3);
+    let arc = ricochet::drag::DragArc::solve(
+        &ex.plant,
+        &ex.x0,
+        ricochet::drag::drag_constant(vt),
+        duration,
+    )
+    .unwrap();
+    let impacts = arc.jumps.iter().map(|j| j.t).collect();
+    camera(
+        &|t| arc.state_at(t).0,
+        impacts,
+        ball_m,
+        fps,
+        duration,
+        noise_px,
+        3,
+    )
+}
+
+/// An ideal camera at PX_PER_M filming `position(t)` (m) with Gaussian centre noise.
+fn camera(
+    position: &dyn Fn(f64) -> [f64; 2],
+    impacts: Vec<f64>,
+    ball_m: f64,
+    fps: f64,
+    duration: f64,
+    noise_px: f64,
+    seed: u64,
+) -> Scene {
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let mut gauss = move || {
         // Box–Muller.
@@ -43,24 +96,21 @@ fn film(alpha_deg: f64, r: f64, fps: f64, duration: f64, noise_px: f64, seed: u6
     let rows = (0..n)
         .map(|k| {
             let t = k as f64 / fps;
-            let q = arc.state_at(&ex.plant, t).q;
+            let q = position(t);
             TrackRow {
                 t_s: t,
                 frame: k,
                 detection: Some(Detection {
                     x_px: 640.0 + q[0] * PX_PER_M + noise_px * gauss(),
                     y_px: 600.0 - q[1] * PX_PER_M + noise_px * gauss(),
-                    diameter_px: BALL_M * PX_PER_M * (1.0 + 0.02 * gauss()),
+                    diameter_px: ball_m * PX_PER_M * (1.0 + 0.02 * gauss()),
                     score: 1.0,
                 }),
                 duplicate: false,
             }
         })
         .collect();
-    Scene {
-        rows,
-        impacts: arc.jumps.iter().map(|j| j.t).collect(),
-    }
+    Scene { rows, impacts }
 }
 
 /// A sound with a click at each impact and an optional clap, its detection.
@@ -236,4 +286,83 @@ fn too_little_track_is_an_error_not_a_panic() {
     let s = film(0.0, 0.8, 60.0, 0.3, 0.3, 7);
     let a = analyze(&s.rows, None, &AnalyzeOptions::default()).unwrap();
     assert!(a.restitution.is_none() && a.impacts.is_empty());
+}
+
+#[test]
+fn a_table_tennis_track_with_drag_gives_r_and_the_terminal_speed() {
+    // v_t = 8.5 m/s, dropped from 0.9 m, 120 fps, 0.3 px of noise: the flights determine the
+    // drag, and the observer with it reads r.
+    let s = film_with_drag(0.0, 0.9, 0.9, 8.5, BALL_M, 120.0, 3.0, 0.3);
+    let (track, det) = sound(&s.impacts, 3.0, None);
+    let a = analyze(&s.rows, Some((&track, &det)), &AnalyzeOptions::default()).unwrap();
+    let r = a.restitution.unwrap();
+    assert!((r - 0.9).abs() <= 0.005, "r̂ {r}");
+    assert_eq!(a.drag.source, DragSource::Estimated);
+    let vt = a.drag.terminal_speed_mps().unwrap();
+    assert!((vt / 8.5 - 1.0).abs() <= 0.15, "v̂_t {vt}");
+    let free = a.drag.restitution_without_drag.unwrap();
+    assert!(0.9 - free > 0.02, "drag-free r̂ {free}");
+    let corrected = a.acoustic_with_drag.as_ref().unwrap().r;
+    assert!(
+        (corrected - 0.9).abs() <= 0.003,
+        "acoustic r with drag {corrected}"
+    );
+    // --drag none is the paper's free flight: the same track reads low.
+    let none = AnalyzeOptions {
+        drag: DragOption::None,
+        ..AnalyzeOptions::default()
+    };
+    let b = analyze(&s.rows, Some((&track, &det)), &none).unwrap();
+    assert_eq!(b.drag.source, DragSource::None);
+    assert!(0.9 - b.restitution.unwrap() > 0.02, "{:?}", b.restitution);
+    assert!(b.acoustic_with_drag.is_none());
+}
+
+#[test]
+fn a_golf_ball_with_drag_needs_only_a_small_correction() {
+    let golf = ricochet::drag::Ball::named("golf").unwrap();
+    let s = film_with_drag(
+        0.0,
+        0.8,
+        1.0,
+        golf.terminal_speed_mps(),
+        golf.diameter_m,
+        120.0,
+        3.0,
+        0.3,
+    );
+    let (track, det) = sound(&s.impacts, 3.0, None);
+    let opts = AnalyzeOptions {
+        ball_diameter_m: golf.diameter_m,
+        ball: Some(golf),
+        ..AnalyzeOptions::default()
+    };
+    let a = analyze(&s.rows, Some((&track, &det)), &opts).unwrap();
+    let r = a.restitution.unwrap();
+    assert!((r - 0.8).abs() <= 0.005, "r̂ {r}");
+    let free = a.drag.restitution_without_drag.unwrap_or(r);
+    assert!((r - free).abs() < 0.01, "correction {}", r - free);
+}
+
+#[test]
+fn flights_that_cannot_tell_the_drag_take_the_balls_and_say_so() {
+    // Two flights of a drag-free ball at 30 fps with 1 px of noise: the estimate is too loose
+    // to rule out a table-tennis ball's drag, so the preset is used and the warning says why.
+    let s = film(0.0, 0.8, 30.0, 1.2, 1.0, 4);
+    let (track, det) = sound(&s.impacts, 1.2, None);
+    let a = analyze(&s.rows, Some((&track, &det)), &AnalyzeOptions::default()).unwrap();
+    assert_eq!(a.drag.source, DragSource::Ball, "{:?}", a.drag);
+    let e = a.drag.estimate.unwrap();
+    assert!(!e.determined && e.k_sd_per_m > 0.03, "{e:?}");
+    let w = a.warnings.join("\n");
+    assert!(w.contains("do not determine the air drag"), "{w}");
+    assert!(w.contains("table-tennis"), "{w}");
+    // No ball preset and no determined drag: none.
+    let unknown = AnalyzeOptions {
+        ball: None,
+        ..AnalyzeOptions::default()
+    };
+    let b = analyze(&s.rows, Some((&track, &det)), &unknown).unwrap();
+    assert_eq!(b.drag.k_per_m, 0.0, "{:?}", b.drag);
+    assert!(b.drag.terminal_speed_mps().is_none());
 }
