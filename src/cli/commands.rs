@@ -2,7 +2,7 @@
 
 use super::{ImpactsArgs, RenderArgs, SimulateArgs, TrackArgs};
 use crate::audio::impacts::{detect, DetectorConfig};
-use crate::audio::restitution::acoustic_restitution;
+use crate::audio::restitution::{acoustic_restitution, acoustic_restitution_with_drag};
 use crate::error::{Error, Result};
 use crate::report::{audio as audio_report, ensure_dir, figures, tables};
 use std::io::Write;
@@ -42,6 +42,7 @@ fn sound_of(path: &std::path::Path) -> Result<crate::audio::AudioTrack> {
 
 /// `ricochet impacts`.
 pub fn impacts(args: &ImpactsArgs) -> Result<()> {
+    let terminal_speed = args.terminal_speed_mps()?;
     let track = sound_of(&args.file)?;
     let mut err = std::io::stderr().lock();
     if track.is_silent() {
@@ -69,8 +70,9 @@ pub fn impacts(args: &ImpactsArgs) -> Result<()> {
         .map(|i| i.time_s + track.t0_s)
         .collect();
     let acoustic = acoustic_restitution(&rhythm);
+    let with_drag = terminal_speed.and_then(|vt| acoustic_restitution_with_drag(&rhythm, vt));
     if let Some(a) = &acoustic {
-        audio_report::write_flights_csv(a, &dir.join("flights.csv"))?;
+        audio_report::write_flights_csv(a, with_drag.as_ref(), &dir.join("flights.csv"))?;
     }
     let figs = audio_report::write_audio_figure(
         &track,
@@ -109,6 +111,13 @@ pub fn impacts(args: &ImpactsArgs) -> Result<()> {
                 a.used,
                 a.flight_times_s.len()
             );
+            if let (Some(d), Some(vt)) = (&with_drag, terminal_speed) {
+                let _ = writeln!(
+                    err,
+                    "with air drag (terminal speed {vt:.1} m/s; --drag, --ball) the flights' launch speeds give r = {:.4} ± {:.4} (a vertical bounce on a level floor)",
+                    d.r, d.r_std
+                );
+            }
         }
         None => {
             let _ = writeln!(

@@ -420,12 +420,34 @@ impl TrackArgs {
 pub struct ImpactsArgs {
     /// The recording.
     pub file: PathBuf,
+    /// The kind of ball, for its typical drag (the acoustic r with the drag's shorter flights
+    /// undone): table-tennis (the default), tennis, golf, rubber, squash, football, basketball.
+    #[arg(long, value_name = "NAME", default_value = "table-tennis")]
+    pub ball: String,
+    /// The ball's mass (kg) [default: the --ball preset's].
+    #[arg(long, value_name = "KG")]
+    pub ball_mass: Option<f64>,
+    /// Air drag for the drag-corrected acoustic r: auto (the ball's typical terminal speed),
+    /// none, or the terminal speed in m/s.
+    #[arg(long, value_name = "auto|none|VT_MPS", default_value = "auto")]
+    pub drag: String,
     /// Output directory [default: FILE's stem + .ricochet, beside FILE].
     #[arg(long, value_name = "DIR")]
     pub out: Option<PathBuf>,
 }
 
 impl ImpactsArgs {
+    /// The terminal speed (m/s) the drag-corrected acoustic r uses, None for no drag.
+    pub fn terminal_speed_mps(&self) -> Result<Option<f64>> {
+        use crate::pipeline::DragOption;
+        let (_, ball) = ball_settings(Some(&self.ball), None, self.ball_mass)?;
+        Ok(match self.drag.parse::<DragOption>()? {
+            DragOption::None => None,
+            DragOption::TerminalSpeed(v) => Some(v),
+            DragOption::Auto => ball.map(|b| b.terminal_speed_mps()),
+        })
+    }
+
     pub fn out_dir(&self) -> PathBuf {
         self.out
             .clone()

@@ -13,6 +13,12 @@
 //! together are one linear system, so one matrix exponential gives the exact solution: this is the
 //! exact flow for continuous-time measurements and, with a parabolic interpolant of the samples,
 //! ricochet's `exact` sampled scheme (ERRATA E11). [`euler_step`] is the paper's Section V-A scheme.
+//!
+//! Air drag departs from the paper's linear flow (5a): a ball with v̇ = g − k‖v‖v ([`crate::drag`])
+//! has no exact linear generator. The sampled scheme takes the acceleration constant over each
+//! sample interval at its value for the interval's measured mean velocity (the chord), and drives
+//! v̂ with it ([`SignalKind::DrivingParabola`]); the error dynamics are then the paper's, and ν̂
+//! integrates the drag along the flight, so ν̂ → v(t_i⁺) still holds to the midpoint rule's error.
 
 use nalgebra::{DMatrix, DVector};
 use std::collections::HashMap;

@@ -191,7 +191,7 @@ fn estimate_offset(cands: &[Candidate], track: &[f64]) -> Option<OffsetEstimate>
 }
 
 enum Verdict {
-    Accept(Option<JumpEvidence>),
+    Accept(Option<Box<JumpEvidence>>),
     Reject(String),
 }
 
@@ -233,7 +233,7 @@ fn judge(
             e.meeting.t
         ));
     }
-    Verdict::Accept(Some(e))
+    Verdict::Accept(Some(Box::new(e)))
 }
 
 pub(super) fn fuse(

@@ -31,18 +31,37 @@ pub fn write_impacts_csv(track: &AudioTrack, det: &Detection, path: &Path) -> Re
 }
 
 /// Writes `flights.csv`: per flight of the bounce rhythm its time (s) and the ratio to the
-/// previous one (the per-bounce acoustic restitution).
-pub fn write_flights_csv(acoustic: &AcousticRestitution, path: &Path) -> Result<()> {
+/// previous one (the per-bounce acoustic restitution), and with drag the per-bounce r with the
+/// drag's shorter flights undone (launch speed over the previous flight's landing speed).
+pub fn write_flights_csv(
+    acoustic: &AcousticRestitution,
+    with_drag: Option<&AcousticRestitution>,
+    path: &Path,
+) -> Result<()> {
+    let cell = |a: &AcousticRestitution, k: usize| {
+        if k == 0 {
+            String::new()
+        } else {
+            a.per_bounce
+                .get(k - 1)
+                .map_or(String::new(), |r| format!("{r:.5}"))
+        }
+    };
     write_atomic(path, |w| {
         let mut out = csv::Writer::from_writer(w);
-        out.write_record(["flight", "flight_time_s", "ratio_to_previous"])?;
+        out.write_record([
+            "flight",
+            "flight_time_s",
+            "ratio_to_previous",
+            "r_with_drag",
+        ])?;
         for (k, t) in acoustic.flight_times_s.iter().enumerate() {
-            let ratio = if k == 0 {
-                String::new()
-            } else {
-                format!("{:.5}", acoustic.per_bounce[k - 1])
-            };
-            out.write_record([(k + 1).to_string(), format!("{t:.6}"), ratio])?;
+            out.write_record([
+                (k + 1).to_string(),
+                format!("{t:.6}"),
+                cell(acoustic, k),
+                with_drag.map_or(String::new(), |d| cell(d, k)),
+            ])?;
         }
         out.flush()
     })

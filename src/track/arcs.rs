@@ -290,7 +290,7 @@ pub fn meeting(before: &ArcFit, after: &ArcFit) -> Option<Meeting> {
     for _ in 0..8 {
         let (d, dv) = diff(t);
         let dv2 = dv[0] * dv[0] + dv[1] * dv[1];
-        if !(dv2 > 0.0) {
+        if dv2.is_nan() || dv2 <= 0.0 {
             return None;
         }
         let step = (d[0] * dv[0] + d[1] * dv[1]) / dv2;

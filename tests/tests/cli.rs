@@ -206,7 +206,14 @@ fn impacts_writes_the_table_the_flights_and_the_figure() {
     assert!(csv.starts_with("time_s,strength,score,in_rhythm,peak_time_s\n"));
     let in_rhythm = csv.lines().filter(|l| l.contains(",true,")).count();
     assert!(in_rhythm >= 30, "{in_rhythm} impacts in rhythm");
-    assert!(read(&out.join("flights.csv")).starts_with("flight,flight_time_s,ratio_to_previous\n"));
+    let flights = read(&out.join("flights.csv"));
+    assert!(flights.starts_with("flight,flight_time_s,ratio_to_previous,r_with_drag\n"));
+    // A table-tennis ball by default: each bounce's r with the drag's shorter flights undone is
+    // above the plain ratio (drag shortens the faster, earlier flight more).
+    for line in flights.lines().skip(2).take(10) {
+        let cells: Vec<f64> = line.split(',').skip(2).map(|c| c.parse().unwrap()).collect();
+        assert!(cells[1] > cells[0], "{line}");
+    }
     let svg = read(&out.join("audio.svg"));
     for label in [
         "t [s]",
@@ -217,6 +224,38 @@ fn impacts_writes_the_table_the_flights_and_the_figure() {
         assert!(svg.contains(label), "audio.svg lacks {label:?}");
     }
     assert_eq!(&std::fs::read(out.join("audio.png")).unwrap()[1..4], b"PNG");
+}
+
+#[test]
+fn impacts_says_the_acoustic_r_with_drag_unless_told_there_is_none() {
+    let wav =
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("fixtures/real/pingpong_bounces_erickson.wav");
+    let dir = tempfile::tempdir().unwrap();
+    let run = |extra: &[&str]| {
+        let out = ricochet()
+            .arg("impacts")
+            .arg(&wav)
+            .arg("--out")
+            .arg(dir.path())
+            .args(extra)
+            .output()
+            .unwrap();
+        assert!(out.status.success());
+        String::from_utf8_lossy(&out.stderr).into_owned()
+    };
+    let tt = run(&[]);
+    assert!(tt.contains("with air drag (terminal speed 8.8 m/s"), "{tt}");
+    let given = run(&["--drag", "6"]);
+    assert!(given.contains("terminal speed 6.0 m/s"), "{given}");
+    let none = run(&["--drag", "none"]);
+    assert!(!none.contains("with air drag"), "{none}");
+    let flights = read(&dir.path().join("flights.csv"));
+    assert!(flights.lines().nth(2).unwrap().ends_with(','), "{flights}");
+    ricochet()
+        .args(["impacts", "x.wav", "--ball", "cricket"])
+        .assert()
+        .code(2)
+        .stderr(predicate::str::contains("table-tennis"));
 }
 
 #[test]
