@@ -10,7 +10,7 @@
 //! flight (for the acoustic r), and a hybrid arc with drag for the renderer ([`DragArc`]).
 
 use crate::error::{num, Error, Result};
-use crate::hybrid::{Jump, LinearPlant, State};
+use crate::hybrid::{HybridArc, Jump, LinearPlant, State, StopReason};
 use crate::scale::GRAVITY_MPS2;
 
 /// Air density at 20 °C and sea level (kg/m³).
@@ -376,6 +376,66 @@ impl DragArc {
         let i = self.nodes.partition_point(|n| n.0 <= t).max(1) - 1;
         let (tn, q, v) = self.nodes[i];
         fly(self.g, self.k, q, v, t - tn)
+    }
+}
+
+/// An exact trajectory: the plant's own flow (the paper's), or one ball's flights with drag.
+#[derive(Debug, Clone)]
+pub enum Motion {
+    Free(HybridArc),
+    Drag(DragArc),
+}
+
+impl Motion {
+    pub fn jumps(&self) -> &[Jump] {
+        match self {
+            Motion::Free(a) => &a.jumps,
+            Motion::Drag(a) => &a.jumps,
+        }
+    }
+
+    /// The time the solution reached (s).
+    pub fn t_end(&self) -> f64 {
+        match self {
+            Motion::Free(a) => a.t_end,
+            Motion::Drag(a) => a.t_end,
+        }
+    }
+
+    /// Why the solution stopped: with drag, accumulating bounces end in rest (a Zeno stop).
+    pub fn stop(&self) -> StopReason {
+        match self {
+            Motion::Free(a) => a.stop.clone(),
+            Motion::Drag(a) => match a.rest {
+                Some((t, _)) => StopReason::Zeno { accumulation_t: t },
+                None => StopReason::EndTime,
+            },
+        }
+    }
+
+    /// The state at t (after any jump at exactly t).
+    pub fn state_at(&self, plant: &LinearPlant, t: f64) -> State {
+        match self {
+            Motion::Free(a) => a.state_at(plant, t),
+            Motion::Drag(a) => {
+                let (q, v) = a.state_at(t);
+                State {
+                    q: nalgebra::DVector::from_column_slice(&q),
+                    v: nalgebra::DVector::from_column_slice(&v),
+                }
+            }
+        }
+    }
+
+    /// Position and velocity of a single ball at t (m, m/s).
+    pub fn position_velocity(&self, plant: &LinearPlant, t: f64) -> ([f64; 2], [f64; 2]) {
+        match self {
+            Motion::Free(a) => {
+                let x = a.state_at(plant, t);
+                ([x.q[0], x.q[1]], [x.v[0], x.v[1]])
+            }
+            Motion::Drag(a) => a.state_at(t),
+        }
     }
 }
 

@@ -4,10 +4,10 @@
 //! noise, clutter (a static box the colour of the ball) and a moving distractor.
 //! `ricochet render` encodes the frames (H.264 through OpenCV) and writes the truth beside them.
 
-use crate::drag::{drag_constant, DragArc};
+use crate::drag::{drag_constant, DragArc, Motion};
 use crate::error::{Error, Result};
 use crate::hybrid::examples::{drop_onto_line, example, Example, ExampleName};
-use crate::hybrid::{solve, HybridArc, Jump, LinearPlant, SolveOptions};
+use crate::hybrid::{solve, Jump, SolveOptions};
 use crate::track::synth::{add_noise, draw_ball_path, fill_rect, wall};
 
 /// Ball colours by name (BGR).
@@ -88,39 +88,6 @@ pub struct FrameTruth {
     pub x_px: f64,
     pub y_px: f64,
     pub diameter_px: f64,
-}
-
-/// The exact trajectory: the plant's own flow, or flights with air drag.
-pub enum Motion {
-    Free(HybridArc),
-    Drag(DragArc),
-}
-
-impl Motion {
-    pub fn jumps(&self) -> &[Jump] {
-        match self {
-            Motion::Free(a) => &a.jumps,
-            Motion::Drag(a) => &a.jumps,
-        }
-    }
-
-    pub fn t_end(&self) -> f64 {
-        match self {
-            Motion::Free(a) => a.t_end,
-            Motion::Drag(a) => a.t_end,
-        }
-    }
-
-    /// Position and velocity of the ball at t (m, m/s).
-    pub fn state_at(&self, plant: &LinearPlant, t: f64) -> ([f64; 2], [f64; 2]) {
-        match self {
-            Motion::Free(a) => {
-                let x = a.state_at(plant, t);
-                ([x.q[0], x.q[1]], [x.v[0], x.v[1]])
-            }
-            Motion::Drag(a) => a.state_at(t),
-        }
-    }
 }
 
 /// A prepared scene: the camera, the exact trajectory and the static background.
@@ -217,7 +184,7 @@ impl Scene {
         // The trajectory's extent, to fit the camera.
         let (mut x0, mut y0, mut x1, mut y1) = (f64::MAX, f64::MAX, f64::MIN, f64::MIN);
         for k in 0..=400 {
-            let (q, _) = motion.state_at(&ex.plant, motion.t_end() * k as f64 / 400.0);
+            let (q, _) = motion.position_velocity(&ex.plant, motion.t_end() * k as f64 / 400.0);
             x0 = x0.min(q[0]);
             x1 = x1.max(q[0]);
             y0 = y0.min(q[1]);
@@ -332,7 +299,7 @@ impl Scene {
         let open = self.opts.exposure / self.opts.fps;
         let d = self.diameter_px();
         // Sub-frame samples: enough that consecutive ones are under half a pixel apart.
-        let (_, v) = self.motion.state_at(&self.example.plant, t);
+        let (_, v) = self.motion.position_velocity(&self.example.plant, t);
         let blur_px = v[0].hypot(v[1]) * open * self.px_per_m;
         let n = ((blur_px * 2.0).ceil() as usize).clamp(1, 512);
         let path: Vec<(f64, f64)> = (0..n)
@@ -342,7 +309,9 @@ impl Scene {
                 } else {
                     t - open / 2.0 + open * i as f64 / (n - 1) as f64
                 };
-                let (q, _) = self.motion.state_at(&self.example.plant, s.max(0.0));
+                let (q, _) = self
+                    .motion
+                    .position_velocity(&self.example.plant, s.max(0.0));
                 self.to_px(q[0], q[1])
             })
             .collect();

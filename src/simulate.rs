@@ -4,12 +4,11 @@
 //! continuous-time measurements (its exact flow along the plant's own flow) or samples at a rate,
 //! optionally quantised as in Section V-A (q̄ = ρ·round(q/ρ)), and every impact time exactly.
 
+use crate::drag::{drag_constant, DragArc, Motion};
 use crate::error::{num, Error, Result};
 use crate::hybrid::examples::{example, Example, ExampleName, ObserverKind};
 use crate::hybrid::LinearPlant;
-use crate::hybrid::{
-    check_arc, solve, CheckReport, CheckTolerances, HybridArc, SolveOptions, State,
-};
+use crate::hybrid::{check_arc, solve, CheckReport, CheckTolerances, SolveOptions, State};
 use crate::observer::impact_map::wrap_half_turn;
 use crate::observer::{
     Estimate, JumpRecord, Law, Observer, ObserverConfig, ObserverModel, Scheme, Signal,
@@ -41,6 +40,9 @@ pub struct SimulateOptions {
     pub seed: u64,
     /// Duration (s); None for the preset's.
     pub duration_s: Option<f64>,
+    /// Air drag on the ball (terminal speed, m/s), in the plant and the observer's model; None
+    /// for the paper's linear flow. One free ball only, sampled measurements only.
+    pub terminal_speed_mps: Option<f64>,
 }
 
 impl SimulateOptions {
@@ -53,6 +55,7 @@ impl SimulateOptions {
             eps: None,
             seed: DEFAULT_SEED,
             duration_s: None,
+            terminal_speed_mps: None,
         }
     }
 
@@ -98,6 +101,29 @@ impl SimulateOptions {
                     "duration",
                     num(d),
                     "the duration must be a positive number of seconds",
+                ));
+            }
+        }
+        if let Some(vt) = self.terminal_speed_mps {
+            if !(vt.is_finite() && vt > 0.5) {
+                return Err(Error::invalid(
+                    "drag",
+                    num(vt),
+                    "the ball's terminal speed in m/s, above 0.5 (a table-tennis ball's is about 9)",
+                ));
+            }
+            if !(ex.plant.planar_masses == 1 && ex.plant.dim() == 2 && ex.plant.is_free()) {
+                return Err(Error::invalid(
+                    "drag",
+                    num(vt),
+                    "drag is modelled for one free ball: va, ex1 or ex2",
+                ));
+            }
+            if self.rate_hz.is_none() {
+                return Err(Error::invalid(
+                    "drag",
+                    num(vt),
+                    "a flight with drag is observed through samples: give --rate (continuous-time runs need the paper's linear flow)",
                 ));
             }
         }
@@ -172,7 +198,8 @@ pub struct Simulation {
     pub example: Example,
     pub options: SimulateOptions,
     pub config: ObserverConfig,
-    pub arc: HybridArc,
+    /// The exact solution: the plant's flow, or with `terminal_speed_mps` flights with drag.
+    pub arc: Motion,
     pub rows: Vec<SimRow>,
     pub impacts: Vec<ImpactRow>,
     pub check: CheckReport,
@@ -180,7 +207,7 @@ pub struct Simulation {
     pub slot_names: Vec<String>,
 }
 
-fn observer_for(ex: &Example, cfg: ObserverConfig, seed: u64) -> Result<Observer> {
+fn observer_for(ex: &Example, cfg: ObserverConfig, seed: u64, drag_k: f64) -> Result<Observer> {
     let plant = &ex.plant;
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let law = match ex.observer {
@@ -222,7 +249,10 @@ fn observer_for(ex: &Example, cfg: ObserverConfig, seed: u64) -> Result<Observer
         }
     };
     Observer::new(
-        ObserverModel::from_plant(plant),
+        ObserverModel {
+            drag_k,
+            ..ObserverModel::from_plant(plant)
+        },
         law,
         cfg,
         0.0,
@@ -248,11 +278,11 @@ pub enum Measurement {
     Sampled { rate_hz: f64, quantize_m: f64 },
 }
 
-/// Feeds an exact hybrid arc of `plant` to `obs`, with every impact at its exact time, and
+/// Feeds an exact solution of `plant` to `obs`, with every impact at its exact time, and
 /// returns the time series and what each jump used.
 pub fn observe(
     plant: &LinearPlant,
-    arc: &HybridArc,
+    motion: &Motion,
     obs: &mut Observer,
     measurement: Measurement,
 ) -> Result<(Vec<SimRow>, Vec<JumpRecord>)> {
@@ -260,6 +290,11 @@ pub fn observe(
     let mut records: Vec<JumpRecord> = Vec::new();
     match measurement {
         Measurement::Continuous { rows: n_rows } => {
+            let Motion::Free(arc) = motion else {
+                return Err(Error::Mismatch(
+                    "continuous-time measurements need the paper's linear flow; a flight with drag is observed through samples".into(),
+                ));
+            };
             let dt_out = arc.t_end / n_rows.max(1) as f64;
             let mut next_jump = 0;
             let mut k = 0usize;
@@ -299,17 +334,17 @@ pub fn observe(
             rate_hz,
             quantize_m,
         } => {
-            let n = (arc.t_end * rate_hz).floor() as usize;
+            let n = (motion.t_end() * rate_hz).floor() as usize;
             let mut next_jump = 0;
             for k in 0..=n {
                 let t = k as f64 / rate_hz;
-                while let Some(j) = arc.jumps.get(next_jump).filter(|j| j.t <= t) {
+                while let Some(j) = motion.jumps().get(next_jump).filter(|j| j.t <= t) {
                     if let Some(rec) = obs.impact(j.t, j.constraint)? {
                         records.push(rec);
                     }
                     next_jump += 1;
                 }
-                let truth = arc.state_at(plant, t);
+                let truth = motion.state_at(plant, t);
                 let measured = quantize(&truth.q, quantize_m);
                 records.extend(obs.measure(t, measured.as_slice())?);
                 rows.push(SimRow {
@@ -329,7 +364,7 @@ pub fn run(opts: &SimulateOptions) -> Result<Simulation> {
     let cfg = opts.validate()?;
     let ex = example(opts.example);
     let duration = opts.duration_s.unwrap_or(ex.duration_s);
-    let arc = solve(
+    let free = solve(
         &ex.plant,
         0.0,
         ex.x0.clone(),
@@ -338,8 +373,15 @@ pub fn run(opts: &SimulateOptions) -> Result<Simulation> {
             ..SolveOptions::default()
         },
     );
-    let check = check_arc(&ex.plant, &arc, &CheckTolerances::default());
-    let mut obs = observer_for(&ex, cfg, opts.seed)?;
+    // The checker verifies the paper's flow; with drag it checks the drag-free solution of the
+    // same plant (the drag arc has its own unit tests against closed forms).
+    let check = check_arc(&ex.plant, &free, &CheckTolerances::default());
+    let drag_k = opts.terminal_speed_mps.map_or(0.0, drag_constant);
+    let arc = match opts.terminal_speed_mps {
+        None => Motion::Free(free),
+        Some(_) => Motion::Drag(DragArc::solve(&ex.plant, &ex.x0, drag_k, duration)?),
+    };
+    let mut obs = observer_for(&ex, cfg, opts.seed, drag_k)?;
     let plant = &ex.plant;
     let measurement = match opts.rate_hz {
         None => Measurement::Continuous {

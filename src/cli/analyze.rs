@@ -160,6 +160,7 @@ pub fn analyze(args: &AnalyzeArgs) -> Result<()> {
 }
 
 /// The air drag the analysis used and how much it moved r̂, in one line.
+#[cfg(feature = "video")]
 fn drag_line(d: &crate::pipeline::DragModel, r_hat: Option<f64>) -> Option<String> {
     use crate::pipeline::DragSource;
     let vt = d.terminal_speed_mps()?;

@@ -491,6 +491,10 @@ pub struct SimulateArgs {
     /// Simulated duration (s); the example's default (short of its Zeno accumulation) otherwise.
     #[arg(long, value_name = "S", allow_hyphen_values = true)]
     pub duration: Option<f64>,
+    /// Air drag on the ball (va, ex1, ex2; with --rate), as its terminal speed in m/s, in the
+    /// plant and in the observer's model; none for the paper's linear flow.
+    #[arg(long, value_name = "VT_MPS|none", default_value = "none")]
+    pub drag: String,
     /// Output directory [default: NAME.ricochet].
     #[arg(long, value_name = "DIR")]
     pub out: Option<PathBuf>,
@@ -509,6 +513,17 @@ impl SimulateArgs {
             eps: self.eps,
             seed: self.seed,
             duration_s: self.duration,
+            terminal_speed_mps: match self.drag.parse()? {
+                crate::pipeline::DragOption::None => None,
+                crate::pipeline::DragOption::TerminalSpeed(v) => Some(v),
+                crate::pipeline::DragOption::Auto => {
+                    return Err(Error::invalid(
+                        "drag",
+                        "auto",
+                        "none or a terminal speed in m/s (a simulation has no clip to estimate it from)",
+                    ))
+                }
+            },
         };
         opts.validate()?;
         Ok(opts)

@@ -398,7 +398,7 @@ fn draw_trajectory<DB: DrawingBackend>(
     let plant = &sim.example.plant;
     let n = plant.planar_masses;
     // Dense samples of the exact arc.
-    let t_end = sim.arc.t_end;
+    let t_end = sim.arc.t_end();
     let samples = 4000;
     let pts: Vec<Vec<(f64, f64)>> = (0..n)
         .map(|j| {
@@ -460,7 +460,7 @@ fn draw_trajectory<DB: DrawingBackend>(
             .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], col.stroke_width(2)));
     }
     chart
-        .draw_series(sim.arc.jumps.iter().filter_map(|jmp| {
+        .draw_series(sim.arc.jumps().iter().filter_map(|jmp| {
             let j = plant.constraints[jmp.constraint].mass?;
             Some(Circle::new(
                 (jmp.before.q[2 * j], jmp.before.q[2 * j + 1]),

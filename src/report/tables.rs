@@ -143,9 +143,9 @@ pub fn write_summary(sim: &Simulation, mut w: impl Write) -> std::io::Result<()>
     writeln!(
         w,
         "{} impacts in {:.3} s; the solution {}",
-        sim.arc.jumps.len(),
-        sim.arc.t_end,
-        sim.arc.stop
+        sim.arc.jumps().len(),
+        sim.arc.t_end(),
+        sim.arc.stop()
     )?;
     for (k, name) in sim.slot_names.iter().enumerate() {
         let last = sim.impacts.iter().rev().find(|i| i.slot == k);

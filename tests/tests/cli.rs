@@ -211,7 +211,11 @@ fn impacts_writes_the_table_the_flights_and_the_figure() {
     // A table-tennis ball by default: each bounce's r with the drag's shorter flights undone is
     // above the plain ratio (drag shortens the faster, earlier flight more).
     for line in flights.lines().skip(2).take(10) {
-        let cells: Vec<f64> = line.split(',').skip(2).map(|c| c.parse().unwrap()).collect();
+        let cells: Vec<f64> = line
+            .split(',')
+            .skip(2)
+            .map(|c| c.parse().unwrap())
+            .collect();
         assert!(cells[1] > cells[0], "{line}");
     }
     let svg = read(&out.join("audio.svg"));

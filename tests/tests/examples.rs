@@ -74,7 +74,7 @@ fn example2_known_alpha_converges() {
 fn example3_each_mass_from_its_second_impact() {
     let sim = simulate(ExampleName::Ex3, None);
     // ERRATA E10: with u_j = [0, −1] N per unit mass, 33 impacts in 30 s.
-    assert_eq!(sim.arc.jumps.len(), 33);
+    assert_eq!(sim.arc.jumps().len(), 33);
     assert_eq!(slots_hit(&sim), 3);
     assert_converged(&sim, 2, 1e-3, true);
 }
@@ -83,7 +83,7 @@ fn example3_each_mass_from_its_second_impact() {
 fn example4_hopping_robot_from_second_impact() {
     let sim = simulate(ExampleName::Ex4, None);
     // ERRATA E10: q(0) = [0.5, 0.2] m at rest gives 12 clean foot impacts in 1.6 s.
-    assert_eq!(sim.arc.jumps.len(), 12);
+    assert_eq!(sim.arc.jumps().len(), 12);
     assert_converged(&sim, 2, 1e-3, false);
 }
 
@@ -108,4 +108,29 @@ fn section_va_continuous_converges_to_rounding() {
     // ERRATA: "they converge to rounding level (1e-11 or better) in continuous time".
     let last = sim.impacts.last().unwrap();
     assert!(last.r_error().unwrap() < 1e-11);
+}
+
+#[test]
+fn section_va_with_air_drag_is_observed_with_drag_in_the_model() {
+    // ricochet's extension (issue 16): the Section V-A ball with a table-tennis ball's drag
+    // (v_t = 8.5 m/s) sampled at 240 Hz over its first 4 s, before the bounces get shorter than
+    // a few samples. With the drag in the observer's model r̂ converges as without drag.
+    let mut o = SimulateOptions::new(ExampleName::Va);
+    o.rate_hz = Some(240.0);
+    o.duration_s = Some(4.0);
+    o.terminal_speed_mps = Some(8.5);
+    let sim = run(&o).unwrap();
+    assert!(matches!(sim.arc, ricochet::drag::Motion::Drag(_)));
+    assert!(sim.arc.jumps().len() >= 5, "{}", sim.arc.jumps().len());
+    assert_converged(&sim, 3, 1e-3, true);
+    // Continuous-time measurements need the linear flow: refused with the reason.
+    let mut c = SimulateOptions::new(ExampleName::Va);
+    c.terminal_speed_mps = Some(8.5);
+    let e = run(&c).unwrap_err().to_string();
+    assert!(e.contains("--rate"), "{e}");
+    // A plant with springs has no drag model.
+    let mut s = SimulateOptions::new(ExampleName::Ex3);
+    s.rate_hz = Some(100.0);
+    s.terminal_speed_mps = Some(8.5);
+    assert!(run(&s).unwrap_err().to_string().contains("one free ball"));
 }

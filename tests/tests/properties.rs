@@ -56,7 +56,7 @@ proptest! {
             &[q0[0] + dq[0], q0[1] + dq[1]],
             &[v0[0] + dv[0], v0[1] + dv[1]],
         ).unwrap();
-        let (_, jumps) = observe(&plant, &arc, &mut obs, Measurement::Continuous { rows: 20 }).unwrap();
+        let (_, jumps) = observe(&plant, &ricochet::drag::Motion::Free(arc), &mut obs, Measurement::Continuous { rows: 20 }).unwrap();
         prop_assert_eq!(jumps.len(), 3);
         let used = jumps[2].used;
         let r_err = (used.r_hat.unwrap() - r).abs();
