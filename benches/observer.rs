@@ -1,5 +1,6 @@
 //! The observer's per-sample step: the exact scheme (ricochet's default) and the paper's Euler
-//! scheme, on Section V-A samples at 240 Hz; and the exact solver of a whole example.
+//! scheme, on Section V-A samples at 240 Hz; the exact solver of a whole example; the impact
+//! detector; and the whole analysis of a track with and without the air-drag model.
 
 use criterion::{black_box, criterion_group, criterion_main, Criterion, Throughput};
 use ricochet::hybrid::examples::{example, ExampleName};
@@ -112,5 +113,57 @@ fn bench_impacts(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, bench_observer, bench_solver, bench_impacts);
+/// The whole analysis of a finished track (arcs, impacts, drag, observer): 3 s of a table-tennis
+/// ball with drag (v_t 8.5 m/s) at 240 fps, 0.2 px of noise, no sound; with the drag-free model
+/// (`--drag none`) and with the drag estimated from the flights (`--drag auto`, the default).
+fn bench_analysis(c: &mut Criterion) {
+    use ricochet::pipeline::{analyze, AnalyzeOptions, DragOption};
+    use ricochet::track::{clean::TrackRow, Detection};
+    let ex = ricochet::hybrid::examples::drop_onto_line(0.0, 0.9, 0.9, 0.2);
+    let arc =
+        ricochet::drag::DragArc::solve(&ex.plant, &ex.x0, ricochet::drag::drag_constant(8.5), 3.0)
+            .unwrap();
+    let rows: Vec<TrackRow> = (0..720)
+        .map(|k| {
+            let t = k as f64 / 240.0;
+            let (q, _) = arc.state_at(t);
+            // A deterministic ±0.2 px jitter.
+            let j = 0.2 * (((k * 7919) % 17) as f64 / 8.0 - 1.0);
+            TrackRow {
+                t_s: t,
+                frame: k,
+                detection: Some(Detection {
+                    x_px: 640.0 + 600.0 * q[0] + j,
+                    y_px: 650.0 - 600.0 * q[1] - j,
+                    diameter_px: 24.0,
+                    score: 1.0,
+                }),
+                duplicate: false,
+            }
+        })
+        .collect();
+    let mut g = c.benchmark_group("analysis");
+    g.sample_size(20);
+    for (name, drag) in [
+        ("drag_none", DragOption::None),
+        ("drag_auto", DragOption::Auto),
+    ] {
+        let opts = AnalyzeOptions {
+            drag,
+            ..AnalyzeOptions::default()
+        };
+        g.bench_function(name, |b| {
+            b.iter(|| black_box(analyze(&rows, None, &opts).unwrap().restitution))
+        });
+    }
+    g.finish();
+}
+
+criterion_group!(
+    benches,
+    bench_observer,
+    bench_solver,
+    bench_impacts,
+    bench_analysis
+);
 criterion_main!(benches);

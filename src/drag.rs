@@ -126,7 +126,9 @@ pub fn terminal_speed(k: f64) -> f64 {
 
 /// v̇ = g − k‖v‖v.
 pub fn acceleration(g: [f64; 2], k: f64, v: [f64; 2]) -> [f64; 2] {
-    let s = k * v[0].hypot(v[1]);
+    // √(x² + y²), not hypot: speeds never come near overflow, and hypot was a seventh of an
+    // analysis's time.
+    let s = k * (v[0] * v[0] + v[1] * v[1]).sqrt();
     [g[0] - s * v[0], g[1] - s * v[1]]
 }
 
@@ -135,6 +137,9 @@ pub fn acceleration(g: [f64; 2], k: f64, v: [f64; 2]) -> [f64; 2] {
 /// a 0.4 s flight of a table-tennis ball (the unit test bounds it by 10⁻⁷ m), against 10⁻⁴ m for
 /// a tenth of a pixel at 1000 px/m.
 const MAX_STEP_S: f64 = 5e-3;
+
+/// The longest flight [`fly`] integrates (s).
+const MAX_FLIGHT_S: f64 = 60.0;
 
 fn rk4_step(g: [f64; 2], k: f64, q: [f64; 2], v: [f64; 2], h: f64) -> ([f64; 2], [f64; 2]) {
     let add = |a: [f64; 2], b: [f64; 2], s: f64| [a[0] + s * b[0], a[1] + s * b[1]];
@@ -158,6 +163,11 @@ pub fn fly(g: [f64; 2], k: f64, q: [f64; 2], v: [f64; 2], s: f64) -> ([f64; 2], 
             [0, 1].map(|i| q[i] + v[i] * s + 0.5 * g[i] * s * s),
             [0, 1].map(|i| v[i] + g[i] * s),
         );
+    }
+    // A flight of more than a minute is no flight of a bouncing ball (a diverged search): NaN
+    // rather than millions of steps.
+    if s.is_nan() || s.abs() > MAX_FLIGHT_S {
+        return ([f64::NAN; 2], [f64::NAN; 2]);
     }
     let steps = (s.abs() / MAX_STEP_S).ceil().max(1.0) as usize;
     let h = s / steps as f64;
@@ -486,6 +496,16 @@ mod tests {
         assert_eq!(free.landing_speed(3.0), 3.0);
         assert_eq!(flight.launch_speed(0.0), None);
         assert_eq!(flight.launch_speed(f64::NAN), None);
+    }
+
+    #[test]
+    fn a_flight_of_no_bouncing_ball_is_nan_at_once() {
+        // A diverged search once asked for a flight of 10³⁰⁰ s: millions of steps, a hang.
+        for s in [f64::INFINITY, -1e300, 1e10, f64::NAN] {
+            let (q, v) = fly(G, 0.1, [0.0; 2], [1.0, 1.0], s);
+            assert!(q[0].is_nan() && v[1].is_nan(), "{s}");
+        }
+        assert!(fly(G, 0.1, [0.0; 2], [1.0, 1.0], 59.0).0[0].is_finite());
     }
 
     #[test]

@@ -7,7 +7,7 @@
 //!
 //! Coordinates are the world's (m, q₁ right, q₂ up) but nothing here depends on it.
 
-use crate::drag::{fly, fly_to_each};
+use crate::drag::{acceleration, fly, fly_to_each};
 
 /// One measured position.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -45,6 +45,15 @@ impl ArcFit {
         [0, 1].map(|i| self.p[i] + self.v[i] * s + 0.5 * self.accel[i] * s * s)
     }
 
+    /// [`Self::position`] at each of `ts`, in one integration sweep with drag.
+    pub fn positions(&self, ts: &[f64]) -> Vec<[f64; 2]> {
+        if self.drag_k > 0.0 {
+            let offsets: Vec<f64> = ts.iter().map(|t| t - self.t_ref).collect();
+            return fly_to_each(self.accel, self.drag_k, self.p, self.v, &offsets);
+        }
+        ts.iter().map(|&t| self.position(t)).collect()
+    }
+
     pub fn velocity(&self, t: f64) -> [f64; 2] {
         let s = t - self.t_ref;
         if self.drag_k > 0.0 {
@@ -72,8 +81,13 @@ pub fn fit_arc_with_drag(
     if drag_k == 0.0 {
         return Some(parabola);
     }
+    // Start from the parabola whose acceleration includes the drag at the points' mean time:
+    // within a few iterations of the flight with drag.
+    let t_mean = points.iter().map(|p| p.t).sum::<f64>() / points.len() as f64;
+    let with_mean_drag = acceleration(accel, drag_k, parabola.velocity(t_mean));
+    let start = fit_arc(points, with_mean_drag, t_ref)?;
     let offsets: Vec<f64> = points.iter().map(|p| p.t - t_ref).collect();
-    let (p, v) = fit_flight(points, parabola.v, &|v| {
+    let (p, v) = fit_flight(points, start.v, &|v| {
         fly_to_each(accel, drag_k, [0.0; 2], *v, &offsets)
     })?;
     let mut fit = ArcFit {
@@ -142,7 +156,8 @@ fn fit_flight<const N: usize>(
         }
         d = displacement(&theta);
         let scale = 1.0 + theta.iter().map(|x| x.abs()).fold(0.0, f64::max);
-        if step.norm() <= 1e-11 * scale {
+        // Velocities to 10⁻¹⁰ of the largest parameter: positions to well under 10⁻⁷ m.
+        if step.norm() <= 1e-10 * scale {
             break;
         }
     }
@@ -150,15 +165,19 @@ fn fit_flight<const N: usize>(
     Some((p, theta))
 }
 
+/// The squared distance of each point from `fit` (one integration sweep with drag).
+fn squared_residuals(points: &[Point], fit: &ArcFit) -> Vec<f64> {
+    let ts: Vec<f64> = points.iter().map(|p| p.t).collect();
+    points
+        .iter()
+        .zip(fit.positions(&ts))
+        .map(|(pt, q)| (pt.q[0] - q[0]).powi(2) + (pt.q[1] - q[1]).powi(2))
+        .collect()
+}
+
 /// RMS residual per coordinate of `fit` at `points` (two parameters per coordinate).
 fn rms_residual(points: &[Point], fit: &ArcFit) -> f64 {
-    let ss: f64 = points
-        .iter()
-        .map(|pt| {
-            let q = fit.position(pt.t);
-            (pt.q[0] - q[0]).powi(2) + (pt.q[1] - q[1]).powi(2)
-        })
-        .sum();
+    let ss: f64 = squared_residuals(points, fit).iter().sum();
     let dof = (2 * points.len()).saturating_sub(4).max(1) as f64;
     (ss / dof).sqrt()
 }
@@ -224,11 +243,9 @@ pub fn fit_arc_robust(
     let limit = k * first.rms.max(sigma);
     let kept: Vec<Point> = points
         .iter()
-        .copied()
-        .filter(|pt| {
-            let q = first.position(pt.t);
-            ((pt.q[0] - q[0]).powi(2) + (pt.q[1] - q[1]).powi(2)).sqrt() <= limit
-        })
+        .zip(squared_residuals(points, &first))
+        .filter(|(_, d2)| d2.sqrt() <= limit)
+        .map(|(pt, _)| *pt)
         .collect();
     if kept.len() == points.len() || kept.len() < 3 {
         return Some(first);
@@ -273,7 +290,9 @@ pub struct Meeting {
 
 pub fn meeting(before: &ArcFit, after: &ArcFit) -> Option<Meeting> {
     let linear = meeting_of_parabolas(before, after)?;
-    if before.drag_k == 0.0 && after.drag_k == 0.0 {
+    // Arcs that meet far from where they were split (no impact between them, as most of a
+    // scan's splits) are not worth refining: their meeting only says there is none here.
+    if (before.drag_k == 0.0 && after.drag_k == 0.0) || (linear.t - before.t_ref).abs() > 0.2 {
         return Some(linear);
     }
     // With drag d(t) is not linear: Gauss–Newton on |d(t)|² from the parabolas' meeting,
@@ -295,6 +314,11 @@ pub fn meeting(before: &ArcFit, after: &ArcFit) -> Option<Meeting> {
         }
         let step = (d[0] * dv[0] + d[1] * dv[1]) / dv2;
         t -= step;
+        // The drag moves the meeting by a fraction of the parabolas' miss: far from it, the
+        // search diverged (arcs nearly parallel), and there is no meeting to refine.
+        if t.is_nan() || (t - linear.t).abs() >= 1.0 {
+            return None;
+        }
         if step.abs() < 1e-12 {
             break;
         }
@@ -351,13 +375,7 @@ pub fn fit_free_flight(points: &[Point], drag_k: f64) -> Option<([f64; 2], f64)>
             ..fit
         };
     }
-    let ss: f64 = points
-        .iter()
-        .map(|p| {
-            let q = fit.position(p.t);
-            (p.q[0] - q[0]).powi(2) + (p.q[1] - q[1]).powi(2)
-        })
-        .sum();
+    let ss: f64 = squared_residuals(points, &fit).iter().sum();
     Some((fit.accel, ss))
 }
 
