@@ -66,6 +66,11 @@ pub struct Row {
     pub per_impact: Vec<f64>,
     pub alpha_deg: Option<f64>,
     pub acoustic_r: Option<f64>,
+    /// The air drag the analysis used (m/s; None for none), where it came from, and the r̂ of
+    /// the drag-free model.
+    pub terminal_speed_mps: Option<f64>,
+    pub drag_source: String,
+    pub r_hat_without_drag: Option<f64>,
     pub impacts: usize,
 }
 
@@ -107,6 +112,9 @@ fn row_of(v: &Value) -> Row {
             .unwrap_or_default(),
         alpha_deg: res["alpha_deg"].as_f64(),
         acoustic_r: res["acoustic_restitution"].as_f64(),
+        terminal_speed_mps: res["terminal_speed_mps"].as_f64(),
+        drag_source: res["drag_source"].as_str().unwrap_or("").to_string(),
+        r_hat_without_drag: res["restitution_without_drag"].as_f64(),
         impacts: res["impacts"].as_u64().unwrap_or(0) as usize,
     }
 }
@@ -182,6 +190,9 @@ pub fn write_results_csv(rows: &[Row], path: &Path) -> Result<()> {
             "r_hat_sd",
             "alpha_hat_deg",
             "acoustic_r",
+            "terminal_speed_mps",
+            "drag_source",
+            "r_hat_without_drag",
             "impacts",
             "status",
             "stage",
@@ -200,6 +211,9 @@ pub fn write_results_csv(rows: &[Row], path: &Path) -> Result<()> {
                 f(r.r_sd, 5),
                 f(r.alpha_deg, 3),
                 f(r.acoustic_r, 5),
+                f(r.terminal_speed_mps, 3),
+                r.drag_source.clone(),
+                f(r.r_hat_without_drag, 5),
                 r.impacts.to_string(),
                 r.status.clone(),
                 r.stage.clone(),

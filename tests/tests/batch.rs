@@ -55,6 +55,16 @@ fn results(out: &Path) -> Vec<csv::StringRecord> {
         .collect()
 }
 
+/// The index of column `name` in `results.csv`.
+fn column(out: &Path, name: &str) -> usize {
+    let mut rdr = csv::Reader::from_path(out.join("results.csv")).unwrap();
+    let headers = rdr.headers().unwrap();
+    headers
+        .iter()
+        .position(|h| h == name)
+        .unwrap_or_else(|| panic!("no column {name}: {headers:?}"))
+}
+
 fn modified(p: &Path) -> std::time::SystemTime {
     std::fs::metadata(p).unwrap().modified().unwrap()
 }
@@ -69,7 +79,8 @@ fn a_tree_with_a_broken_file_gives_two_results_one_error_and_exit_2() {
     assert!(err.contains("failed: broken/drop.mp4 (video)"), "{err}");
     let rows = results(&out);
     assert_eq!(rows.len(), 3);
-    let status: Vec<(&str, &str)> = rows.iter().map(|r| (&r[0], &r[8])).collect();
+    let status_col = column(&out, "status");
+    let status: Vec<(&str, &str)> = rows.iter().map(|r| (&r[0], &r[status_col])).collect();
     assert_eq!(
         status,
         [
@@ -78,7 +89,15 @@ fn a_tree_with_a_broken_file_gives_two_results_one_error_and_exit_2() {
             ("steel/h60/drop.mp4", "ok")
         ]
     );
-    assert!(rows[0][10].contains("not a video"), "{:?}", &rows[0]);
+    assert!(
+        rows[0][column(&out, "message")].contains("not a video"),
+        "{:?}",
+        &rows[0]
+    );
+    // The drag each analysis used: these renders have none, and the flights say so.
+    let source = column(&out, "drag_source");
+    assert_eq!(&rows[1][source], "estimated", "{:?}", &rows[1]);
+    assert_eq!(&rows[1][column(&out, "terminal_speed_mps")], "");
     // The estimates are the analyses' (the fixtures' truths: r 0.75 and 0.8).
     let r50: f64 = rows[1][3].parse().unwrap();
     let r60: f64 = rows[2][3].parse().unwrap();
