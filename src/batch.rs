@@ -437,8 +437,10 @@ pub fn record(
             m.insert(
                 "result".into(),
                 json!({
+                    "verdict": s["verdict"]["status"],
                     "restitution": s["restitution"],
                     "restitution_sd": s["restitution_sd"],
+                    "restitution_ci95": s["restitution_ci95"],
                     "restitution_per_impact": per,
                     "alpha_deg": s["alpha_deg"],
                     "acoustic_restitution": s["acoustic_restitution"],

@@ -44,6 +44,10 @@ pub enum Error {
     /// A recording that cannot give an estimate (too few impacts, no ball, degenerate impacts).
     #[error("{0}")]
     Analysis(String),
+    /// An analysis that finished and wrote its outputs, but whose result physics or the data
+    /// call into doubt (exit code 3, so that scripts can tell).
+    #[error("the result is doubtful: {0}")]
+    Doubtful(String),
     /// A figure could not be drawn.
     #[error("cannot draw figure {path}: {message}")]
     Figure { path: String, message: String },

@@ -55,7 +55,11 @@ fn main() -> ExitCode {
     match run(cli) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
-            let mut msg = format!("error: {e}");
+            let mut msg = match &e {
+                // Not an error: the outputs are written, and the summary said why.
+                ricochet::Error::Doubtful(_) => format!("verdict: {e}"),
+                _ => format!("error: {e}"),
+            };
             let mut src = std::error::Error::source(&e);
             while let Some(s) = src {
                 msg.push_str(&format!(": {s}"));

@@ -78,12 +78,18 @@ pub fn analyze(args: &AnalyzeArgs) -> Result<()> {
             opts.scheme
         );
         let r = analysis.restitution.unwrap_or(f64::NAN);
+        let ci = |c: Option<[f64; 2]>, digits: usize| {
+            c.map_or(String::new(), |[lo, hi]| {
+                format!(", 95 % interval [{lo:.digits$}, {hi:.digits$}]")
+            })
+        };
         let _ = writeln!(
             err,
-            "restitution r̂ = {r:.4}{}",
+            "restitution r̂ = {r:.4}{}{}",
             analysis
                 .restitution_sd
-                .map_or(String::new(), |sd| format!(" (sd over impacts {sd:.4})"))
+                .map_or(String::new(), |sd| format!(" (sd over impacts {sd:.4})")),
+            ci(analysis.intervals.restitution_ci95, 4)
         );
         if let Some(a) = analysis.alpha_rad {
             let known = if opts.known_alpha_rad.is_some() {
@@ -91,7 +97,12 @@ pub fn analyze(args: &AnalyzeArgs) -> Result<()> {
             } else {
                 ""
             };
-            let _ = writeln!(err, "surface angle α̂ = {:.3}°{known}", a.to_degrees());
+            let _ = writeln!(
+                err,
+                "surface angle α̂ = {:.3}°{known}{}",
+                a.to_degrees(),
+                ci(analysis.intervals.alpha_ci95_deg, 3)
+            );
         }
         if let Some(line) = drag_line(&analysis.drag, analysis.restitution) {
             let _ = writeln!(err, "{line}");
@@ -155,8 +166,32 @@ pub fn analyze(args: &AnalyzeArgs) -> Result<()> {
         for p in written {
             let _ = writeln!(err, "wrote {}", p.display());
         }
+        for note in &analysis.verdict.notes {
+            let _ = writeln!(err, "note: {note}");
+        }
+        if analysis.verdict.status == crate::pipeline::verdict::Status::Ok {
+            let _ = writeln!(err, "verdict: ok");
+        }
     }
-    Ok(())
+    verdict_result(&analysis.verdict)
+}
+
+/// Ok for an `ok` verdict; the doubtful or failed one as an error value (exit code 3), after
+/// every output is written.
+#[cfg(feature = "video")]
+fn verdict_result(v: &crate::pipeline::verdict::Verdict) -> Result<()> {
+    use crate::pipeline::verdict::Status;
+    match v.status {
+        Status::Ok => Ok(()),
+        Status::Doubtful | Status::Failed => Err(crate::Error::Doubtful(format!(
+            "{} ({}); see summary.json",
+            v.reasons.join("; "),
+            match v.status {
+                Status::Failed => "failed",
+                _ => "doubtful",
+            }
+        ))),
+    }
 }
 
 /// The air drag the analysis used and how much it moved r̂, in one line.

@@ -551,6 +551,7 @@ pub fn exit_code(err: &Error) -> i32 {
         | Error::Analysis(_)
         | Error::Config { .. }
         | Error::OutOfOrder { .. } => 2,
+        Error::Doubtful(_) => 3,
         _ => 1,
     }
 }

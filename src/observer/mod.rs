@@ -183,6 +183,9 @@ enum LawState {
         /// Per mass: w = v̂_j(t_{i−1}⁻) stored at its last jump (ERRATA E4), and that jump's slot.
         w: Vec<Option<(Vector2<f64>, usize)>>,
         stored: Vec<Option<LineMemory>>,
+        /// The matrix a slot's first jump uses before it has an estimate of its own (the
+        /// level-floor default, or a guess given by [`Observer::guess_line`]).
+        first_jump: Vec<Matrix2<f64>>,
     },
     Known {
         normals: Vec<DVector<f64>>,
@@ -253,6 +256,7 @@ impl Observer {
                     slot_mass,
                     w: vec![None; masses],
                     stored: vec![None; n],
+                    first_jump: vec![default_impact_matrix(); n],
                 }
             }
             Law::KnownConstraints {
@@ -291,6 +295,31 @@ impl Observer {
             held_q: None,
             pending: Vec::new(),
         })
+    }
+
+    /// A guess of slot `k`'s line (α, r) for its first jump, in place of the level floor with
+    /// r = 1 (Remarks 4 and 8: any initial value; the estimate after the jump is the observer's
+    /// own). A good guess (the track's arcs either side of the impact) leaves ν̂ a small initial
+    /// error, so one short flight after the first impact is enough to converge. Known
+    /// constraints take it as their initial r̂.
+    pub fn guess_line(&mut self, k: usize, alpha_rad: f64, r: f64) -> Result<()> {
+        if k >= self.slots() || !(r.is_finite() && alpha_rad.is_finite()) {
+            return Err(Error::Mismatch(format!(
+                "a guess for slot {k} (α {alpha_rad}, r {r}): the observer has {} slots, and the guess must be finite",
+                self.slots()
+            )));
+        }
+        match &mut self.law {
+            LawState::Unknown { first_jump, .. } => {
+                first_jump[k] = impact_map::impact_matrix(alpha_rad, r)
+            }
+            LawState::Known { stored_r, w, .. } => {
+                if w.is_none() {
+                    stored_r[k] = r;
+                }
+            }
+        }
+        Ok(())
     }
 
     pub fn config(&self) -> &ObserverConfig {
@@ -395,6 +424,7 @@ impl Observer {
                 slot_mass,
                 w,
                 stored,
+                first_jump,
             } => {
                 let j = slot_mass[k];
                 // Freeze the live estimate of the line hit last by this mass (ERRATA E7).
@@ -403,7 +433,7 @@ impl Observer {
                         stored[last] = Some(m);
                     }
                 }
-                let e = stored[k].map_or_else(default_impact_matrix, |m| m.e);
+                let e = stored[k].map_or(first_jump[k], |m| m.e);
                 let vj = Self::mass_velocity(&self.x.v_hat, j);
                 let vj_plus = e * vj;
                 // (11ba) v̂⁺ = Ê v̂⁻; (11bb) corrected by ERRATA E4: ν̂⁺ = v̂⁺; store w = v̂⁻.

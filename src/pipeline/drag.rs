@@ -67,6 +67,10 @@ pub struct DragEstimate {
     pub determined: bool,
 }
 
+/// The relative uncertainty of a preset's k: drag coefficients of one kind of ball at these
+/// speeds spread by about a quarter (felt, seams, wear, the Reynolds number).
+pub const PRESET_K_RELATIVE_SD: f64 = 0.25;
+
 /// k below which drag is negligible here: a terminal speed of 30 m/s.
 const NEGLIGIBLE_K: f64 = GRAVITY_MPS2 / (30.0 * 30.0);
 
@@ -108,6 +112,21 @@ impl DragModel {
     /// The terminal speed (m/s), None for no drag.
     pub fn terminal_speed_mps(&self) -> Option<f64> {
         (self.k_per_m > 0.0).then(|| terminal_speed(self.k_per_m))
+    }
+
+    /// The standard deviation of r̂ that the drag model owes to its k: the drag's correction to
+    /// r̂ times k's relative uncertainty (the estimate's; a preset's typical drag coefficient is
+    /// taken as uncertain by [`PRESET_K_RELATIVE_SD`]; a given k as exact).
+    pub fn restitution_sd(&self, r_hat: Option<f64>) -> f64 {
+        let (Some(r), Some(r0)) = (r_hat, self.restitution_without_drag) else {
+            return 0.0;
+        };
+        let relative = match (self.source, self.estimate) {
+            (DragSource::Estimated, Some(e)) if self.k_per_m > 0.0 => e.k_sd_per_m / self.k_per_m,
+            (DragSource::Ball, _) => PRESET_K_RELATIVE_SD,
+            _ => 0.0,
+        };
+        (r - r0).abs() * relative
     }
 
     /// Its standard deviation, when it is estimated.

@@ -61,6 +61,10 @@ pub struct AcceptedImpact {
     pub track_v_minus_mps: Option<[f64; 2]>,
     pub track_v_plus_mps: Option<[f64; 2]>,
     pub track_r: Option<f64>,
+    /// Standard deviations of the track's r and of its impulse direction (rad), from the arcs'
+    /// residuals.
+    pub track_r_sd: Option<f64>,
+    pub track_angle_sd_rad: Option<f64>,
     /// False for a sound in the bounce rhythm with too few frames around it to check.
     pub checked: bool,
 }
@@ -142,14 +146,6 @@ fn candidates(track: &AudioTrack, det: &AudioDetection) -> Vec<Candidate> {
     out
 }
 
-fn track_r(e: &JumpEvidence) -> Option<f64> {
-    let n = e.dv_norm();
-    let u = [e.meeting.dv[0] / n, e.meeting.dv[1] / n];
-    let dot = |v: [f64; 2]| v[0] * u[0] + v[1] * u[1];
-    let vm = dot(e.v_minus);
-    (vm != 0.0).then(|| -dot(e.v_plus) / vm)
-}
-
 fn from_track(e: &JumpEvidence) -> AcceptedImpact {
     AcceptedImpact {
         time_s: e.meeting.t,
@@ -159,7 +155,9 @@ fn from_track(e: &JumpEvidence) -> AcceptedImpact {
         track_time_s: Some(e.meeting.t),
         track_v_minus_mps: Some(e.v_minus),
         track_v_plus_mps: Some(e.v_plus),
-        track_r: track_r(e),
+        track_r: e.restitution(),
+        track_r_sd: e.restitution_sd(),
+        track_angle_sd_rad: Some(e.angle_sd_rad()),
         checked: true,
     }
 }
@@ -380,6 +378,8 @@ pub(super) fn fuse(
                         track_v_minus_mps: None,
                         track_v_plus_mps: None,
                         track_r: None,
+                        track_r_sd: None,
+                        track_angle_sd_rad: None,
                         checked: false,
                     },
                 };

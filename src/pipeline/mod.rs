@@ -12,6 +12,7 @@
 
 pub mod drag;
 pub mod impacts;
+pub mod verdict;
 
 use crate::audio::impacts::Detection as AudioDetection;
 use crate::audio::restitution::{
@@ -182,6 +183,8 @@ pub struct GravityCheck {
     /// Angle of the fall from the image's vertical (deg, positive toward +q₁): a rolled camera.
     pub tilt_deg: f64,
     pub flights: usize,
+    /// Standard error of the fall's magnitude (m/s²): the flights' spread over √n (None for one).
+    pub magnitude_se_mps2: Option<f64>,
 }
 
 /// Everything one analysis found.
@@ -200,7 +203,7 @@ pub struct Analysis {
     pub track_impacts: Vec<f64>,
     pub offset: Option<OffsetEstimate>,
     pub offset_applied_s: f64,
-    /// The final estimates: medians over the converged impacts (None with fewer than two impacts).
+    /// The final estimates: medians over the converged impacts (from one impact on).
     pub restitution: Option<f64>,
     pub restitution_sd: Option<f64>,
     pub alpha_rad: Option<f64>,
@@ -209,6 +212,9 @@ pub struct Analysis {
     pub acoustic_with_drag: Option<AcousticRestitution>,
     pub drag: DragModel,
     pub gravity: Option<GravityCheck>,
+    /// 95 % intervals of r̂ and α̂.
+    pub intervals: verdict::Intervals,
+    pub verdict: verdict::Verdict,
     pub warnings: Vec<String>,
 }
 
@@ -362,11 +368,13 @@ fn gravity_check(
     let flights = ax.len();
     let a = [median(&ax)?, median(&ay)?];
     let g = a[0].hypot(a[1]);
+    let magnitudes: Vec<f64> = ax.iter().zip(&ay).map(|(x, y)| x.hypot(*y)).collect();
     Some(GravityCheck {
         acceleration_mps2: a,
         implied_px_per_m: frame.scale.px_per_m * g / GRAVITY_MPS2,
         tilt_deg: a[0].atan2(-a[1]).to_degrees(),
         flights,
+        magnitude_se_mps2: sd(&magnitudes).map(|s| s / (flights as f64).sqrt()),
     })
 }
 
@@ -534,6 +542,40 @@ pub fn analyze(
             ));
         }
     }
+    // The systematic parts of r̂'s uncertainty, shared by every impact: the drag model's k, and
+    // the measured free fall the observer's model uses (r̂ again with the fall one standard
+    // error stronger).
+    let gravity_sd = match (&gravity, accel == model_acceleration(None, opts)) {
+        (Some(g), false) => match (g.magnitude_se_mps2, restitution) {
+            (Some(se), Some(r)) => {
+                let scale = 1.0 + se / accel[0].hypot(accel[1]);
+                let (_, shifted) =
+                    run.observe([accel[0] * scale, accel[1] * scale], drag.k_per_m)?;
+                final_estimates(&shifted, opts)
+                    .0
+                    .map_or(0.0, |r1| (r1 - r).abs())
+            }
+            _ => 0.0,
+        },
+        _ => 0.0,
+    };
+    let intervals = verdict::intervals(
+        &estimates,
+        restitution,
+        alpha_rad,
+        opts.known_alpha_rad.is_none(),
+        drag.restitution_sd(restitution).hypot(gravity_sd),
+        accel,
+    );
+    let verdict = verdict::judge(&verdict::Evidence {
+        estimates: &estimates,
+        restitution,
+        alpha_rad: alpha_rad.filter(|_| opts.known_alpha_rad.is_none()),
+        gravity_scale_ratio: gravity
+            .as_ref()
+            .map(|g| g.implied_px_per_m / scale.px_per_m),
+        accel,
+    });
     Ok(Analysis {
         options: opts.clone(),
         frame,
@@ -553,6 +595,8 @@ pub fn analyze(
         acoustic_with_drag,
         drag,
         gravity,
+        intervals,
+        verdict,
         warnings,
     })
 }
@@ -600,8 +644,9 @@ fn model_acceleration(gravity: Option<&GravityCheck>, opts: &AnalyzeOptions) -> 
     }
 }
 
-/// The final estimates: medians over the converged impacts (all impacts when none converged);
-/// r̂ only from two impacts on.
+/// The final estimates: medians over the converged impacts (all impacts when none converged).
+/// One impact is enough: the observer's r̂ and α̂ over the flight after it are defined from its
+/// first impact on (w = v̂(t₁⁻) against ν̂ → v(t₁⁺)); the verdict notes that it is one.
 fn final_estimates(
     estimates: &[ImpactEstimate],
     opts: &AnalyzeOptions,
@@ -620,15 +665,23 @@ fn final_estimates(
     };
     let rs = pick(&|e| e.r_hat);
     let alphas = pick(&|e| e.alpha_hat_rad);
-    if estimates.len() >= 2 {
-        (
-            median(&rs),
-            sd(&rs),
-            opts.known_alpha_rad.or(median(&alphas)),
-        )
-    } else {
-        (None, None, opts.known_alpha_rad)
-    }
+    (
+        median(&rs),
+        sd(&rs),
+        opts.known_alpha_rad.or(median(&alphas)),
+    )
+}
+
+/// The line (α, r) the track's arcs show at an impact, when they checked it and it is physical.
+fn track_line(i: &AcceptedImpact) -> Option<(f64, f64)> {
+    let (vm, vp) = (i.track_v_minus_mps?, i.track_v_plus_mps?);
+    let (vm, vp) = (
+        nalgebra::Vector2::new(vm[0], vm[1]),
+        nalgebra::Vector2::new(vp[0], vp[1]),
+    );
+    let alpha = crate::observer::impact_map::line_angle(&vm, &vp)?;
+    let r = i.track_r.filter(|r| *r > 0.0 && *r <= 1.5)?;
+    Some((alpha, r))
 }
 
 /// One observer run over a finished track and its impacts.
@@ -684,6 +737,11 @@ impl Run<'_> {
             &arc0.p,
             &arc0.v,
         )?;
+        // The first jump with the track's own line (the arcs either side of the first impact
+        // it checked) instead of a level floor with r = 1.
+        if let Some((alpha, r)) = accepted.iter().find_map(track_line) {
+            obs.guess_line(0, opts.known_alpha_rad.unwrap_or(alpha), r)?;
+        }
         let mut records = Vec::new();
         let mut series = Vec::with_capacity(points.len());
         let mut next = accepted

@@ -148,9 +148,9 @@ pub fn analyze_to_dir(
         analysis.warnings.insert(0, format!("video: {w}"));
     }
     let n = analysis.impacts.len();
-    if n < 2 || analysis.restitution.is_none() {
+    if n == 0 || analysis.restitution.is_none() {
         return Err(Failure::at("analysis")(Error::Analysis(format!(
-            "{}: {n} impact(s) found ({} sound(s) rejected): r̂ and α̂ need at least two impacts with a flight between them; the track is in {}",
+            "{}: {n} impact(s) found ({} sound(s) rejected): r̂ and α̂ need an impact with a tracked flight before and after it; the track is in {}",
             req.video.display(),
             analysis.rejected.len(),
             dir.join("track.csv").display()

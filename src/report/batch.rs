@@ -61,8 +61,11 @@ pub struct Row {
     pub status: String,
     pub stage: String,
     pub message: String,
+    /// ok, doubtful or failed (the analysis's verdict; empty when it did not run).
+    pub verdict: String,
     pub r_hat: Option<f64>,
     pub r_sd: Option<f64>,
+    pub r_ci95: Option<[f64; 2]>,
     pub per_impact: Vec<f64>,
     pub alpha_deg: Option<f64>,
     pub acoustic_r: Option<f64>,
@@ -104,8 +107,12 @@ fn row_of(v: &Value) -> Row {
         status: v["status"].as_str().unwrap_or("unknown").to_string(),
         stage: v["stage"].as_str().unwrap_or("").to_string(),
         message: v["message"].as_str().unwrap_or("").to_string(),
+        verdict: res["verdict"].as_str().unwrap_or("").to_string(),
         r_hat: res["restitution"].as_f64(),
         r_sd: res["restitution_sd"].as_f64(),
+        r_ci95: res["restitution_ci95"]
+            .as_array()
+            .and_then(|a| Some([a.first()?.as_f64()?, a.get(1)?.as_f64()?])),
         per_impact: res["restitution_per_impact"]
             .as_array()
             .map(|a| a.iter().filter_map(Value::as_f64).collect())
@@ -186,8 +193,11 @@ pub fn write_results_csv(rows: &[Row], path: &Path) -> Result<()> {
             "path",
             "label",
             "tags",
+            "verdict",
             "r_hat",
             "r_hat_sd",
+            "r_hat_ci95_lo",
+            "r_hat_ci95_hi",
             "alpha_hat_deg",
             "acoustic_r",
             "terminal_speed_mps",
@@ -207,8 +217,11 @@ pub fn write_results_csv(rows: &[Row], path: &Path) -> Result<()> {
                 r.path.clone(),
                 r.label.clone(),
                 r.tags_text("; "),
+                r.verdict.clone(),
                 f(r.r_hat, 5),
                 f(r.r_sd, 5),
+                f(r.r_ci95.map(|c| c[0]), 5),
+                f(r.r_ci95.map(|c| c[1]), 5),
                 f(r.alpha_deg, 3),
                 f(r.acoustic_r, 5),
                 f(r.terminal_speed_mps, 3),
@@ -315,7 +328,12 @@ fn tables(rows: &[Row]) -> Vec<Table> {
             .enumerate()
             .map(|(k, r)| {
                 let status = if r.status == "ok" {
-                    "ok".to_string()
+                    // The analysis ran: its verdict (doubtful ones are flagged, not hidden).
+                    if r.verdict.is_empty() {
+                        "ok".to_string()
+                    } else {
+                        r.verdict.clone()
+                    }
                 } else {
                     format!("failed ({}): {}", r.stage, r.message)
                 };

@@ -393,11 +393,40 @@ pub struct JumpEvidence {
     /// Whether the ball approaches the surface before and leaves it after: with the normal
     /// n = Δv/|Δv| (the impulse's direction), v⁻·n < 0 < v⁺·n.
     pub reverses: bool,
+    /// Standard deviation of each coordinate of v⁻ and v⁺ (m/s), from the arcs' residuals.
+    pub v_minus_sd: f64,
+    pub v_plus_sd: f64,
 }
 
 impl JumpEvidence {
     pub fn dv_norm(&self) -> f64 {
         self.meeting.dv[0].hypot(self.meeting.dv[1])
+    }
+
+    /// The unit normal n = Δv/|Δv| and the normal velocities v⁻·n, v⁺·n.
+    fn normal_speeds(&self) -> ([f64; 2], f64, f64) {
+        let d = self.dv_norm();
+        let n = [self.meeting.dv[0] / d, self.meeting.dv[1] / d];
+        let dot = |v: [f64; 2]| v[0] * n[0] + v[1] * n[1];
+        (n, dot(self.v_minus), dot(self.v_plus))
+    }
+
+    /// r = −v⁺·n / v⁻·n of the arcs, None when the ball does not approach.
+    pub fn restitution(&self) -> Option<f64> {
+        let (_, vm, vp) = self.normal_speeds();
+        (vm != 0.0).then(|| -vp / vm)
+    }
+
+    /// Standard deviation of [`Self::restitution`] from the arcs' velocity noise (first order).
+    pub fn restitution_sd(&self) -> Option<f64> {
+        let (_, vm, vp) = self.normal_speeds();
+        let r = self.restitution()?;
+        Some(r.abs() * ((self.v_plus_sd / vp).powi(2) + (self.v_minus_sd / vm).powi(2)).sqrt())
+    }
+
+    /// Standard deviation of the impulse's direction (rad): that of the surface's angle.
+    pub fn angle_sd_rad(&self) -> f64 {
+        1.0 / self.z
     }
 }
 
@@ -432,6 +461,8 @@ pub fn jump_evidence(
         v_minus,
         v_plus,
         reverses: dot(v_minus) < 0.0 && dot(v_plus) > 0.0,
+        v_minus_sd: noise(&b) * b.v_factor.sqrt(),
+        v_plus_sd: noise(&a) * a.v_factor.sqrt(),
     })
 }
 

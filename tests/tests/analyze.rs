@@ -365,21 +365,68 @@ fn fails(args: &[&std::ffi::OsStr]) -> (String, i32) {
 }
 
 #[test]
-fn fewer_than_two_impacts_is_an_error_that_still_writes_the_track() {
+fn one_bounce_gives_r_and_alpha_with_a_note_and_intervals() {
+    // A drop, one rebound, the clip ends: the flights either side of the impact determine r and
+    // α (issue 12's floors for a single bounce: 0.02 and 1°). The render has no air drag, so the
+    // drag-free model is the one to use.
+    let (_, r, _) = truth("one_bounce_60fps");
+    let run = analyze("one_bounce_60fps.mp4", &["--drag", "none"]);
+    let s = &run.summary;
+    assert_eq!(s["impacts"].as_array().unwrap().len(), 1);
+    let r_hat = num(s, "restitution");
+    assert!((r_hat - r).abs() <= 0.02, "r̂ {r_hat} vs {r}");
+    assert!(num(s, "alpha_deg").abs() <= 1.0, "α̂ {}", s["alpha_deg"]);
+    assert_eq!(s["verdict"]["status"], "ok", "{}", s["verdict"]);
+    let notes = s["verdict"]["notes"].to_string();
+    assert!(notes.contains("one impact"), "{notes}");
+    assert!(run.stderr.contains("note: one impact"), "{}", run.stderr);
+    // The interval is the arcs' own, with the impact time's uncertainty, and holds the truth.
+    let ci: Vec<f64> = s["restitution_ci95"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|v| v.as_f64().unwrap())
+        .collect();
+    assert!(ci[0] < r && r < ci[1], "{ci:?} vs {r}");
+    assert!(ci[1] - ci[0] < 0.05, "{ci:?}");
+    assert!(s["alpha_ci95_deg"].is_array());
+}
+
+#[test]
+fn a_wrong_ball_diameter_is_doubtful_with_its_reasons_and_exit_code_3() {
+    // A tennis ball analysed as the default table-tennis ball: the scale is 0.04/0.067 of the
+    // truth, the flights fall at 0.6 g, and the rebounds' speeds cannot explain the gaps between
+    // the impacts. Every output is written, and the exit code says the result is doubtful.
     let dir = tempfile::tempdir().unwrap();
-    // A summary from an earlier run must not survive.
-    std::fs::write(dir.path().join("summary.json"), "{}").unwrap();
-    let video = fixture("one_bounce_60fps.mp4");
-    let (err, code) = fails(&[
-        "analyze".as_ref(),
-        video.as_os_str(),
-        "--out".as_ref(),
-        dir.path().as_os_str(),
-    ]);
-    assert_eq!(code, 2);
-    assert!(err.contains("at least two impacts"), "{err}");
-    assert!(dir.path().join("track.csv").exists());
-    assert!(!dir.path().join("summary.json").exists());
+    let out = Command::cargo_bin("ricochet")
+        .unwrap()
+        .arg("analyze")
+        .arg(fixture("drag_tennis_120fps_720p.mp4"))
+        .arg("--out")
+        .arg(dir.path())
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(3), "{stderr}");
+    assert!(
+        stderr.contains("verdict: the result is doubtful"),
+        "{stderr}"
+    );
+    let s: Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.path().join("summary.json")).unwrap())
+            .unwrap();
+    assert_eq!(s["verdict"]["status"], "doubtful");
+    let reasons = s["verdict"]["reasons"].to_string();
+    assert!(reasons.contains("0.60 g"), "{reasons}");
+    assert!(reasons.contains("too soon"), "{reasons}");
+    assert!(dir.path().join("estimates.png").exists());
+    // With the right ball the same clip is ok.
+    let run = analyze("drag_tennis_120fps_720p.mp4", &["--ball", "tennis"]);
+    assert_eq!(
+        run.summary["verdict"]["status"], "ok",
+        "{}",
+        run.summary["verdict"]
+    );
 }
 
 #[test]

@@ -99,8 +99,13 @@ fn a_tree_with_a_broken_file_gives_two_results_one_error_and_exit_2() {
     assert_eq!(&rows[1][source], "estimated", "{:?}", &rows[1]);
     assert_eq!(&rows[1][column(&out, "terminal_speed_mps")], "");
     // The estimates are the analyses' (the fixtures' truths: r 0.75 and 0.8).
-    let r50: f64 = rows[1][3].parse().unwrap();
-    let r60: f64 = rows[2][3].parse().unwrap();
+    let r_col = column(&out, "r_hat");
+    let r50: f64 = rows[1][r_col].parse().unwrap();
+    let r60: f64 = rows[2][r_col].parse().unwrap();
+    assert_eq!(&rows[1][column(&out, "verdict")], "ok", "{:?}", &rows[1]);
+    let lo: f64 = rows[1][column(&out, "r_hat_ci95_lo")].parse().unwrap();
+    let hi: f64 = rows[1][column(&out, "r_hat_ci95_hi")].parse().unwrap();
+    assert!(lo < r50 && r50 < hi, "{lo} {r50} {hi}");
     assert!(
         (r50 - 0.75).abs() < 0.01 && (r60 - 0.8).abs() < 0.03,
         "{r50} {r60}"
