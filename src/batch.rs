@@ -370,11 +370,14 @@ impl Shard {
     }
 }
 
+/// A file's size and the BLAKE3 hash of its content: a re-encoded file with the same size and
+/// time is analysed again, a copied or touched one with the same content is not.
 fn file_stamp(p: &Path) -> Value {
-    match std::fs::metadata(p) {
-        Ok(m) => json!({
-            "bytes": m.len(),
-            "modified_ns": m.modified().ok().and_then(|t| t.duration_since(std::time::UNIX_EPOCH).ok()).map(|d| d.as_nanos() as u64),
+    let mut hasher = blake3::Hasher::new();
+    match std::fs::File::open(p).and_then(|f| hasher.update_reader(f)) {
+        Ok(h) => json!({
+            "bytes": h.count(),
+            "blake3": h.finalize().to_hex().to_string(),
         }),
         Err(_) => Value::Null,
     }
@@ -636,8 +639,30 @@ fn run_one(
         out_dir: dir.clone(),
     };
     let mut frames = progress.start(&entry.rel);
-    let result = analyze_to_dir(&req, frames.as_mut());
+    // One recording never takes the batch down: a panic in its analysis (a bug, to be fixed)
+    // becomes its failed record, with the panic's message.
+    let result = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+        panic_on_request(&entry.rel);
+        analyze_to_dir(&req, frames.as_mut())
+    }));
     drop(frames);
+    let result = match result {
+        Ok(r) => r,
+        Err(payload) => {
+            let what = payload
+                .downcast_ref::<&str>()
+                .map(|s| s.to_string())
+                .or_else(|| payload.downcast_ref::<String>().cloned())
+                .unwrap_or_else(|| "no message".into());
+            return fail(
+                "panic",
+                format!("the analysis panicked ({what}): this is a bug in ricochet; please report it with the recording"),
+                fp,
+                &e.label,
+                &e.tags,
+            );
+        }
+    };
     match result {
         Ok(outcome) => {
             let rec = record(&e.rel, &e.label, &e.tags, fp.clone(), Ok(&outcome.summary));
@@ -652,6 +677,17 @@ fn run_one(
             }
         }
         Err(f) => fail(f.stage, f.error.to_string(), fp, &e.label, &e.tags),
+    }
+}
+
+/// The test-only hook that proves the panic boundary: `RICOCHET_TEST_PANIC_ON=<part of a path>`
+/// makes the analysis of the recordings whose relative path contains it panic.
+#[cfg(feature = "video")]
+fn panic_on_request(rel: &str) {
+    if let Some(p) = std::env::var_os("RICOCHET_TEST_PANIC_ON") {
+        if !p.is_empty() && rel.contains(&*p.to_string_lossy()) {
+            panic!("RICOCHET_TEST_PANIC_ON matched {rel}");
+        }
     }
 }
 

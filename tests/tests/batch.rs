@@ -247,3 +247,70 @@ fn bad_settings_files_name_the_file_line_and_key() {
     assert_eq!(code, 2);
     assert!(err.contains("shard"), "{err}");
 }
+
+#[test]
+fn a_recording_that_panics_is_a_failed_record_and_the_batch_goes_on() {
+    // The test-only hook makes steel/h50's analysis panic: the other two recordings still get
+    // their records, results.csv holds all three, and the panic's is a failed one with its
+    // message (issue 15: "a scoped thread panicked" used to leave no results.csv).
+    let tmp = tempfile::tempdir().unwrap();
+    let (root, out) = (tmp.path().join("root"), tmp.path().join("out"));
+    tree(&root);
+    let o = Command::cargo_bin("ricochet")
+        .unwrap()
+        .arg("batch")
+        .arg(&root)
+        .arg("--out")
+        .arg(&out)
+        .env("RICOCHET_TEST_PANIC_ON", "steel/h50")
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    let rows = results(&out);
+    assert_eq!(rows.len(), 3, "{err}");
+    let (status, stage, message) = (
+        column(&out, "status"),
+        column(&out, "stage"),
+        column(&out, "message"),
+    );
+    let h50 = rows.iter().find(|r| &r[0] == "steel/h50/drop.mp4").unwrap();
+    assert_eq!((&h50[status], &h50[stage]), ("failed", "panic"), "{h50:?}");
+    assert!(
+        h50[message].contains("panicked") && h50[message].contains("bug"),
+        "{h50:?}"
+    );
+    let h60 = rows.iter().find(|r| &r[0] == "steel/h60/drop.mp4").unwrap();
+    assert_eq!(&h60[status], "ok", "{h60:?}");
+    // Without the hook the retry succeeds: a failed record is never skipped.
+    let (_, err) = batch(&root, &out, &[]);
+    assert!(err.contains("1 analysed, 1 skipped"), "{err}");
+}
+
+#[test]
+fn a_recording_is_redone_when_its_content_changes_not_its_time() {
+    let tmp = tempfile::tempdir().unwrap();
+    let (root, out) = (tmp.path().join("root"), tmp.path().join("out"));
+    tree(&root);
+    batch(&root, &out, &[]);
+    let video = root.join("steel/h50/drop.mp4");
+    let stamp = std::fs::metadata(&video).unwrap().modified().unwrap();
+    // Touched, same content: skipped.
+    let f = std::fs::File::options().write(true).open(&video).unwrap();
+    f.set_modified(stamp + std::time::Duration::from_secs(60))
+        .unwrap();
+    drop(f);
+    let (_, err) = batch(&root, &out, &[]);
+    assert!(err.contains("0 analysed, 2 skipped"), "{err}");
+    // Another recording of the same size written in its place with the original time (a
+    // re-encode a tool restored the time of): analysed again.
+    let mut other = std::fs::read(fixture("silent_120fps_720p.mp4")).unwrap();
+    let size = std::fs::metadata(&video).unwrap().len() as usize;
+    other.resize(size, 0);
+    std::fs::write(&video, &other).unwrap();
+    let f = std::fs::File::options().write(true).open(&video).unwrap();
+    f.set_modified(stamp).unwrap();
+    drop(f);
+    let (_, err) = batch(&root, &out, &[]);
+    assert!(err.contains("1 analysed, 1 skipped"), "{err}");
+}
