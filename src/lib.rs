@@ -35,6 +35,7 @@ pub mod cli;
 pub mod drag;
 pub mod error;
 pub mod hybrid;
+pub mod import;
 pub mod isobmff;
 pub mod observer;
 pub mod orientation;

@@ -201,3 +201,13 @@ fn decode_symphonia(path: &Path, ext: &str) -> Result<AudioTrack> {
         warnings,
     })
 }
+
+/// The sound of `path`: a video's through the media layer (every container FFmpeg reads, on the
+/// video's timeline; feature `video`), a sound file's through hound or symphonia.
+pub fn decode_any(path: &Path) -> Result<AudioTrack> {
+    #[cfg(feature = "video")]
+    if let Ok(rec) = crate::video::Recording::open(path) {
+        return rec.audio();
+    }
+    decode(path)
+}

@@ -13,17 +13,62 @@ pub fn analyze(_args: &AnalyzeArgs) -> Result<()> {
     ))
 }
 
-/// `ricochet analyze`.
+/// `ricochet analyze`: a video, or with `--track` positions measured elsewhere.
 #[cfg(feature = "video")]
 pub fn analyze(args: &AnalyzeArgs) -> Result<()> {
     use super::commands::Bar;
-    use crate::pipeline::{recording, Source};
+    use crate::pipeline::recording;
     use crate::video::track::Silent;
-    use std::io::Write;
 
     let opts = args.to_options()?;
+    if let Some(track) = &args.track {
+        let req = recording::TrackRequest {
+            track: track.clone(),
+            audio: args.audio.clone(),
+            units: args.track_units()?,
+            options: opts.clone(),
+            out_dir: args.out_dir(),
+        };
+        let outcome = recording::analyze_track_file(&req).map_err(|f| f.error)?;
+        let first = format!(
+            "{}: {} positions of {} rows, read as {}",
+            track.display(),
+            outcome
+                .imported
+                .rows
+                .iter()
+                .filter(|r| r.detection.is_some())
+                .count(),
+            outcome.imported.rows.len(),
+            match &outcome.imported.format {
+                crate::import::TrackFormat::Ricochet => "ricochet's track.csv".to_string(),
+                crate::import::TrackFormat::Tracker { track, units } => format!(
+                    "a Tracker export (track \"{track}\", {})",
+                    match units {
+                        crate::import::TrackUnits::Metres => "metres".to_string(),
+                        crate::import::TrackUnits::Pixels { px_per_m } =>
+                            format!("pixels at {px_per_m} px/m"),
+                    }
+                ),
+            }
+        );
+        return report(
+            args,
+            &first,
+            &outcome.analysis,
+            &outcome.summary,
+            &outcome.written,
+        );
+    }
+    let Some(video) = &args.video else {
+        return Err(crate::Error::invalid(
+            "input",
+            "none",
+            "give a VIDEO, or --track FILE (a Tracker export or ricochet's track.csv)",
+        ));
+    };
     let req = recording::Request {
-        video: args.video.clone(),
+        video: video.clone(),
         audio: args.audio.clone(),
         options: opts.clone(),
         ball_color: args.ball_color.clone(),
@@ -35,8 +80,39 @@ pub fn analyze(args: &AnalyzeArgs) -> Result<()> {
         recording::analyze_to_dir(&req, &mut Bar(None))
     }
     .map_err(|f| f.error)?;
-    let (analysis, summary, written) = (&outcome.analysis, &outcome.summary, &outcome.written);
+    let analysis = &outcome.analysis;
     let tr = &outcome.recording.track;
+    let i = &tr.info;
+    let s = &analysis.frame.scale;
+    let first = format!(
+        "{}: {}×{} px, {:.2} fps, {} frames ({} duplicated); ball in {} frames, {:.1} px wide → {:.1} px/m ({} m ball)",
+        i.path,
+        i.width,
+        i.height,
+        tr.effective_fps,
+        tr.frames,
+        tr.duplicates,
+        tr.rows.iter().filter(|r| r.detection.is_some()).count(),
+        s.median_diameter_px,
+        s.px_per_m,
+        opts.ball_diameter_m
+    );
+    report(args, &first, analysis, &outcome.summary, &outcome.written)
+}
+
+/// The summary on stdout (`--json`) and the human-readable one on stderr (unless `--quiet`),
+/// then the verdict as the result.
+#[cfg(feature = "video")]
+fn report(
+    args: &AnalyzeArgs,
+    first_line: &str,
+    analysis: &crate::pipeline::Analysis,
+    summary: &serde_json::Value,
+    written: &[std::path::PathBuf],
+) -> Result<()> {
+    use crate::pipeline::Source;
+    use std::io::Write;
+    let opts = &analysis.options;
     let n = analysis.impacts.len();
     if args.json {
         let mut so = std::io::stdout().lock();
@@ -48,22 +124,7 @@ pub fn analyze(args: &AnalyzeArgs) -> Result<()> {
     }
     if !args.quiet {
         let mut err = std::io::stderr().lock();
-        let i = &tr.info;
-        let s = &analysis.frame.scale;
-        let _ = writeln!(
-            err,
-            "{}: {}×{} px, {:.2} fps, {} frames ({} duplicated); ball in {} frames, {:.1} px wide → {:.1} px/m ({} m ball)",
-            i.path,
-            i.width,
-            i.height,
-            tr.effective_fps,
-            tr.frames,
-            tr.duplicates,
-            tr.rows.iter().filter(|r| r.detection.is_some()).count(),
-            s.median_diameter_px,
-            s.px_per_m,
-            opts.ball_diameter_m
-        );
+        let _ = writeln!(err, "{first_line}");
         let from_audio = analysis
             .impacts
             .iter()

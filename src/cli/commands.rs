@@ -30,20 +30,10 @@ pub fn simulate(args: &SimulateArgs) -> Result<()> {
     Ok(())
 }
 
-/// The sound of `path`: a video's through the media layer (every container FFmpeg reads, on the
-/// video's timeline), a sound file's through hound or symphonia.
-fn sound_of(path: &std::path::Path) -> Result<crate::audio::AudioTrack> {
-    #[cfg(feature = "video")]
-    if let Ok(rec) = crate::video::Recording::open(path) {
-        return rec.audio();
-    }
-    crate::audio::decode::decode(path)
-}
-
 /// `ricochet impacts`.
 pub fn impacts(args: &ImpactsArgs) -> Result<()> {
     let terminal_speed = args.terminal_speed_mps()?;
-    let track = sound_of(&args.file)?;
+    let track = crate::audio::decode::decode_any(&args.file)?;
     let mut err = std::io::stderr().lock();
     if track.is_silent() {
         return Err(Error::Audio {

@@ -136,8 +136,20 @@ impl ReportArgs {
 
 #[derive(Debug, clap::Args)]
 pub struct AnalyzeArgs {
-    /// The video (.mp4, .mov, .avi, .mkv).
-    pub video: PathBuf,
+    /// The video (.mp4, .mov, .avi, .mkv); or --track instead.
+    #[arg(required_unless_present = "track", conflicts_with = "track")]
+    pub video: Option<PathBuf>,
+    /// Positions measured elsewhere instead of a video: a Tracker data export (a point-mass
+    /// track's t, x, y; tab, comma or semicolon separated) or ricochet's own track.csv.
+    #[arg(long, value_name = "FILE")]
+    pub track: Option<PathBuf>,
+    /// The unit of a Tracker export's x and y: m (calibrated, the default) or px (uncalibrated;
+    /// give --px-per-m).
+    #[arg(long, value_name = "m|px", default_value = "m")]
+    pub track_units: String,
+    /// The scale of a Tracker export in pixels (px/m), with --track-units px.
+    #[arg(long, value_name = "N")]
+    pub px_per_m: Option<f64>,
     /// A separate sound file for the impacts (.wav, .flac, .mp3, .ogg, or a video's sound),
     /// on the video's timeline.
     #[arg(long, value_name = "FILE")]
@@ -196,9 +208,36 @@ pub struct AnalyzeArgs {
 
 impl AnalyzeArgs {
     pub fn out_dir(&self) -> PathBuf {
-        self.out
-            .clone()
-            .unwrap_or_else(|| default_out_dir(&self.video))
+        self.out.clone().unwrap_or_else(|| {
+            default_out_dir(
+                self.track
+                    .as_deref()
+                    .or(self.video.as_deref())
+                    .unwrap_or(std::path::Path::new("analysis")),
+            )
+        })
+    }
+
+    /// The unit of `--track`'s positions.
+    pub fn track_units(&self) -> Result<crate::import::TrackUnits> {
+        use crate::import::TrackUnits;
+        match (self.track_units.as_str(), self.px_per_m) {
+            ("m", None) => Ok(TrackUnits::Metres),
+            ("m", Some(_)) => Err(Error::invalid(
+                "px-per-m",
+                "given",
+                "a scale applies to --track-units px; a track in metres needs none",
+            )),
+            ("px", Some(px_per_m)) if px_per_m.is_finite() && px_per_m > 0.0 => {
+                Ok(TrackUnits::Pixels { px_per_m })
+            }
+            ("px", _) => Err(Error::invalid(
+                "px-per-m",
+                self.px_per_m.map_or("missing".into(), |v| v.to_string()),
+                "a track in pixels needs its scale: --px-per-m N (pixels per metre, > 0)",
+            )),
+            (other, _) => Err(Error::invalid("track-units", other, "m or px")),
+        }
     }
 
     pub fn to_options(&self) -> Result<crate::pipeline::AnalyzeOptions> {

@@ -92,13 +92,96 @@ pub struct Outcome {
     pub written: Vec<std::path::PathBuf>,
 }
 
+/// An analysis that cannot be reported: no impact, or a degenerate one.
+pub(crate) fn check_estimates(
+    analysis: &super::Analysis,
+    input: &Path,
+    dir: &Path,
+) -> std::result::Result<(), Failure> {
+    let n = analysis.impacts.len();
+    if n == 0 || analysis.restitution.is_none() {
+        return Err(Failure::at("analysis")(Error::Analysis(format!(
+            "{}: {n} impact(s) found ({} sound(s) rejected): r̂ and α̂ need an impact with a tracked flight before and after it; the track is in {}",
+            input.display(),
+            analysis.rejected.len(),
+            dir.join("track.csv").display()
+        ))));
+    }
+    if let Some(bad) = analysis
+        .impacts
+        .iter()
+        .position(|e| e.r_hat.is_some_and(|r| !r.is_finite()))
+    {
+        return Err(Failure::at("analysis")(Error::Analysis(format!(
+            "impact {} at {:.4} s is degenerate (the velocity does not change): no estimate",
+            bad + 1,
+            analysis.impacts[bad].impact.time_s
+        ))));
+    }
+    Ok(())
+}
+
+/// The tables and figures of an analysis (not the track's, not the summary): what they wrote.
+pub(crate) fn write_analysis_outputs(
+    analysis: &super::Analysis,
+    audio: Option<&(AudioTrack, AudioDetection)>,
+    title: &str,
+    dir: &Path,
+) -> std::result::Result<Vec<std::path::PathBuf>, Failure> {
+    use crate::report::{analysis as out, audio as audio_report};
+    let w = Failure::at("write");
+    let mut written = Vec::new();
+    out::write_timeseries(analysis, &dir.join("timeseries.csv")).map_err(&w)?;
+    written.push(dir.join("timeseries.csv"));
+    out::write_impacts(analysis, &dir.join("impacts.csv")).map_err(&w)?;
+    written.push(dir.join("impacts.csv"));
+    written.extend(out::write_figures(analysis, title, dir).map_err(&w)?);
+    if let Some((t, d)) = audio {
+        let marks = audio_report::AudioMarks {
+            accepted: analysis
+                .impacts
+                .iter()
+                .filter_map(|e| e.impact.audio_time_s)
+                .collect(),
+            rejected: analysis.rejected.iter().map(|r| r.time_s).collect(),
+            accepted_label: "impact (confirmed by the track)",
+            rejected_label: "sound rejected (no impact in the track)",
+        };
+        written.extend(audio_report::write_audio_figure(t, d, &marks, dir).map_err(&w)?);
+    }
+    Ok(written)
+}
+
+/// Writes `summary.json` (last, naming every output) and returns it.
+pub(crate) fn write_summary(
+    analysis: &super::Analysis,
+    input: serde_json::Value,
+    written: &mut Vec<std::path::PathBuf>,
+    summary_path: &Path,
+) -> std::result::Result<serde_json::Value, Failure> {
+    use crate::report::analysis as out;
+    let mut summary = out::summary(analysis, input);
+    if let Some(m) = summary.as_object_mut() {
+        let names: Vec<String> = written
+            .iter()
+            .map(|p| p.as_path())
+            .chain(std::iter::once(summary_path))
+            .filter_map(|p| p.file_name().map(|n| n.to_string_lossy().into_owned()))
+            .collect();
+        m.insert("outputs".into(), serde_json::json!(names));
+    }
+    out::write_summary(&summary, summary_path).map_err(Failure::at("write"))?;
+    written.push(summary_path.to_path_buf());
+    Ok(summary)
+}
+
 /// `ricochet analyze` without its printing: decode, track, analyse and write every output into
 /// `req.out_dir`, `summary.json` last (one from an earlier run is removed first).
 pub fn analyze_to_dir(
     req: &Request,
     progress: &mut dyn Progress,
 ) -> std::result::Result<Outcome, Failure> {
-    use crate::report::{analysis as out, audio as audio_report, ensure_dir};
+    use crate::report::ensure_dir;
     use crate::video::track::{write_track_csv, write_track_png};
     use serde_json::json;
 
@@ -147,26 +230,7 @@ pub fn analyze_to_dir(
     for w in rec.track.warnings.iter().rev() {
         analysis.warnings.insert(0, format!("video: {w}"));
     }
-    let n = analysis.impacts.len();
-    if n == 0 || analysis.restitution.is_none() {
-        return Err(Failure::at("analysis")(Error::Analysis(format!(
-            "{}: {n} impact(s) found ({} sound(s) rejected): r̂ and α̂ need an impact with a tracked flight before and after it; the track is in {}",
-            req.video.display(),
-            analysis.rejected.len(),
-            dir.join("track.csv").display()
-        ))));
-    }
-    if let Some(bad) = analysis
-        .impacts
-        .iter()
-        .position(|e| e.r_hat.is_some_and(|r| !r.is_finite()))
-    {
-        return Err(Failure::at("analysis")(Error::Analysis(format!(
-            "impact {} at {:.4} s is degenerate (the velocity does not change): no estimate",
-            bad + 1,
-            analysis.impacts[bad].impact.time_s
-        ))));
-    }
+    check_estimates(&analysis, &req.video, dir)?;
     let title = req.video.file_name().map_or_else(
         || "recording".to_string(),
         |n| n.to_string_lossy().into_owned(),
@@ -175,24 +239,12 @@ pub fn analyze_to_dir(
     let mut written = vec![dir.join("track.csv")];
     write_track_png(&rec.track, &dir.join("track.png")).map_err(&w)?;
     written.push(dir.join("track.png"));
-    out::write_timeseries(&analysis, &dir.join("timeseries.csv")).map_err(&w)?;
-    written.push(dir.join("timeseries.csv"));
-    out::write_impacts(&analysis, &dir.join("impacts.csv")).map_err(&w)?;
-    written.push(dir.join("impacts.csv"));
-    written.extend(out::write_figures(&analysis, &title, dir).map_err(&w)?);
-    if let Some((t, d)) = &rec.audio {
-        let marks = audio_report::AudioMarks {
-            accepted: analysis
-                .impacts
-                .iter()
-                .filter_map(|e| e.impact.audio_time_s)
-                .collect(),
-            rejected: analysis.rejected.iter().map(|r| r.time_s).collect(),
-            accepted_label: "impact (confirmed by the track)",
-            rejected_label: "sound rejected (no impact in the track)",
-        };
-        written.extend(audio_report::write_audio_figure(t, d, &marks, dir).map_err(&w)?);
-    }
+    written.extend(write_analysis_outputs(
+        &analysis,
+        rec.audio.as_ref(),
+        &title,
+        dir,
+    )?);
     let tr = &rec.track;
     let input = json!({
         "video": tr.info,
@@ -214,19 +266,109 @@ pub fn analyze_to_dir(
             "sounds_detected": d.impacts.len(),
         })),
     });
-    let mut summary = out::summary(&analysis, input);
-    if let Some(m) = summary.as_object_mut() {
-        let names: Vec<String> = written
-            .iter()
-            .chain(std::iter::once(&summary_path))
-            .filter_map(|p| p.file_name().map(|n| n.to_string_lossy().into_owned()))
-            .collect();
-        m.insert("outputs".into(), json!(names));
-    }
-    out::write_summary(&summary, &summary_path).map_err(&w)?;
-    written.push(summary_path);
+    let summary = write_summary(&analysis, input, &mut written, &summary_path)?;
     Ok(Outcome {
         recording: rec,
+        analysis,
+        summary,
+        written,
+    })
+}
+
+/// An imported track to analyse (`ricochet analyze --track FILE`).
+#[derive(Debug, Clone)]
+pub struct TrackRequest {
+    pub track: std::path::PathBuf,
+    pub audio: Option<std::path::PathBuf>,
+    pub units: crate::import::TrackUnits,
+    pub options: super::AnalyzeOptions,
+    pub out_dir: std::path::PathBuf,
+}
+
+/// A finished analysis of an imported track.
+pub struct ImportOutcome {
+    pub imported: crate::import::ImportedTrack,
+    pub audio: Option<(AudioTrack, AudioDetection)>,
+    pub analysis: super::Analysis,
+    pub summary: serde_json::Value,
+    pub written: Vec<std::path::PathBuf>,
+}
+
+/// [`analyze_to_dir`] from positions measured elsewhere ([`crate::import`]): the same analysis
+/// and outputs, without a video (no `track.png`; `track.csv` is the imported track on the
+/// analysis's image, ricochet's format).
+pub fn analyze_track_file(req: &TrackRequest) -> std::result::Result<ImportOutcome, Failure> {
+    use serde_json::json;
+    let dir = &req.out_dir;
+    crate::report::ensure_dir(dir).map_err(Failure::at("write"))?;
+    let summary_path = dir.join("summary.json");
+    if summary_path.exists() {
+        std::fs::remove_file(&summary_path)
+            .map_err(|source| Error::Write {
+                path: summary_path.display().to_string(),
+                source,
+            })
+            .map_err(Failure::at("write"))?;
+    }
+    let imported =
+        crate::import::read_track_file(&req.track, req.options.ball_diameter_m, req.units)
+            .map_err(Failure::at("track"))?;
+    let audio = req
+        .audio
+        .as_deref()
+        .map(crate::audio::decode::decode_any)
+        .transpose()
+        .map_err(Failure::at("audio"))?
+        .map(|t| {
+            let det = detect(&t.samples, t.sample_rate as f64, &DetectorConfig::default());
+            (t, det)
+        });
+    crate::video::track::write_rows_csv(&imported.rows, &dir.join("track.csv"))
+        .map_err(Failure::at("write"))?;
+    let mut analysis = super::analyze(
+        &imported.rows,
+        audio.as_ref().map(|(t, d)| (t, d)),
+        &req.options,
+    )
+    .map_err(Failure::at("analysis"))?;
+    if let Some((t, _)) = &audio {
+        for w in t.warnings.iter().rev() {
+            analysis.warnings.insert(0, format!("audio: {w}"));
+        }
+    }
+    check_estimates(&analysis, &req.track, dir)?;
+    let title = req
+        .track
+        .file_name()
+        .map_or_else(|| "track".to_string(), |n| n.to_string_lossy().into_owned());
+    let mut written = vec![dir.join("track.csv")];
+    written.extend(write_analysis_outputs(
+        &analysis,
+        audio.as_ref(),
+        &title,
+        dir,
+    )?);
+    let input = json!({
+        "track_file": {
+            "path": req.track.display().to_string(),
+            "read_as": imported.format,
+            "rows": imported.rows.len(),
+            "positions": imported.rows.iter().filter(|r| r.detection.is_some()).count(),
+        },
+        "audio": audio.as_ref().map(|(t, d)| json!({
+            "source": t.source,
+            "codec": t.codec,
+            "sample_rate_hz": t.sample_rate,
+            "channels": t.channels,
+            "duration_s": t.duration_s(),
+            "t0_s": t.t0_s,
+            "sounds_detected": d.impacts.len(),
+        })),
+    });
+    let summary = write_summary(&analysis, input, &mut written, &summary_path)?;
+    Ok(ImportOutcome {
+        imported,
+        audio,
         analysis,
         summary,
         written,

@@ -379,10 +379,15 @@ pub fn write_track_png(result: &TrackResult, path: &Path) -> Result<()> {
 
 /// Writes `track.csv`: `t_s,frame,x_px,y_px,diameter_px,score`, gaps as empty fields.
 pub fn write_track_csv(result: &TrackResult, path: &Path) -> Result<()> {
+    write_rows_csv(&result.rows, path)
+}
+
+/// `track.csv` of any track rows (a video's, or an imported track on the analysis's image).
+pub fn write_rows_csv(rows: &[TrackRow], path: &Path) -> Result<()> {
     crate::report::write_atomic(path, |w| {
         let mut out = csv::Writer::from_writer(w);
         out.write_record(["t_s", "frame", "x_px", "y_px", "diameter_px", "score"])?;
-        for r in &result.rows {
+        for r in rows {
             let (x, y, d, s) = match r.detection {
                 Some(d) => (
                     format!("{:.3}", d.x_px),

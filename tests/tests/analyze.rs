@@ -539,3 +539,106 @@ fn real_thrown_balls_show_no_impact() {
         assert!(dir.path().join("track.csv").exists());
     }
 }
+
+fn import(name: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("fixtures/import")
+        .join(name)
+}
+
+/// `ricochet analyze --track FILE --audio VIDEO` and its summary.
+fn analyze_track(track: &Path, sound: &str, extra: &[&str]) -> (Value, String, tempfile::TempDir) {
+    let dir = tempfile::tempdir().unwrap();
+    let out = Command::cargo_bin("ricochet")
+        .unwrap()
+        .arg("analyze")
+        .arg("--track")
+        .arg(track)
+        .arg("--audio")
+        .arg(fixture(sound))
+        .arg("--out")
+        .arg(dir.path())
+        .args(extra)
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr).into_owned();
+    assert!(out.status.success(), "analyze --track failed: {stderr}");
+    let summary =
+        serde_json::from_str(&std::fs::read_to_string(dir.path().join("summary.json")).unwrap())
+            .unwrap();
+    (summary, stderr, dir)
+}
+
+#[test]
+fn positions_measured_elsewhere_give_the_video_pipelines_estimates() {
+    // The 240 fps level floor as the video pipeline reads it, then its track from files: ricochet's
+    // own track.csv (within 0.002) and the same track as Tracker exports a calibrated point-mass
+    // track in metres (within 0.01), both with the video's sound (issue 15).
+    let video = analyze("level_240fps_720p.mp4", &[]);
+    let r_video = num(&video.summary, "restitution");
+    let (own, _, _) = analyze_track(
+        &import("level_240fps_720p.track.csv"),
+        "level_240fps_720p.mp4",
+        &[],
+    );
+    assert_eq!(own["input"]["track_file"]["read_as"]["format"], "ricochet");
+    let r_own = num(&own, "restitution");
+    assert!((r_own - r_video).abs() <= 0.002, "{r_own} vs {r_video}");
+    let (tracker, stderr, dir) = analyze_track(
+        &import("level_240fps_720p.tracker.txt"),
+        "level_240fps_720p.mp4",
+        &[],
+    );
+    let read_as = &tracker["input"]["track_file"]["read_as"];
+    assert_eq!(read_as["format"], "tracker", "{read_as}");
+    assert_eq!(read_as["track"], "mass A");
+    assert_eq!(read_as["units"], "metres");
+    let r_tracker = num(&tracker, "restitution");
+    assert!(
+        (r_tracker - r_video).abs() <= 0.01,
+        "{r_tracker} vs {r_video}"
+    );
+    assert!(
+        (num(&tracker, "alpha_deg") - num(&video.summary, "alpha_deg")).abs() < 0.1,
+        "{} vs {}",
+        tracker["alpha_deg"],
+        video.summary["alpha_deg"]
+    );
+    // Every impact from the sound, checked against the imported positions.
+    let impacts = tracker["impacts"].as_array().unwrap();
+    assert!(impacts.len() >= 8 && impacts.iter().all(|i| i["source"] == "audio"));
+    assert!(stderr.contains("read as a Tracker export"), "{stderr}");
+    // The outputs of a video analysis, but for the frame the video would have given.
+    assert!(dir.path().join("estimates.svg").exists() && dir.path().join("track.csv").exists());
+    assert!(!dir.path().join("track.png").exists());
+}
+
+#[test]
+fn a_track_file_that_is_neither_format_or_a_missing_scale_is_a_clear_error() {
+    let dir = tempfile::tempdir().unwrap();
+    let junk = dir.path().join("notes.txt");
+    std::fs::write(&junk, "some notes\nnot a track\n").unwrap();
+    let (err, code) = fails(&["analyze".as_ref(), "--track".as_ref(), junk.as_os_str()]);
+    assert_eq!(code, 2);
+    assert!(
+        err.contains("Tracker") && err.contains("t, x and y"),
+        "{err}"
+    );
+    let tracker = import("level_240fps_720p.tracker.txt");
+    let (err, code) = fails(&[
+        "analyze".as_ref(),
+        "--track".as_ref(),
+        tracker.as_os_str(),
+        "--track-units".as_ref(),
+        "px".as_ref(),
+    ]);
+    assert_eq!(code, 2);
+    assert!(err.contains("--px-per-m"), "{err}");
+    // Neither a video nor a track.
+    let out = Command::cargo_bin("ricochet")
+        .unwrap()
+        .arg("analyze")
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+}
