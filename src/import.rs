@@ -237,9 +237,87 @@ fn parse_tracker(
     })
 }
 
+/// The bounce times (s) of phyphox's "(In)elastic collision" experiment, from its data export
+/// (the set "Energy": columns "Bounce 0 (s)" … "Bounce 5 (s)" beside the heights and energies;
+/// CSV with commas, tabs or semicolons, quoted or not, decimal point or comma). Unset bounces
+/// (0 or blank) are left out.
+pub fn read_phyphox_bounces(path: &std::path::Path) -> Result<Vec<f64>> {
+    let name = path.display().to_string();
+    let bytes = std::fs::read(path).map_err(|e| bad(&name, format!("cannot read: {e}")))?;
+    parse_phyphox_bounces(&String::from_utf8_lossy(&bytes), &name)
+}
+
+/// [`read_phyphox_bounces`] on the export's text.
+pub fn parse_phyphox_bounces(text: &str, name: &str) -> Result<Vec<f64>> {
+    let mut lines = text
+        .trim_start_matches('\u{feff}')
+        .lines()
+        .filter(|l| !l.trim().is_empty());
+    let header = lines.next().unwrap_or_default();
+    let delimiter = [',', '\t', ';']
+        .into_iter()
+        .max_by_key(|d| header.matches(*d).count())
+        .unwrap_or(',');
+    let cells = |line: &str| -> Vec<String> {
+        line.split(delimiter)
+            .map(|c| c.trim().trim_matches('"').to_string())
+            .collect()
+    };
+    let names = cells(header);
+    // "Bounce 3 (s)": the bounce's number and its column.
+    let bounce_columns: Vec<(usize, usize)> = names
+        .iter()
+        .enumerate()
+        .filter_map(|(i, n)| {
+            let k = n.strip_prefix("Bounce ")?.strip_suffix(" (s)")?;
+            Some((k.trim().parse().ok()?, i))
+        })
+        .collect();
+    if bounce_columns.is_empty() {
+        return Err(bad(
+            name,
+            format!(
+                "no \"Bounce N (s)\" column (found: {}): export the \"Energy\" set of phyphox's (In)elastic collision experiment as CSV",
+                names.join(", ")
+            ),
+        ));
+    }
+    let Some(row) = lines.next() else {
+        return Err(bad(name, "the export has column names but no values"));
+    };
+    let values = cells(row);
+    let mut times: Vec<(usize, f64)> = bounce_columns
+        .iter()
+        .filter_map(|&(k, i)| Some((k, number(values.get(i)?)?)))
+        .filter(|(_, t)| t.is_finite() && *t > 0.0)
+        .collect();
+    times.sort_by_key(|(k, _)| *k);
+    Ok(times.into_iter().map(|(_, t)| t).collect())
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn phyphox_bounce_times_are_read_in_each_csv_flavour() {
+        let comma = "\"Bounce 0 (s)\",\"Height 0 (m)\",\"Bounce 1 (s)\",\"Height 1 (m)\",\"Energy 1\",\"Bounce 2 (s)\"\n1.2E-1,0.3,3.1E-1,0.2,1,4.9E-1\n";
+        assert_eq!(
+            parse_phyphox_bounces(comma, "p").unwrap(),
+            vec![0.12, 0.31, 0.49]
+        );
+        let semicolon = "Bounce 0 (s);Height 0 (m);Bounce 1 (s);Bounce 2 (s)\n0,12;0,3;0,31;0\n";
+        // An unset bounce (0) is left out; decimal commas are read.
+        assert_eq!(
+            parse_phyphox_bounces(semicolon, "p").unwrap(),
+            vec![0.12, 0.31]
+        );
+        let tab = "Bounce 1 (s)\tBounce 0 (s)\n0.31\t0.12\n";
+        assert_eq!(parse_phyphox_bounces(tab, "p").unwrap(), vec![0.12, 0.31]);
+        let e = parse_phyphox_bounces("Time (s),Amplitude\n0,1\n", "p").unwrap_err();
+        assert!(e.to_string().contains("Bounce N (s)"), "{e}");
+        assert!(parse_phyphox_bounces("Bounce 0 (s)\n", "p").is_err());
+    }
 
     #[test]
     fn a_tracker_export_in_metres_is_read_onto_the_virtual_image() {

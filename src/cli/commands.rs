@@ -33,11 +33,21 @@ pub fn simulate(args: &SimulateArgs) -> Result<()> {
 /// `ricochet impacts`.
 pub fn impacts(args: &ImpactsArgs) -> Result<()> {
     let terminal_speed = args.terminal_speed_mps()?;
-    let track = crate::audio::decode::decode_any(&args.file)?;
+    if let Some(p) = &args.phyphox {
+        return phyphox_impacts(args, p, terminal_speed);
+    }
+    let Some(file) = &args.file else {
+        return Err(Error::invalid(
+            "input",
+            "none",
+            "give a recording (FILE) or --phyphox EXPORT",
+        ));
+    };
+    let track = crate::audio::decode::decode_any(file)?;
     let mut err = std::io::stderr().lock();
     if track.is_silent() {
         return Err(Error::Audio {
-            path: args.file.display().to_string(),
+            path: file.display().to_string(),
             message: track
                 .warnings
                 .first()
@@ -130,6 +140,54 @@ pub fn impacts(args: &ImpactsArgs) -> Result<()> {
         let _ = writeln!(err, "wrote {}", f.display());
     }
     Ok(())
+}
+
+/// `ricochet impacts --phyphox EXPORT`: the bounce times phyphox's "(In)elastic collision"
+/// measured, through ricochet's acoustic r (a robust fit with its uncertainty, and with the drag's
+/// shorter flights undone), where phyphox gives ratios of single pairs without either.
+fn phyphox_impacts(
+    args: &ImpactsArgs,
+    export: &std::path::Path,
+    terminal_speed: Option<f64>,
+) -> Result<()> {
+    let times = crate::import::read_phyphox_bounces(export)?;
+    let dir = args.out_dir();
+    ensure_dir(&dir)?;
+    let acoustic = acoustic_restitution(&times);
+    let with_drag = terminal_speed.and_then(|vt| acoustic_restitution_with_drag(&times, vt));
+    let mut err = std::io::stderr().lock();
+    let _ = writeln!(
+        err,
+        "{}: {} bounce times from phyphox's (In)elastic collision",
+        export.display(),
+        times.len()
+    );
+    match (&acoustic, &with_drag) {
+        (Some(a), d) => {
+            audio_report::write_flights_csv(a, d.as_ref(), &dir.join("flights.csv"))?;
+            let _ = writeln!(
+                err,
+                "acoustic restitution r = {:.4} ± {:.4} (from {} of {} flight times, r = T(n+1)/T(n)){}",
+                a.r,
+                a.r_std,
+                a.used,
+                a.flight_times_s.len(),
+                d.as_ref().map_or(String::new(), |d| format!(
+                    "; with air drag (terminal speed {:.1} m/s) r = {:.4} ± {:.4}",
+                    terminal_speed.unwrap_or(f64::NAN),
+                    d.r,
+                    d.r_std
+                ))
+            );
+            let _ = writeln!(err, "wrote {}", dir.join("flights.csv").display());
+            Ok(())
+        }
+        (None, _) => Err(Error::Analysis(format!(
+            "{}: {} bounce time(s): the acoustic r needs at least 4 (3 flight times)",
+            export.display(),
+            times.len()
+        ))),
+    }
 }
 
 /// A progress bar on stderr for decoding (indicatif hides it when stderr is not a terminal).

@@ -457,8 +457,13 @@ impl TrackArgs {
 
 #[derive(Debug, clap::Args)]
 pub struct ImpactsArgs {
-    /// The recording.
-    pub file: PathBuf,
+    /// The recording; or --phyphox instead.
+    #[arg(required_unless_present = "phyphox", conflicts_with = "phyphox")]
+    pub file: Option<PathBuf>,
+    /// The CSV export of phyphox's "(In)elastic collision" experiment (its "Energy" set: the
+    /// bounce times) instead of a recording: its acoustic r with an uncertainty and the drag.
+    #[arg(long, value_name = "CSV")]
+    pub phyphox: Option<PathBuf>,
     /// The kind of ball, for its typical drag (the acoustic r with the drag's shorter flights
     /// undone): table-tennis (the default), tennis, golf, rubber, squash, football, basketball.
     #[arg(long, value_name = "NAME", default_value = "table-tennis")]
@@ -488,9 +493,14 @@ impl ImpactsArgs {
     }
 
     pub fn out_dir(&self) -> PathBuf {
-        self.out
-            .clone()
-            .unwrap_or_else(|| default_out_dir(&self.file))
+        self.out.clone().unwrap_or_else(|| {
+            default_out_dir(
+                self.phyphox
+                    .as_deref()
+                    .or(self.file.as_deref())
+                    .unwrap_or(std::path::Path::new("impacts")),
+            )
+        })
     }
 }
 

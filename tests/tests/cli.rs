@@ -263,6 +263,45 @@ fn impacts_says_the_acoustic_r_with_drag_unless_told_there_is_none() {
 }
 
 #[test]
+fn impacts_reads_phyphoxs_inelastic_collision_export() {
+    // The first six bounces of the real ping-pong recording as phyphox exports them: ricochet's
+    // acoustic r of those times, with its uncertainty and with a table-tennis ball's drag.
+    let csv =
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("fixtures/import/pingpong_erickson.phyphox.csv");
+    let dir = tempfile::tempdir().unwrap();
+    let out = ricochet()
+        .args(["impacts", "--phyphox"])
+        .arg(&csv)
+        .arg("--out")
+        .arg(dir.path())
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{err}");
+    assert!(err.contains("6 bounce times"), "{err}");
+    // The table's own interval ratios are 0.938–0.953 over these bounces.
+    let r: f64 = err
+        .split("acoustic restitution r = ")
+        .nth(1)
+        .and_then(|s| s.split(' ').next())
+        .and_then(|s| s.parse().ok())
+        .unwrap();
+    assert!((0.93..0.96).contains(&r), "{err}");
+    assert!(err.contains("with air drag"), "{err}");
+    let flights = read(&dir.path().join("flights.csv"));
+    assert_eq!(flights.lines().count(), 6, "{flights}");
+    // A CSV that is not phyphox's says what to export.
+    let other = dir.path().join("other.csv");
+    std::fs::write(&other, "Time (s),Amplitude\n0,1\n").unwrap();
+    ricochet()
+        .args(["impacts", "--phyphox"])
+        .arg(&other)
+        .assert()
+        .code(2)
+        .stderr(predicate::str::contains("Bounce N (s)"));
+}
+
+#[test]
 fn impacts_on_a_file_without_usable_sound_is_an_error() {
     let dir = tempfile::tempdir().unwrap();
     let video = Path::new(env!("CARGO_MANIFEST_DIR")).join("fixtures/audio/video_only.mp4");
