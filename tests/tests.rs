@@ -24,6 +24,8 @@ mod pipeline;
 mod properties;
 #[path = "tests/sampled.rs"]
 mod sampled;
+#[path = "tests/schema.rs"]
+mod schema;
 #[path = "tests/track.rs"]
 mod track;
 #[path = "tests/video.rs"]

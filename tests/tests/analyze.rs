@@ -48,6 +48,7 @@ fn analyze(video: &str, extra: &[&str]) -> Run {
     let summary: Value =
         serde_json::from_str(&std::fs::read_to_string(dir.path().join("summary.json")).unwrap())
             .unwrap();
+    crate::schema::assert_valid_summary(&summary);
     Run {
         dir,
         summary,
@@ -415,6 +416,7 @@ fn a_wrong_ball_diameter_is_doubtful_with_its_reasons_and_exit_code_3() {
     let s: Value =
         serde_json::from_str(&std::fs::read_to_string(dir.path().join("summary.json")).unwrap())
             .unwrap();
+    crate::schema::assert_valid_summary(&s);
     assert_eq!(s["verdict"]["status"], "doubtful");
     let reasons = s["verdict"]["reasons"].to_string();
     assert!(reasons.contains("0.60 g"), "{reasons}");
@@ -566,6 +568,7 @@ fn analyze_track(track: &Path, sound: &str, extra: &[&str]) -> (Value, String, t
     let summary =
         serde_json::from_str(&std::fs::read_to_string(dir.path().join("summary.json")).unwrap())
             .unwrap();
+    crate::schema::assert_valid_summary(&summary);
     (summary, stderr, dir)
 }
 

@@ -110,6 +110,11 @@ fn a_tree_with_a_broken_file_gives_two_results_one_error_and_exit_2() {
         (r50 - 0.75).abs() < 0.01 && (r60 - 0.8).abs() < 0.03,
         "{r50} {r60}"
     );
+    let summary: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(out.join("steel/h50/drop/summary.json")).unwrap(),
+    )
+    .unwrap();
+    crate::schema::assert_valid_summary(&summary);
     // The same outputs as `ricochet analyze`, under the recording's path.
     for f in [
         "summary.json",

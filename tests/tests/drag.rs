@@ -43,6 +43,7 @@ fn analyze(stem: &str, extra: &[&str]) -> (Value, String) {
     let summary =
         serde_json::from_str(&std::fs::read_to_string(dir.path().join("summary.json")).unwrap())
             .unwrap();
+    crate::schema::assert_valid_summary(&summary);
     (summary, stderr)
 }
 

@@ -97,7 +97,9 @@ fn analyze_with(video: &Path, out: &Path, extra: &[&str]) -> (Value, String) {
     let stderr = String::from_utf8_lossy(&o.stderr).into_owned();
     assert!(o.status.success(), "analyze {}: {stderr}", video.display());
     let s = std::fs::read_to_string(out.join("summary.json")).unwrap();
-    (serde_json::from_str(&s).unwrap(), stderr)
+    let summary: Value = serde_json::from_str(&s).unwrap();
+    crate::schema::assert_valid_summary(&summary);
+    (summary, stderr)
 }
 
 fn f(v: &Value, key: &str) -> f64 {
