@@ -21,8 +21,8 @@
 //!
 //! # Reference
 //! "Parameter Estimation of Nonsmooth Frictionless Impacts
-//! Through a Hybrid Observer" (the text in `../shared/paper/`), eqs. (9)–(22), with
-//! `ERRATA.md` E1–E11.
+//! Through a Hybrid Observer", eqs. (9)–(22), with the corrections E1–E11 of `docs/observer.md`
+//! (the project's errata of the printed formulas).
 
 pub mod flow;
 pub mod impact_map;

@@ -517,18 +517,14 @@ fn a_separate_sound_file_is_used() {
 
 #[test]
 fn real_thrown_balls_show_no_impact() {
-    // The two real clips of ../shared/data/real/ (thrown balls, no bounce): the track's own search
+    // The two real clips of fixtures/real/ (thrown balls, no bounce): the track's own search
     // for velocity jumps must find none, so the analysis stops with its message and the track.
-    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/data/real");
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("fixtures/real");
     for name in [
         "tracker_balltoss_noBounce.mp4",
         "tennisball_toss_noBounce_divita.mp4",
     ] {
         let video = root.join(name);
-        if !video.exists() {
-            eprintln!("skipped: {} is not there", video.display());
-            continue;
-        }
         let dir = tempfile::tempdir().unwrap();
         let (err, code) = fails(&[
             "analyze".as_ref(),

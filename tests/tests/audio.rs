@@ -299,18 +299,14 @@ fn silence_and_clipping_are_reported() {
 
 #[test]
 fn a_video_without_sound_and_a_silent_track() {
-    let real = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/data/real");
+    let real = Path::new(env!("CARGO_MANIFEST_DIR")).join("fixtures/real");
     let no_audio = real.join("tracker_balltoss_noBounce.mp4");
-    if no_audio.exists() {
-        let e = decode(&no_audio).unwrap_err().to_string();
-        assert!(e.contains("no audio stream"), "{e}");
-    }
+    let e = decode(&no_audio).unwrap_err().to_string();
+    assert!(e.contains("no audio stream"), "{e}");
     let silent = real.join("tennisball_toss_noBounce_divita.mp4");
-    if silent.exists() {
-        let t = decode(&silent).unwrap();
-        assert_eq!((t.sample_rate, t.channels), (48000, 2));
-        assert!(t.is_silent());
-    }
+    let t = decode(&silent).unwrap();
+    assert_eq!((t.sample_rate, t.channels), (48000, 2));
+    assert!(t.is_silent());
 }
 
 #[test]

@@ -13,11 +13,11 @@ fn fixture(rel: &str) -> PathBuf {
         .join(rel)
 }
 
-fn shared(name: &str) -> Option<PathBuf> {
-    let p = Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("../shared/data/real")
-        .join(name);
-    p.exists().then_some(p)
+/// A real third-party clip of fixtures/real/ (with its licence there).
+fn real(name: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("fixtures/real")
+        .join(name)
 }
 
 /// The frame times ffprobe reads from a file's first video stream (s; NaN where it has none):
@@ -97,11 +97,9 @@ fn not_a_video_and_a_truncated_video_are_errors() {
 
 #[test]
 fn the_ball_of_trackers_example_is_tracked_through_its_flight() {
-    // Tracker's BallTossOut (GPL-3.0, ../shared/data/real): the ball leaves the hand at frame 9
+    // Tracker's BallTossOut (GPL-3.0, fixtures/real): the ball leaves the hand at frame 9
     // and leaves the frame after frame 30 (read off the contact sheet).
-    let Some(clip) = shared("tracker_balltoss_noBounce.mp4") else {
-        return;
-    };
+    let clip = real("tracker_balltoss_noBounce.mp4");
     let res = track_video(&clip, TrackerConfig::default(), &mut Silent).unwrap();
     assert_eq!(res.frames, 32);
     let flight = &res.rows[9..=30];
@@ -271,19 +269,17 @@ fn white_and_yellow_green_balls_are_tracked_in_video_without_flags() {
     }
 }
 
-fn tennis_flight() -> Option<Vec<ricochet::track::clean::TrackRow>> {
-    // Luca Di Vita's clip (MIT, ../shared/data/real): a motion-blurred yellow-green ball crossing a
+fn tennis_flight() -> Vec<ricochet::track::clean::TrackRow> {
+    // Luca Di Vita's clip (MIT, fixtures/real): a motion-blurred yellow-green ball crossing a
     // framed picture, in view (clear of the hand at the left edge) from frame 3 to the last.
-    let clip = shared("tennisball_toss_noBounce_divita.mp4")?;
+    let clip = real("tennisball_toss_noBounce_divita.mp4");
     let res = track_video(&clip, TrackerConfig::default(), &mut Silent).unwrap();
-    Some(res.rows[3..].to_vec())
+    res.rows[3..].to_vec()
 }
 
 #[test]
 fn the_tennis_ball_over_a_busy_wall_is_tracked_through_its_flight() {
-    let Some(flight) = tennis_flight() else {
-        return;
-    };
+    let flight = tennis_flight();
     let found = flight.iter().filter(|r| r.detection.is_some()).count();
     assert!(
         found as f64 >= 0.9 * flight.len() as f64,
@@ -295,9 +291,7 @@ fn the_tennis_ball_over_a_busy_wall_is_tracked_through_its_flight() {
 #[test]
 #[ignore = "issue 3 floor not reached: the parabola fit leaves 3.26 px RMS on this clip (floor 2 px), most of it the last frame"]
 fn the_tennis_balls_track_is_a_parabola_within_two_pixels() {
-    let Some(flight) = tennis_flight() else {
-        return;
-    };
+    let flight = tennis_flight();
     let rms = parabola_rms_px(&flight).unwrap();
     assert!(rms < 2.0, "parabola RMS {rms} px");
 }
@@ -309,9 +303,7 @@ fn the_tennis_balls_track_before_its_last_frame_is_a_parabola_within_two_pixels(
     // 12–16 px past the path extrapolated from the frames before it (a cubic or a parabola
     // through them); a centroid computed independently (another background, one threshold)
     // puts it 9–12 px past too: a property of the file's last frame, not of this tracker.
-    let Some(mut flight) = tennis_flight() else {
-        return;
-    };
+    let mut flight = tennis_flight();
     flight.pop();
     let rms = parabola_rms_px(&flight).unwrap();
     assert!(rms < 2.0, "parabola RMS {rms} px");
