@@ -152,6 +152,33 @@ pub(crate) fn write_analysis_outputs(
     Ok(written)
 }
 
+/// `summary.json` in `dir`, one from an earlier run removed first: a run that fails leaves none.
+fn remove_old_summary(dir: &Path) -> std::result::Result<std::path::PathBuf, Failure> {
+    let path = dir.join("summary.json");
+    if path.exists() {
+        std::fs::remove_file(&path)
+            .map_err(|source| Error::Write {
+                path: path.display().to_string(),
+                source,
+            })
+            .map_err(Failure::at("write"))?;
+    }
+    Ok(path)
+}
+
+/// The sound's part of `summary.json`'s `input`.
+fn audio_json((t, d): &(AudioTrack, AudioDetection)) -> serde_json::Value {
+    serde_json::json!({
+        "source": t.source,
+        "codec": t.codec,
+        "sample_rate_hz": t.sample_rate,
+        "channels": t.channels,
+        "duration_s": t.duration_s(),
+        "t0_s": t.t0_s,
+        "sounds_detected": d.impacts.len(),
+    })
+}
+
 /// Writes `summary.json` (last, naming every output) and returns it.
 pub(crate) fn write_summary(
     analysis: &super::Analysis,
@@ -194,15 +221,7 @@ pub fn analyze_to_dir(
     // nothing is written into it (an input that is no video leaves no trace).
     let made_here = !dir.exists();
     ensure_dir(dir).map_err(Failure::at("write"))?;
-    let summary_path = dir.join("summary.json");
-    if summary_path.exists() {
-        std::fs::remove_file(&summary_path)
-            .map_err(|source| Error::Write {
-                path: summary_path.display().to_string(),
-                source,
-            })
-            .map_err(Failure::at("write"))?;
-    }
+    let summary_path = remove_old_summary(dir)?;
     let rec = load(&req.video, req.audio.as_deref(), cfg, progress).map_err(|e| {
         if made_here {
             // Only an empty folder is removed.
@@ -256,15 +275,7 @@ pub fn analyze_to_dir(
             "repaired_timestamps": tr.repaired_timestamps,
             "ball_color_bgr": tr.color_bgr,
         },
-        "audio": rec.audio.as_ref().map(|(t, d)| json!({
-            "source": t.source,
-            "codec": t.codec,
-            "sample_rate_hz": t.sample_rate,
-            "channels": t.channels,
-            "duration_s": t.duration_s(),
-            "t0_s": t.t0_s,
-            "sounds_detected": d.impacts.len(),
-        })),
+        "audio": rec.audio.as_ref().map(audio_json),
     });
     let summary = write_summary(&analysis, input, &mut written, &summary_path)?;
     Ok(Outcome {
@@ -301,15 +312,7 @@ pub fn analyze_track_file(req: &TrackRequest) -> std::result::Result<ImportOutco
     use serde_json::json;
     let dir = &req.out_dir;
     crate::report::ensure_dir(dir).map_err(Failure::at("write"))?;
-    let summary_path = dir.join("summary.json");
-    if summary_path.exists() {
-        std::fs::remove_file(&summary_path)
-            .map_err(|source| Error::Write {
-                path: summary_path.display().to_string(),
-                source,
-            })
-            .map_err(Failure::at("write"))?;
-    }
+    let summary_path = remove_old_summary(dir)?;
     let imported =
         crate::import::read_track_file(&req.track, req.options.ball_diameter_m, req.units)
             .map_err(Failure::at("track"))?;
@@ -355,15 +358,7 @@ pub fn analyze_track_file(req: &TrackRequest) -> std::result::Result<ImportOutco
             "rows": imported.rows.len(),
             "positions": imported.rows.iter().filter(|r| r.detection.is_some()).count(),
         },
-        "audio": audio.as_ref().map(|(t, d)| json!({
-            "source": t.source,
-            "codec": t.codec,
-            "sample_rate_hz": t.sample_rate,
-            "channels": t.channels,
-            "duration_s": t.duration_s(),
-            "t0_s": t.t0_s,
-            "sounds_detected": d.impacts.len(),
-        })),
+        "audio": audio.as_ref().map(audio_json),
     });
     let summary = write_summary(&analysis, input, &mut written, &summary_path)?;
     Ok(ImportOutcome {

@@ -26,25 +26,26 @@ fn truth(stem: &str) -> (Vec<f64>, f64, f64) {
     (times, r, alpha)
 }
 
-struct Run {
-    dir: tempfile::TempDir,
-    summary: Value,
-    stderr: String,
+pub(crate) struct Run {
+    pub dir: tempfile::TempDir,
+    pub summary: Value,
+    pub stderr: String,
 }
 
-fn analyze(video: &str, extra: &[&str]) -> Run {
+/// `ricochet analyze ARGS --out TMP`, which must succeed: its summary (checked against the
+/// schema) and stderr.
+pub(crate) fn run_analyze(args: &[&std::ffi::OsStr]) -> Run {
     let dir = tempfile::tempdir().unwrap();
     let out = Command::cargo_bin("ricochet")
         .unwrap()
         .arg("analyze")
-        .arg(fixture(video))
+        .args(args)
         .arg("--out")
         .arg(dir.path())
-        .args(extra)
         .output()
         .unwrap();
     let stderr = String::from_utf8_lossy(&out.stderr).into_owned();
-    assert!(out.status.success(), "analyze {video} failed: {stderr}");
+    assert!(out.status.success(), "analyze {args:?} failed: {stderr}");
     let summary: Value =
         serde_json::from_str(&std::fs::read_to_string(dir.path().join("summary.json")).unwrap())
             .unwrap();
@@ -54,6 +55,14 @@ fn analyze(video: &str, extra: &[&str]) -> Run {
         summary,
         stderr,
     }
+}
+
+/// `ricochet analyze` on a fixture of fixtures/analyze/.
+pub(crate) fn analyze(video: &str, extra: &[&str]) -> Run {
+    let path = fixture(video);
+    let mut args = vec![path.as_os_str()];
+    args.extend(extra.iter().map(std::ffi::OsStr::new));
+    run_analyze(&args)
 }
 
 fn num(v: &Value, key: &str) -> f64 {
@@ -546,26 +555,16 @@ fn import(name: &str) -> PathBuf {
 
 /// `ricochet analyze --track FILE --audio VIDEO` and its summary.
 fn analyze_track(track: &Path, sound: &str, extra: &[&str]) -> (Value, String, tempfile::TempDir) {
-    let dir = tempfile::tempdir().unwrap();
-    let out = Command::cargo_bin("ricochet")
-        .unwrap()
-        .arg("analyze")
-        .arg("--track")
-        .arg(track)
-        .arg("--audio")
-        .arg(fixture(sound))
-        .arg("--out")
-        .arg(dir.path())
-        .args(extra)
-        .output()
-        .unwrap();
-    let stderr = String::from_utf8_lossy(&out.stderr).into_owned();
-    assert!(out.status.success(), "analyze --track failed: {stderr}");
-    let summary =
-        serde_json::from_str(&std::fs::read_to_string(dir.path().join("summary.json")).unwrap())
-            .unwrap();
-    crate::schema::assert_valid_summary(&summary);
-    (summary, stderr, dir)
+    let audio = fixture(sound);
+    let mut args = vec![
+        "--track".as_ref(),
+        track.as_os_str(),
+        "--audio".as_ref(),
+        audio.as_os_str(),
+    ];
+    args.extend(extra.iter().map(std::ffi::OsStr::new));
+    let run = run_analyze(&args);
+    (run.summary, run.stderr, run.dir)
 }
 
 #[test]

@@ -28,23 +28,8 @@ fn truth(stem: &str) -> (f64, f64, Option<f64>) {
 
 /// `ricochet analyze` on a fixture: its summary.json and stderr.
 fn analyze(stem: &str, extra: &[&str]) -> (Value, String) {
-    let dir = tempfile::tempdir().unwrap();
-    let out = Command::cargo_bin("ricochet")
-        .unwrap()
-        .arg("analyze")
-        .arg(fixture(&format!("{stem}.mp4")))
-        .arg("--out")
-        .arg(dir.path())
-        .args(extra)
-        .output()
-        .unwrap();
-    let stderr = String::from_utf8_lossy(&out.stderr).into_owned();
-    assert!(out.status.success(), "analyze {stem} failed: {stderr}");
-    let summary =
-        serde_json::from_str(&std::fs::read_to_string(dir.path().join("summary.json")).unwrap())
-            .unwrap();
-    crate::schema::assert_valid_summary(&summary);
-    (summary, stderr)
+    let run = crate::analyze::analyze(&format!("{stem}.mp4"), extra);
+    (run.summary, run.stderr)
 }
 
 fn num(v: &Value, key: &str) -> f64 {
