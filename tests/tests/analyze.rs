@@ -403,6 +403,21 @@ fn one_bounce_gives_r_and_alpha_with_a_note_and_intervals() {
 }
 
 #[test]
+fn one_bounce_of_a_table_tennis_ball_with_its_drag() {
+    // The single bounce as a real table-tennis ball gives it (v_t 8.8 m/s): the default analysis,
+    // drag and all, within issue 12's single-bounce floors and ok.
+    let (_, r, _) = truth("one_bounce_drag_60fps");
+    let run = analyze("one_bounce_drag_60fps.mp4", &[]);
+    let s = &run.summary;
+    assert_eq!(s["impacts"].as_array().unwrap().len(), 1);
+    let r_hat = num(s, "restitution");
+    assert!((r_hat - r).abs() <= 0.02, "r̂ {r_hat} vs {r}");
+    assert!(num(s, "alpha_deg").abs() <= 1.0, "α̂ {}", s["alpha_deg"]);
+    assert_eq!(s["verdict"]["status"], "ok", "{}", s["verdict"]);
+    assert!(s["drag"]["terminal_speed_mps"].is_number(), "{}", s["drag"]);
+}
+
+#[test]
 fn a_wrong_ball_diameter_is_doubtful_with_its_reasons_and_exit_code_3() {
     // A tennis ball analysed as the default table-tennis ball: the scale is 0.04/0.067 of the
     // truth, the flights fall at 0.6 g, and the rebounds' speeds cannot explain the gaps between
