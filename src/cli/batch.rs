@@ -48,10 +48,13 @@ pub fn batch(_args: &BatchArgs) -> Result<()> {
     ))
 }
 
+/// The bars on a terminal (hidden off one), and the line each finished recording leaves.
 #[cfg(feature = "video")]
 struct Bars {
     multi: indicatif::MultiProgress,
     overall: indicatif::ProgressBar,
+    /// When each recording in progress started, for the seconds on its line.
+    started: std::sync::Mutex<std::collections::HashMap<String, std::time::Instant>>,
 }
 
 #[cfg(feature = "video")]
@@ -76,6 +79,9 @@ impl crate::batch::BatchProgress for Bars {
         self.overall.set_length(total as u64);
     }
     fn start(&self, rel: &str) -> Box<dyn crate::video::track::Progress + Send + '_> {
+        if let Ok(mut m) = self.started.lock() {
+            m.insert(rel.to_string(), std::time::Instant::now());
+        }
         let bar = self.multi.add(indicatif::ProgressBar::new(0));
         if let Ok(style) =
             indicatif::ProgressStyle::with_template("  {prefix:30!} [{bar:30}] {pos}/{len} frames")
@@ -85,9 +91,19 @@ impl crate::batch::BatchProgress for Bars {
         bar.set_prefix(rel.to_string());
         Box::new(FrameBar(bar))
     }
+    /// One line per recording (path, status, seconds), which reads well in a log file such as
+    /// Slurm's `slurm-%A_%a.out`.
     fn done(&self, rel: &str, status: &str) {
         self.overall.inc(1);
-        self.multi.suspend(|| eprintln!("{rel}: {status}"));
+        let seconds = self
+            .started
+            .lock()
+            .ok()
+            .and_then(|mut m| m.remove(rel))
+            .map_or(String::new(), |t| {
+                format!(" ({:.1} s)", t.elapsed().as_secs_f64())
+            });
+        self.multi.suspend(|| eprintln!("{rel}: {status}{seconds}"));
     }
 }
 
@@ -117,7 +133,11 @@ pub fn batch(args: &BatchArgs) -> Result<()> {
         overall.set_style(style.progress_chars("=> "));
     }
     overall.set_prefix("batch");
-    let bars = Bars { multi, overall };
+    let bars = Bars {
+        multi,
+        overall,
+        started: Default::default(),
+    };
     let summary = run(&args.root, &opts, &bars)?;
     bars.overall.finish_and_clear();
     let rows = crate::report::batch::collect(std::slice::from_ref(&out))?;

@@ -77,6 +77,12 @@ fn a_tree_with_a_broken_file_gives_two_results_one_error_and_exit_2() {
     let (code, err) = batch(&root, &out, &["--jobs", "2"]);
     assert_eq!(code, 2, "{err}");
     assert!(err.contains("failed: broken/drop.mp4 (video)"), "{err}");
+    // Off a terminal, one line per recording: path, status, seconds (a Slurm log reads well).
+    assert!(
+        err.lines()
+            .any(|l| l.starts_with("steel/h50/drop.mp4: ok (") && l.ends_with(" s)")),
+        "{err}"
+    );
     let rows = results(&out);
     assert_eq!(rows.len(), 3);
     let status_col = column(&out, "status");
