@@ -130,7 +130,7 @@ impl Defaults {
             message: format!("{key}: {e}"),
         };
         let mut o = AnalyzeOptions::default();
-        (o.ball_diameter_m, o.ball) = crate::cli::ball_settings(
+        (o.ball_diameter_m, o.ball) = crate::drag::ball_settings(
             self.ball.as_deref(),
             self.ball_diameter_m,
             self.ball_mass_kg,

@@ -106,6 +106,55 @@ impl Ball {
     }
 }
 
+/// The ball's diameter and its preset from `--ball`, `--ball-diameter` and `--ball-mass`: no
+/// `--ball` is a table-tennis ball when the diameter is not given or is its 0.04 m, and an
+/// unknown kind (no typical drag) otherwise.
+pub fn ball_settings(
+    name: Option<&str>,
+    diameter_m: Option<f64>,
+    mass_kg: Option<f64>,
+) -> Result<(f64, Option<Ball>)> {
+    let table_tennis = BALLS[0];
+    let preset = match (name, diameter_m) {
+        (Some(n), _) => Some(Ball::named(n)?),
+        (None, None) => Some(table_tennis),
+        (None, Some(d)) if (d - table_tennis.diameter_m).abs() < 5e-4 => Some(table_tennis),
+        (None, Some(_)) => None,
+    };
+    let diameter = diameter_m.or(preset.map(|b| b.diameter_m)).unwrap_or(0.04);
+    if !(diameter.is_finite() && diameter > 0.0 && diameter < 2.0) {
+        return Err(Error::invalid(
+            "ball-diameter",
+            diameter,
+            "the ball's diameter in metres, e.g. 0.04 (table tennis), 0.067 (tennis)",
+        ));
+    }
+    let ball = match (preset, mass_kg) {
+        (Some(b), Some(m)) => Some(
+            Ball {
+                diameter_m: diameter,
+                ..b
+            }
+            .with_mass(m)?,
+        ),
+        (Some(b), None) => Some(Ball {
+            diameter_m: diameter,
+            ..b
+        }),
+        (None, Some(m)) => Some(
+            Ball {
+                name: "given",
+                diameter_m: diameter,
+                mass_kg: m,
+                drag_coefficient: 0.47,
+            }
+            .with_mass(m)?,
+        ),
+        (None, None) => None,
+    };
+    Ok((diameter, ball))
+}
+
 /// k = g / v_t² (1/m): the drag deceleration is k‖v‖² along −v. 0 for an infinite v_t.
 pub fn drag_constant(terminal_speed_mps: f64) -> f64 {
     if terminal_speed_mps.is_finite() {

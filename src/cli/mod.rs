@@ -246,7 +246,7 @@ impl AnalyzeArgs {
             crate::observer::ObserverConfig::new(e, Scheme::Exact)?;
         }
         let (ball_diameter_m, ball) =
-            ball_settings(self.ball.as_deref(), self.ball_diameter, self.ball_mass)?;
+            crate::drag::ball_settings(self.ball.as_deref(), self.ball_diameter, self.ball_mass)?;
         let known_alpha_rad = match self.known_alpha {
             Some(a) if a.is_finite() && a.abs() < 90.0 => Some(a.to_radians()),
             Some(a) => {
@@ -270,56 +270,6 @@ impl AnalyzeArgs {
             gravity: self.gravity.parse()?,
         })
     }
-}
-
-/// The ball's diameter and its preset from `--ball`, `--ball-diameter` and `--ball-mass`: no
-/// `--ball` is a table-tennis ball when the diameter is not given or is its 0.04 m, and an
-/// unknown kind (no typical drag) otherwise.
-pub fn ball_settings(
-    name: Option<&str>,
-    diameter_m: Option<f64>,
-    mass_kg: Option<f64>,
-) -> Result<(f64, Option<crate::drag::Ball>)> {
-    use crate::drag::{Ball, BALLS};
-    let table_tennis = BALLS[0];
-    let preset = match (name, diameter_m) {
-        (Some(n), _) => Some(Ball::named(n)?),
-        (None, None) => Some(table_tennis),
-        (None, Some(d)) if (d - table_tennis.diameter_m).abs() < 5e-4 => Some(table_tennis),
-        (None, Some(_)) => None,
-    };
-    let diameter = diameter_m.or(preset.map(|b| b.diameter_m)).unwrap_or(0.04);
-    if !(diameter.is_finite() && diameter > 0.0 && diameter < 2.0) {
-        return Err(Error::invalid(
-            "ball-diameter",
-            diameter,
-            "the ball's diameter in metres, e.g. 0.04 (table tennis), 0.067 (tennis)",
-        ));
-    }
-    let ball = match (preset, mass_kg) {
-        (Some(b), Some(m)) => Some(
-            Ball {
-                diameter_m: diameter,
-                ..b
-            }
-            .with_mass(m)?,
-        ),
-        (Some(b), None) => Some(Ball {
-            diameter_m: diameter,
-            ..b
-        }),
-        (None, Some(m)) => Some(
-            Ball {
-                name: "given",
-                diameter_m: diameter,
-                mass_kg: m,
-                drag_coefficient: 0.47,
-            }
-            .with_mass(m)?,
-        ),
-        (None, None) => None,
-    };
-    Ok((diameter, ball))
 }
 
 #[derive(Debug, clap::Args)]
@@ -484,7 +434,7 @@ impl ImpactsArgs {
     /// The terminal speed (m/s) the drag-corrected acoustic r uses, None for no drag.
     pub fn terminal_speed_mps(&self) -> Result<Option<f64>> {
         use crate::pipeline::DragOption;
-        let (_, ball) = ball_settings(Some(&self.ball), None, self.ball_mass)?;
+        let (_, ball) = crate::drag::ball_settings(Some(&self.ball), None, self.ball_mass)?;
         Ok(match self.drag.parse::<DragOption>()? {
             DragOption::None => None,
             DragOption::TerminalSpeed(v) => Some(v),

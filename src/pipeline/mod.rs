@@ -651,17 +651,9 @@ fn final_estimates(
     estimates: &[ImpactEstimate],
     opts: &AnalyzeOptions,
 ) -> (Option<f64>, Option<f64>, Option<f64>) {
+    let used = verdict::used(estimates);
     let pick = |f: &dyn Fn(&ImpactEstimate) -> Option<f64>| -> Vec<f64> {
-        let conv: Vec<f64> = estimates
-            .iter()
-            .filter(|e| e.converged)
-            .filter_map(f)
-            .collect();
-        if conv.is_empty() {
-            estimates.iter().filter_map(f).collect()
-        } else {
-            conv
-        }
+        used.iter().copied().filter_map(f).collect()
     };
     let rs = pick(&|e| e.r_hat);
     let alphas = pick(&|e| e.alpha_hat_rad);

@@ -83,7 +83,7 @@ fn from_sds(centre: f64, sds: &[f64]) -> Option<[f64; 2]> {
 }
 
 /// The impacts the final estimates come from (the converged ones, or all when none converged).
-fn used(estimates: &[ImpactEstimate]) -> Vec<&ImpactEstimate> {
+pub(super) fn used(estimates: &[ImpactEstimate]) -> Vec<&ImpactEstimate> {
     let conv: Vec<&ImpactEstimate> = estimates.iter().filter(|e| e.converged).collect();
     if conv.is_empty() {
         estimates.iter().collect()

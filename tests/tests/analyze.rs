@@ -32,24 +32,29 @@ pub(crate) struct Run {
     pub stderr: String,
 }
 
-/// `ricochet analyze ARGS --out TMP`, which must succeed: its summary (checked against the
+/// `ricochet analyze ARGS --out OUT`, which must succeed: its summary (checked against the
 /// schema) and stderr.
-pub(crate) fn run_analyze(args: &[&std::ffi::OsStr]) -> Run {
-    let dir = tempfile::tempdir().unwrap();
-    let out = Command::cargo_bin("ricochet")
+pub(crate) fn run_analyze_into(args: &[&std::ffi::OsStr], out: &Path) -> (Value, String) {
+    let o = Command::cargo_bin("ricochet")
         .unwrap()
         .arg("analyze")
         .args(args)
         .arg("--out")
-        .arg(dir.path())
+        .arg(out)
         .output()
         .unwrap();
-    let stderr = String::from_utf8_lossy(&out.stderr).into_owned();
-    assert!(out.status.success(), "analyze {args:?} failed: {stderr}");
+    let stderr = String::from_utf8_lossy(&o.stderr).into_owned();
+    assert!(o.status.success(), "analyze {args:?} failed: {stderr}");
     let summary: Value =
-        serde_json::from_str(&std::fs::read_to_string(dir.path().join("summary.json")).unwrap())
-            .unwrap();
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
     crate::schema::assert_valid_summary(&summary);
+    (summary, stderr)
+}
+
+/// [`run_analyze_into`] a temporary folder.
+pub(crate) fn run_analyze(args: &[&std::ffi::OsStr]) -> Run {
+    let dir = tempfile::tempdir().unwrap();
+    let (summary, stderr) = run_analyze_into(args, dir.path());
     Run {
         dir,
         summary,
@@ -374,6 +379,16 @@ fn fails(args: &[&std::ffi::OsStr]) -> (String, i32) {
     (err, out.status.code().unwrap_or(-1))
 }
 
+/// Issue 12's floors for a single bounce (r̂ within 0.02, α̂ within 1°, verdict ok) on a summary
+/// with one impact.
+fn assert_single_bounce(s: &Value, r: f64) {
+    assert_eq!(s["impacts"].as_array().unwrap().len(), 1);
+    let r_hat = num(s, "restitution");
+    assert!((r_hat - r).abs() <= 0.02, "r̂ {r_hat} vs {r}");
+    assert!(num(s, "alpha_deg").abs() <= 1.0, "α̂ {}", s["alpha_deg"]);
+    assert_eq!(s["verdict"]["status"], "ok", "{}", s["verdict"]);
+}
+
 #[test]
 fn one_bounce_gives_r_and_alpha_with_a_note_and_intervals() {
     // A drop, one rebound, the clip ends: the flights either side of the impact determine r and
@@ -382,11 +397,7 @@ fn one_bounce_gives_r_and_alpha_with_a_note_and_intervals() {
     let (_, r, _) = truth("one_bounce_60fps");
     let run = analyze("one_bounce_60fps.mp4", &["--drag", "none"]);
     let s = &run.summary;
-    assert_eq!(s["impacts"].as_array().unwrap().len(), 1);
-    let r_hat = num(s, "restitution");
-    assert!((r_hat - r).abs() <= 0.02, "r̂ {r_hat} vs {r}");
-    assert!(num(s, "alpha_deg").abs() <= 1.0, "α̂ {}", s["alpha_deg"]);
-    assert_eq!(s["verdict"]["status"], "ok", "{}", s["verdict"]);
+    assert_single_bounce(s, r);
     let notes = s["verdict"]["notes"].to_string();
     assert!(notes.contains("one impact"), "{notes}");
     assert!(run.stderr.contains("note: one impact"), "{}", run.stderr);
@@ -409,11 +420,7 @@ fn one_bounce_of_a_table_tennis_ball_with_its_drag() {
     let (_, r, _) = truth("one_bounce_drag_60fps");
     let run = analyze("one_bounce_drag_60fps.mp4", &[]);
     let s = &run.summary;
-    assert_eq!(s["impacts"].as_array().unwrap().len(), 1);
-    let r_hat = num(s, "restitution");
-    assert!((r_hat - r).abs() <= 0.02, "r̂ {r_hat} vs {r}");
-    assert!(num(s, "alpha_deg").abs() <= 1.0, "α̂ {}", s["alpha_deg"]);
-    assert_eq!(s["verdict"]["status"], "ok", "{}", s["verdict"]);
+    assert_single_bounce(s, r);
     assert!(s["drag"]["terminal_speed_mps"].is_number(), "{}", s["drag"]);
 }
 

@@ -6,7 +6,6 @@
 //! into the track header by [`mirrored_copy`]; the containers re-encode it.
 #![cfg(feature = "video")]
 
-use assert_cmd::Command;
 use serde_json::Value;
 use std::path::{Path, PathBuf};
 
@@ -85,21 +84,19 @@ fn analyze(video: &Path, out: &Path) -> (Value, String) {
 }
 
 fn analyze_with(video: &Path, out: &Path, extra: &[&str]) -> (Value, String) {
-    let o = Command::cargo_bin("ricochet")
+    let mut args = vec![video.as_os_str()];
+    args.extend(extra.iter().map(std::ffi::OsStr::new));
+    crate::analyze::run_analyze_into(&args, out)
+}
+
+/// Where each accepted impact's time came from ("audio" or "video").
+fn impact_sources(summary: &Value) -> Vec<&str> {
+    summary["impacts"]
+        .as_array()
         .unwrap()
-        .arg("analyze")
-        .arg(video)
-        .arg("--out")
-        .arg(out)
-        .args(extra)
-        .output()
-        .unwrap();
-    let stderr = String::from_utf8_lossy(&o.stderr).into_owned();
-    assert!(o.status.success(), "analyze {}: {stderr}", video.display());
-    let s = std::fs::read_to_string(out.join("summary.json")).unwrap();
-    let summary: Value = serde_json::from_str(&s).unwrap();
-    crate::schema::assert_valid_summary(&summary);
-    (summary, stderr)
+        .iter()
+        .map(|i| i["source"].as_str().unwrap())
+        .collect()
 }
 
 fn f(v: &Value, key: &str) -> f64 {
@@ -303,12 +300,7 @@ fn every_container_gives_the_same_times_sound_and_estimates() {
             base_impacts.len(),
             "{name}: impacts; {stderr}"
         );
-        let sources: Vec<&str> = summary["impacts"]
-            .as_array()
-            .unwrap()
-            .iter()
-            .map(|i| i["source"].as_str().unwrap())
-            .collect();
+        let sources = impact_sources(&summary);
         assert!(sources.iter().all(|s| *s == "audio"), "{name}: {sources:?}");
         let worst = impacts
             .iter()
@@ -364,12 +356,7 @@ fn a_sound_stream_that_cannot_be_decoded_is_said_and_the_track_gives_the_impacts
         stderr.contains("the video's sound cannot be used"),
         "{stderr}"
     );
-    let sources: Vec<&str> = s["impacts"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .map(|i| i["source"].as_str().unwrap())
-        .collect();
+    let sources = impact_sources(&s);
     assert!(
         sources.len() >= 2 && sources.iter().all(|s| *s == "video"),
         "{sources:?}"

@@ -9,7 +9,9 @@ fn validator() -> jsonschema::Validator {
     jsonschema::validator_for(&schema).expect("the schema is a valid JSON Schema")
 }
 
-/// Panics with every violation when `summary` does not follow the schema.
+/// Panics with every violation when `summary` does not follow the schema (the tests that write
+/// summaries run the video pipeline).
+#[cfg_attr(not(feature = "video"), allow(dead_code))]
 pub fn assert_valid_summary(summary: &Value) {
     let v = validator();
     let errors: Vec<String> = v
