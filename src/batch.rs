@@ -14,6 +14,8 @@
 //! (k mod N) + 1 of N, so `--shard I/N` on N machines covers the tree exactly once and the
 //! shards' outputs merge into one directory (each recording writes only its own folder).
 
+pub mod slurm;
+
 use crate::error::{Error, Result};
 use crate::pipeline::{AnalyzeOptions, Eps, Sync};
 use serde::Deserialize;
@@ -27,6 +29,10 @@ pub const EXPERIMENT_FILE: &str = "experiment.toml";
 pub const ROOT_FILE: &str = "ricochet.toml";
 /// The per-recording record in the output directory.
 pub const RECORD_FILE: &str = "record.json";
+
+/// The list of a batch's recordings in its output directory, so that the report can name those
+/// without a record (a task cancelled or killed before they finished) instead of leaving them out.
+pub const MANIFEST_FILE: &str = "batch.json";
 
 /// Extensions of the recordings looked for (case-insensitive).
 pub const VIDEO_EXTENSIONS: [&str; 5] = ["mp4", "mov", "m4v", "avi", "mkv"];
@@ -408,6 +414,34 @@ pub fn is_done(dir: &Path, fp: &Value) -> bool {
     rec["status"] == "ok" && &rec["fingerprint"] == fp && dir.join("summary.json").exists()
 }
 
+/// For each recording under `root` in path order: whether a batch would analyse it (it has no
+/// finished, unchanged, successful record in `out_dir`, or `force`). A recording whose settings
+/// cannot be used is always work: the batch writes its failed record.
+pub fn needs_work(entries: &[Entry], out_dir: &Path, force: bool) -> Vec<bool> {
+    entries
+        .iter()
+        .map(|entry| {
+            force
+                || entry.experiment.as_ref().map_or(true, |e| {
+                    !is_done(&out_dir.join(&entry.out_rel), &fingerprint(e))
+                })
+        })
+        .collect()
+}
+
+/// Writes the batch's list of recordings ([`MANIFEST_FILE`]): each one's path and output folder.
+pub fn write_manifest(out_dir: &Path, entries: &[Entry]) -> Result<()> {
+    let list: Vec<Value> = entries
+        .iter()
+        .map(|e| json!({"path": e.rel, "out": rel_string(&e.out_rel)}))
+        .collect();
+    crate::report::write_atomic(&out_dir.join(MANIFEST_FILE), |w| {
+        serde_json::to_writer_pretty(&mut *w, &json!({ "recordings": list }))
+            .map_err(std::io::Error::other)?;
+        writeln!(w)
+    })
+}
+
 /// The record of one recording: what the report reads.
 pub fn record(
     rel: &str,
@@ -472,6 +506,19 @@ pub fn write_record(dir: &Path, rec: &Value) -> Result<()> {
         serde_json::to_writer_pretty(&mut *w, rec).map_err(std::io::Error::other)?;
         writeln!(w)
     })
+}
+
+/// Removes `dir`'s `record.json`, if it has one.
+#[cfg(feature = "video")]
+fn remove_record(dir: &Path) -> Result<()> {
+    let path = dir.join(RECORD_FILE);
+    match std::fs::remove_file(&path) {
+        Err(e) if e.kind() != std::io::ErrorKind::NotFound => Err(Error::Write {
+            path: path.display().to_string(),
+            source: e,
+        }),
+        _ => Ok(()),
+    }
 }
 
 #[cfg(test)]
@@ -638,6 +685,11 @@ fn run_one(
         ball_color: e.ball_color.clone(),
         out_dir: dir.clone(),
     };
+    // From here until the new record is written, the folder holds no record: a run stopped in
+    // between (a cancelled Slurm task, a killed process) never leaves one that looks complete.
+    if let Err(err) = remove_record(&dir) {
+        return fail("write", err.to_string(), fp, &e.label, &e.tags);
+    }
     let mut frames = progress.start(&entry.rel);
     // One recording never takes the batch down: a panic in its analysis (a bug, to be fixed)
     // becomes its failed record, with the panic's message.
@@ -665,6 +717,7 @@ fn run_one(
     };
     match result {
         Ok(outcome) => {
+            stall_on_request(&entry.rel);
             let rec = record(&e.rel, &e.label, &e.tags, fp.clone(), Ok(&outcome.summary));
             match write_record(&dir, &rec) {
                 Ok(()) => {
@@ -691,11 +744,31 @@ fn panic_on_request(rel: &str) {
     }
 }
 
+/// The test-only hook that lets a test stop a batch between an analysis and its record (a Slurm
+/// task cancelled mid-run): `RICOCHET_TEST_STALL_ON=<part of a path>` makes the batch say
+/// "stalling" and wait ten minutes after the outputs of the matching recordings are written and
+/// before their record is.
+#[cfg(feature = "video")]
+fn stall_on_request(rel: &str) {
+    if let Some(p) = std::env::var_os("RICOCHET_TEST_STALL_ON") {
+        if !p.is_empty() && rel.contains(&*p.to_string_lossy()) {
+            eprintln!("{rel}: stalling (RICOCHET_TEST_STALL_ON)");
+            std::thread::sleep(std::time::Duration::from_secs(600));
+        }
+    }
+}
+
 /// Analyses every recording under `root` of this shard, `opts.jobs` at a time.
 #[cfg(feature = "video")]
 pub fn run(root: &Path, opts: &BatchOptions, progress: &dyn BatchProgress) -> Result<BatchSummary> {
     crate::report::ensure_dir(&opts.out_dir)?;
-    let entries: Vec<Entry> = discover(root, &opts.out_dir)?
+    let all = discover(root, &opts.out_dir)?;
+    // A shard's run does not know whether the other shards share its output directory, so only
+    // a run over the whole tree lists it (and `--slurm`, before it submits the shards).
+    if opts.shard.is_none() {
+        write_manifest(&opts.out_dir, &all)?;
+    }
+    let entries: Vec<Entry> = all
         .into_iter()
         .enumerate()
         .filter(|(k, _)| opts.shard.is_none_or(|s| s.owns(*k)))

@@ -48,6 +48,9 @@ pub enum Error {
     /// call into doubt (exit code 3, so that scripts can tell).
     #[error("the result is doubtful: {0}")]
     Doubtful(String),
+    /// Slurm refused a submission, or its commands are missing.
+    #[error("Slurm: {0}")]
+    Slurm(String),
     /// A figure could not be drawn.
     #[error("cannot draw figure {path}: {message}")]
     Figure { path: String, message: String },

@@ -26,6 +26,8 @@ mod properties;
 mod sampled;
 #[path = "tests/schema.rs"]
 mod schema;
+#[path = "tests/slurm.rs"]
+mod slurm;
 #[path = "tests/track.rs"]
 mod track;
 #[path = "tests/video.rs"]

@@ -25,11 +25,13 @@ pub fn report(args: &ReportArgs) -> Result<()> {
     let out = args.out.clone().unwrap_or_else(|| args.dirs[0].clone());
     let written = crate::report::batch::write_report(&rows, &out, &style)?;
     let mut err = std::io::stderr().lock();
-    let failed = rows.iter().filter(|r| r.status != "ok").count();
+    let count = |status: &str| rows.iter().filter(|r| r.status == status).count();
     let _ = writeln!(
         err,
-        "{} recordings ({failed} failed) from {} folder(s)",
+        "{} recordings ({} failed, {} unfinished) from {} folder(s)",
         rows.len(),
+        count("failed"),
+        count("unfinished"),
         args.dirs.len()
     );
     for p in written {
@@ -118,6 +120,9 @@ pub fn batch(args: &BatchArgs) -> Result<()> {
     if jobs == 0 {
         return Err(Error::invalid("jobs", 0, "at least 1"));
     }
+    if args.slurm {
+        return submit_to_slurm(args);
+    }
     let out = args.out_dir();
     let opts = BatchOptions {
         out_dir: out.clone(),
@@ -169,4 +174,75 @@ pub fn batch(args: &BatchArgs) -> Result<()> {
             out.join("results.csv").display()
         )))
     }
+}
+
+/// `ricochet batch --slurm`: the array's pending tasks and the report job, submitted.
+#[cfg(feature = "video")]
+fn submit_to_slurm(args: &BatchArgs) -> Result<()> {
+    use crate::batch::slurm;
+    slurm::check_sbatch_args(&args.sbatch)?;
+    let out = args.out_dir();
+    crate::report::ensure_dir(&out)?;
+    let absolute = |p: &std::path::Path| {
+        std::fs::canonicalize(p).map_err(|e| Error::Config {
+            path: p.display().to_string(),
+            message: format!("cannot resolve ({e}): the tasks need its absolute path"),
+        })
+    };
+    let job = slurm::Job {
+        exe: std::env::current_exe()
+            .map_err(|e| Error::Slurm(format!("cannot find this ricochet ({e})")))?,
+        root: absolute(&args.root)?,
+        out: absolute(&out)?,
+        jobs: args.jobs,
+        force: args.force,
+    };
+    let entries = crate::batch::discover(&job.root, &job.out)?;
+    let work = crate::batch::needs_work(&entries, &job.out, args.force);
+    let plan = slurm::plan(&work, args.per_task)?;
+    let mut err = std::io::stderr().lock();
+    if work.is_empty() {
+        return Err(Error::Config {
+            path: args.root.display().to_string(),
+            message: format!(
+                "no recordings ({}) found: nothing to submit",
+                crate::batch::VIDEO_EXTENSIONS.join(", ")
+            ),
+        });
+    }
+    if plan.pending.is_empty() {
+        let _ = writeln!(
+            err,
+            "all {} recording(s) are finished and unchanged: nothing submitted (--force redoes them; \
+             ricochet report {} rebuilds the report)",
+            work.len(),
+            out.display()
+        );
+        return Ok(());
+    }
+    crate::batch::write_manifest(&job.out, &entries)?;
+    let s = slurm::submit(&job, &plan, &args.sbatch)?;
+    let todo = work.iter().filter(|&&w| w).count();
+    let _ = writeln!(
+        err,
+        "submitted array job {} (tasks {} of an array of {}, for {todo} of {} recording(s), up to {} per task) \
+         and report job {} after it",
+        s.array_job,
+        s.array,
+        plan.tasks,
+        work.len(),
+        args.per_task,
+        s.report_job
+    );
+    let logs = job.out.join(slurm::SLURM_DIR);
+    let _ = writeln!(
+        err,
+        "logs: {}/slurm-{}_<task>.out and report-{}.out; follow with: squeue -j {},{}",
+        logs.display(),
+        s.array_job,
+        s.report_job,
+        s.array_job,
+        s.report_job
+    );
+    Ok(())
 }

@@ -79,8 +79,21 @@ pub struct BatchArgs {
     pub force: bool,
     /// Only shard I of N (1 ≤ I ≤ N): recording k (in path order, from 0) belongs to shard
     /// k mod N + 1. For a Slurm array: --shard $((SLURM_ARRAY_TASK_ID+1))/N.
-    #[arg(long, value_name = "I/N")]
+    #[arg(long, value_name = "I/N", conflicts_with = "slurm")]
     pub shard: Option<String>,
+    /// Submit the batch to Slurm instead of running it here: a job array of one task per shard
+    /// (each `ricochet batch ROOT --out DIR --shard …`) and a report job after it
+    /// (`--dependency=afterany`). Submitting again submits only the tasks with work left.
+    /// Scripts and logs go to DIR/slurm/. Options after `--` go to sbatch (--partition, --time,
+    /// --mem, --account…).
+    #[arg(long)]
+    pub slurm: bool,
+    /// With --slurm: recordings per array task (the array has ⌈recordings / N⌉ tasks).
+    #[arg(long, value_name = "N", default_value_t = 8, requires = "slurm")]
+    pub per_task: usize,
+    /// With --slurm: options passed to sbatch, after `--`.
+    #[arg(last = true, value_name = "SBATCH_OPTIONS", requires = "slurm")]
+    pub sbatch: Vec<String>,
 }
 
 impl BatchArgs {

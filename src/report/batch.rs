@@ -4,7 +4,7 @@
 
 use super::figures::{palette, DrawResult};
 use super::write_atomic;
-use crate::batch::RECORD_FILE;
+use crate::batch::{MANIFEST_FILE, RECORD_FILE};
 use crate::error::{Error, Result};
 use plotters::coord::Shift;
 use plotters::prelude::*;
@@ -126,8 +126,57 @@ fn row_of(v: &Value) -> Row {
     }
 }
 
+/// The row of a recording a batch lists ([`MANIFEST_FILE`]) but that has no record.
+fn unfinished(path: &str) -> Row {
+    Row {
+        path: path.to_string(),
+        label: path.to_string(),
+        tags: BTreeMap::new(),
+        status: "unfinished".into(),
+        stage: String::new(),
+        message: "no record: its analysis did not finish (a cancelled task or a stopped run); \
+                  run the batch again to finish it"
+            .into(),
+        verdict: String::new(),
+        r_hat: None,
+        r_sd: None,
+        r_ci95: None,
+        per_impact: Vec::new(),
+        alpha_deg: None,
+        acoustic_r: None,
+        terminal_speed_mps: None,
+        drag_source: String::new(),
+        r_hat_without_drag: None,
+        impacts: 0,
+    }
+}
+
+/// The recordings the batches in `dirs` list.
+fn listed(dirs: &[PathBuf]) -> Result<Vec<String>> {
+    let mut paths = Vec::new();
+    for d in dirs {
+        let p = d.join(MANIFEST_FILE);
+        let Ok(text) = std::fs::read_to_string(&p) else {
+            continue;
+        };
+        let v: Value = serde_json::from_str(&text).map_err(|e| Error::Config {
+            path: p.display().to_string(),
+            message: format!("not a ricochet batch list: {e}"),
+        })?;
+        paths.extend(
+            v["recordings"]
+                .as_array()
+                .into_iter()
+                .flatten()
+                .filter_map(|r| r["path"].as_str().map(String::from)),
+        );
+    }
+    Ok(paths)
+}
+
 /// Every `record.json` under the directories (several shards' outputs merge), sorted by path;
-/// a recording found twice keeps its newest record.
+/// a recording found twice keeps its newest record. A recording a batch lists without a record
+/// is an `unfinished` row.
 pub fn collect(dirs: &[PathBuf]) -> Result<Vec<Row>> {
     let mut found: BTreeMap<String, (std::time::SystemTime, Row)> = BTreeMap::new();
     for d in dirs {
@@ -170,7 +219,12 @@ pub fn collect(dirs: &[PathBuf]) -> Result<Vec<Row>> {
             }
         }
     }
-    Ok(found.into_values().map(|(_, r)| r).collect())
+    let mut rows: BTreeMap<String, Row> = found.into_iter().map(|(k, (_, row))| (k, row)).collect();
+    for path in listed(dirs)? {
+        rows.entry(path.clone())
+            .or_insert_with(|| unfinished(&path));
+    }
+    Ok(rows.into_values().collect())
 }
 
 fn f(x: Option<f64>, digits: usize) -> String {
@@ -298,11 +352,16 @@ struct Table {
 
 /// What the report says before its tables.
 fn intro(rows: &[Row]) -> String {
-    let failed = rows.iter().filter(|r| r.status != "ok").count();
+    let count = |status: &str| rows.iter().filter(|r| r.status == status).count();
+    let unfinished = match count("unfinished") {
+        0 => String::new(),
+        n => format!(", {n} unfinished"),
+    };
     format!(
-        "{} recordings: {} analysed, {failed} failed. r̂ is the restitution coefficient (median over a recording's converged impacts, ± the sd over them), α̂ the surface angle.",
+        "{} recordings: {} analysed, {} failed{unfinished}. r̂ is the restitution coefficient (median over a recording's converged impacts, ± the sd over them), α̂ the surface angle.",
         rows.len(),
-        rows.len() - failed
+        count("ok"),
+        rows.len() - count("ok") - count("unfinished"),
     )
 }
 
@@ -334,8 +393,10 @@ fn tables(rows: &[Row]) -> Vec<Table> {
                     } else {
                         r.verdict.clone()
                     }
+                } else if r.stage.is_empty() {
+                    format!("{}: {}", r.status, r.message)
                 } else {
-                    format!("failed ({}): {}", r.stage, r.message)
+                    format!("{} ({}): {}", r.status, r.stage, r.message)
                 };
                 vec![
                     (k + 1).to_string(),
@@ -430,7 +491,7 @@ fn html(rows: &[Row], svg: &str) -> String {
         for r in &t.rows {
             s.push_str("<tr>");
             for c in r {
-                let class = if c.starts_with("failed (") {
+                let class = if c.starts_with("failed (") || c.starts_with("unfinished: ") {
                     " class=\"failed\""
                 } else {
                     ""
@@ -578,7 +639,7 @@ pub fn write_report(rows: &[Row], out: &Path, style: &Style) -> Result<Vec<PathB
     }
     if style.format != Format::Svg {
         let p = stem.with_extension("png");
-        let tmp = out.join(".partial.restitution.png");
+        let tmp = super::temp_path(&p);
         draw_restitution(
             BitMapBackend::new(&tmp, size).into_drawing_area(),
             rows,

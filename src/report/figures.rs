@@ -488,11 +488,7 @@ pub(crate) fn write_both(
         path: path.display().to_string(),
         message,
     };
-    // The bitmap encoder picks the format from the extension, so the temporary name keeps it.
-    let png_tmp = png.with_file_name(format!(
-        ".partial.{}",
-        png.file_name().unwrap_or_default().to_string_lossy()
-    ));
+    let png_tmp = temp_path(&png);
     draw_png(BitMapBackend::new(&png_tmp, size).into_drawing_area()).map_err(|m| fail(&png, m))?;
     commit(&png_tmp, &png)?;
     let svg_tmp = temp_path(&svg);

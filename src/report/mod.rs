@@ -9,13 +9,15 @@ pub mod tables;
 use crate::error::{Error, Result};
 use std::path::{Path, PathBuf};
 
-/// The temporary name an output is written under before it is renamed into place.
+/// The temporary name an output is written under before it is renamed into place. It keeps the
+/// extension (encoders pick the format from it) and names the process, so that writers in
+/// several processes (the tasks of a Slurm array rewriting a batch's report) never share one.
 pub fn temp_path(path: &Path) -> PathBuf {
     let name = path
         .file_name()
         .map(|n| n.to_string_lossy().into_owned())
         .unwrap_or_default();
-    path.with_file_name(format!(".{name}.partial"))
+    path.with_file_name(format!(".partial.{}.{name}", std::process::id()))
 }
 
 /// Moves a finished temporary file into place.

@@ -27,7 +27,8 @@ pub fn write_recording(
         .filter(|p| !p.as_os_str().is_empty())
         .unwrap_or(Path::new("."));
     crate::report::ensure_dir(dir)?;
-    let tmp = dir.join(format!(".partial.{stem}.{ext}"));
+    // The encoder picks the container from the extension, so the temporary name has one.
+    let tmp = crate::report::temp_path(&dir.join(format!("{stem}.{ext}")));
     let (w, h) = (scene.opts.width, scene.opts.height);
     let mut writer = VideoWriter::create(&tmp, "avc1", scene.opts.fps, w, h)?;
     let mut buf = Vec::with_capacity(w * h * 3);

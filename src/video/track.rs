@@ -361,7 +361,7 @@ pub fn write_track_png(result: &TrackResult, path: &Path) -> Result<()> {
             boxed_text(&mut mat, &text, at, scale, thick).map_err(fail)?;
         }
     }
-    let tmp = path.with_file_name(".partial.track.png");
+    let tmp = crate::report::temp_path(path);
     let ok = opencv::imgcodecs::imwrite(
         tmp.to_string_lossy().into_owned(),
         &mat,

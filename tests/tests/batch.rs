@@ -325,3 +325,56 @@ fn a_recording_is_redone_when_its_content_changes_not_its_time() {
     let (_, err) = batch(&root, &out, &[]);
     assert!(err.contains("1 analysed, 1 skipped"), "{err}");
 }
+
+#[test]
+fn a_batch_stopped_mid_recording_leaves_no_record_that_looks_complete() {
+    // A finished batch redone with --force and killed between h50's analysis and its record
+    // (the test-only hook stalls there): h50's old record is gone, and the report lists h50 as
+    // unfinished instead of showing the old result as the new one.
+    let tmp = tempfile::tempdir().unwrap();
+    let (root, out) = (tmp.path().join("root"), tmp.path().join("out"));
+    tree(&root);
+    batch(&root, &out, &[]);
+    assert!(out.join("steel/h50/drop/record.json").exists());
+    let mut child = std::process::Command::new(assert_cmd::cargo::cargo_bin("ricochet"))
+        .arg("batch")
+        .arg(&root)
+        .arg("--out")
+        .arg(&out)
+        .args(["--force", "--jobs", "1"])
+        .env("RICOCHET_TEST_STALL_ON", "steel/h50")
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut lines = std::io::BufRead::lines(std::io::BufReader::new(child.stderr.take().unwrap()));
+    let stalled = lines.any(|l| l.is_ok_and(|l| l.contains("steel/h50/drop.mp4: stalling")));
+    child.kill().unwrap();
+    child.wait().unwrap();
+    assert!(stalled);
+    assert!(out.join("steel/h50/drop/summary.json").exists());
+    assert!(!out.join("steel/h50/drop/record.json").exists());
+    let o = Command::cargo_bin("ricochet")
+        .unwrap()
+        .arg("report")
+        .arg(&out)
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success(), "{err}");
+    assert!(
+        err.contains("3 recordings (1 failed, 1 unfinished)"),
+        "{err}"
+    );
+    let rows = results(&out);
+    let h50 = rows.iter().find(|r| &r[0] == "steel/h50/drop.mp4").unwrap();
+    assert_eq!(&h50[column(&out, "status")], "unfinished", "{h50:?}");
+    assert_eq!(&h50[column(&out, "r_hat")], "");
+    let md = std::fs::read_to_string(out.join("report.md")).unwrap();
+    assert!(
+        md.contains("1 failed, 1 unfinished") && md.contains("unfinished: no record"),
+        "{md}"
+    );
+    // The next run finishes it.
+    let (_, err) = batch(&root, &out, &[]);
+    assert!(err.contains("1 analysed, 1 skipped"), "{err}");
+}
