@@ -44,6 +44,7 @@ pub mod render;
 pub mod report;
 pub mod scale;
 pub mod simulate;
+pub mod timing;
 pub mod track;
 #[cfg(feature = "video")]
 pub mod video;

@@ -8,7 +8,7 @@ use crate::drag::{drag_constant, DragArc, Motion};
 use crate::error::{Error, Result};
 use crate::hybrid::examples::{drop_onto_line, example, Example, ExampleName};
 use crate::hybrid::{solve, Jump, SolveOptions};
-use crate::track::synth::{add_noise, draw_ball_path, fill_rect, wall};
+use crate::track::synth::{add_noise, draw_ball_line, draw_ball_path, fill_rect, wall};
 
 /// Ball colours by name (BGR).
 pub const BALL_COLORS: [(&str, [u8; 3]); 4] = [
@@ -45,6 +45,11 @@ pub struct RenderOptions {
     pub write_audio: bool,
     /// Air drag on the ball: its terminal speed (m/s); None for none (the paper's free flight).
     pub terminal_speed_mps: Option<f64>,
+    /// A rolling shutter: the full-frame readout τ (s; 0: a global shutter) and the direction it
+    /// sweeps the frame (the stored rows', see [`crate::timing`]). Line ℓ of the readout, at
+    /// fraction f of it, is exposed around t_frame + f·τ.
+    pub readout_s: f64,
+    pub readout_axis: crate::timing::ReadoutAxis,
 }
 
 /// A ball dropped onto a straight surface ([`drop_onto_line`]).
@@ -75,6 +80,8 @@ impl Default for RenderOptions {
             clap_at_s: None,
             write_audio: false,
             terminal_speed_mps: None,
+            readout_s: 0.0,
+            readout_axis: crate::timing::ReadoutAxis::Down,
         }
     }
 }
@@ -84,7 +91,10 @@ impl Default for RenderOptions {
 pub struct FrameTruth {
     pub frame: usize,
     pub t_s: f64,
-    /// Centre of the ball's image (the mean over the exposure) (px).
+    /// When the line through the ball's centre was exposed (mid-exposure): `t_s` plus the
+    /// rolling shutter's delay there (s).
+    pub t_exposed_s: f64,
+    /// Centre of the ball's image (the mean over the exposure of its centre line) (px).
     pub x_px: f64,
     pub y_px: f64,
     pub diameter_px: f64,
@@ -118,6 +128,13 @@ impl Scene {
                 "exposure",
                 opts.exposure,
                 "a fraction of the frame interval, 0 to 1",
+            ));
+        }
+        if !(opts.readout_s >= 0.0 && opts.readout_s < 1.0 / opts.fps) {
+            return Err(Error::invalid(
+                "readout",
+                format!("{} ms", opts.readout_s * 1e3),
+                "a full-frame readout from 0 to under the frame interval (ms)",
             ));
         }
         if opts.duration_s.is_nan() || opts.duration_s <= 0.0 || opts.duration_s > 60.0 {
@@ -291,18 +308,10 @@ impl Scene {
         x
     }
 
-    /// Renders frame `k` into `buf` (BGR) and returns its truth.
-    pub fn render(&self, k: usize, buf: &mut Vec<u8>) -> FrameTruth {
-        buf.clear();
-        buf.extend_from_slice(&self.background);
-        let t = k as f64 / self.opts.fps;
+    /// The ball's image centre (px) over an exposure centred on `t`: `n` evenly spaced samples.
+    fn exposure_path(&self, t: f64, n: usize) -> Vec<(f64, f64)> {
         let open = self.opts.exposure / self.opts.fps;
-        let d = self.diameter_px();
-        // Sub-frame samples: enough that consecutive ones are under half a pixel apart.
-        let (_, v) = self.motion.position_velocity(&self.example.plant, t);
-        let blur_px = v[0].hypot(v[1]) * open * self.px_per_m;
-        let n = ((blur_px * 2.0).ceil() as usize).clamp(1, 512);
-        let path: Vec<(f64, f64)> = (0..n)
+        (0..n)
             .map(|i| {
                 let s = if n == 1 {
                     t
@@ -314,8 +323,38 @@ impl Scene {
                     .position_velocity(&self.example.plant, s.max(0.0));
                 self.to_px(q[0], q[1])
             })
-            .collect();
-        let (x, y) = draw_ball_path(buf, self.opts.width, &path, d, self.opts.ball_color);
+            .collect()
+    }
+
+    /// The rolling shutter of this camera.
+    pub fn shutter(&self) -> crate::timing::Shutter {
+        crate::timing::Shutter {
+            readout_s: self.opts.readout_s,
+            axis: self.opts.readout_axis,
+            width: self.opts.width as f64,
+            height: self.opts.height as f64,
+        }
+    }
+
+    /// Renders frame `k` into `buf` (BGR) and returns its truth.
+    pub fn render(&self, k: usize, buf: &mut Vec<u8>) -> FrameTruth {
+        buf.clear();
+        buf.extend_from_slice(&self.background);
+        let t = k as f64 / self.opts.fps;
+        let open = self.opts.exposure / self.opts.fps;
+        let d = self.diameter_px();
+        // Sub-frame samples: enough that consecutive ones are under half a pixel apart.
+        let (_, v) = self.motion.position_velocity(&self.example.plant, t);
+        let blur_px = v[0].hypot(v[1]) * open * self.px_per_m;
+        let n = ((blur_px * 2.0).ceil() as usize).clamp(1, 512);
+        let shutter = self.shutter();
+        let (x, y, t_exposed) = if shutter.readout_s == 0.0 {
+            let (x, y) =
+                draw_ball_path(buf, self.opts.width, &self.exposure_path(t, n), d, self.opts.ball_color);
+            (x, y, t)
+        } else {
+            self.draw_rolling(buf, t, n, d)
+        };
         if self.opts.noise > 0.0 {
             add_noise(
                 buf,
@@ -329,9 +368,68 @@ impl Scene {
         FrameTruth {
             frame: k,
             t_s: t,
+            t_exposed_s: t_exposed,
             x_px: x,
             y_px: y,
             diameter_px: d,
         }
     }
+
+    /// The ball through a rolling shutter: each line of the readout drawn from the ball's
+    /// positions over that line's own exposure. Returns the centre and the time of the line
+    /// through it (the fixed point c = mean position over the exposure at t + τ·f(c)).
+    fn draw_rolling(&self, buf: &mut [u8], t: f64, n: usize, d: f64) -> (f64, f64, f64) {
+        let shutter = self.shutter();
+        let (w, h) = (self.opts.width, self.opts.height);
+        // Every position the ball takes while the frame is read, for the lines to draw.
+        let span_samples = ((n as f64) + 64.0) as usize;
+        let tau = shutter.readout_s;
+        let span = self.exposure_path_between(t - self.opts.exposure / self.opts.fps, t + tau + self.opts.exposure / self.opts.fps, span_samples);
+        let line_of = |p: &(f64, f64)| if shutter.axis.along_x() { p.0 } else { p.1 };
+        let lo = span.iter().map(line_of).fold(f64::MAX, f64::min) - d / 2.0 - 1.0;
+        let hi = span.iter().map(line_of).fold(f64::MIN, f64::max) + d / 2.0 + 2.0;
+        let lines = if shutter.axis.along_x() { w } else { h };
+        let first = lo.floor().max(0.0) as usize;
+        let last = (hi.ceil().max(0.0) as usize).min(lines);
+        for line in first..last {
+            let centre = line as f64 + 0.5;
+            let delay = if shutter.axis.along_x() {
+                shutter.delay_s(centre, 0.0)
+            } else {
+                shutter.delay_s(0.0, centre)
+            };
+            let path = self.exposure_path(t + delay, n);
+            draw_ball_line(buf, w, shutter.axis.along_x(), line, &path, d, self.opts.ball_color);
+        }
+        let mut c = self.exposure_path(t, n);
+        let mut t_line = t;
+        for _ in 0..30 {
+            let mean = mean_of(&c);
+            t_line = t + shutter.delay_s(mean.0, mean.1);
+            c = self.exposure_path(t_line, n);
+        }
+        let mean = mean_of(&c);
+        (mean.0, mean.1, t_line)
+    }
+
+    /// `n` positions of the ball's image centre evenly over [a, b].
+    fn exposure_path_between(&self, a: f64, b: f64, n: usize) -> Vec<(f64, f64)> {
+        (0..n.max(2))
+            .map(|i| {
+                let s = a + (b - a) * i as f64 / (n.max(2) - 1) as f64;
+                let (q, _) = self
+                    .motion
+                    .position_velocity(&self.example.plant, s.max(0.0));
+                self.to_px(q[0], q[1])
+            })
+            .collect()
+    }
+}
+
+fn mean_of(path: &[(f64, f64)]) -> (f64, f64) {
+    let n = path.len() as f64;
+    (
+        path.iter().map(|p| p.0).sum::<f64>() / n,
+        path.iter().map(|p| p.1).sum::<f64>() / n,
+    )
 }

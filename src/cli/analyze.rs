@@ -168,6 +168,9 @@ fn report(
         if let Some(line) = drag_line(&analysis.drag, analysis.restitution) {
             let _ = writeln!(err, "{line}");
         }
+        if let Some(line) = readout_line(&analysis.timing, analysis.restitution) {
+            let _ = writeln!(err, "{line}");
+        }
         if let Some(a) = &analysis.acoustic {
             let _ = writeln!(
                 err,
@@ -253,6 +256,33 @@ fn verdict_result(v: &crate::pipeline::verdict::Verdict) -> Result<()> {
             }
         ))),
     }
+}
+
+/// The rolling-shutter readout the detections were timed with and how much it moved r̂.
+#[cfg(feature = "video")]
+fn readout_line(t: &crate::pipeline::timing::Timing, r_hat: Option<f64>) -> Option<String> {
+    use crate::pipeline::timing::ReadoutSource;
+    if t.readout_s == 0.0 {
+        return None;
+    }
+    let source = match t.source {
+        ReadoutSource::Tag => "the file's tag".to_string(),
+        ReadoutSource::Estimated => format!(
+            "estimated from the flights, ± {:.1} ms",
+            t.readout_sd_s.unwrap_or(f64::NAN) * 1e3
+        ),
+        ReadoutSource::Given => "given".into(),
+        ReadoutSource::None => "none".into(),
+    };
+    let axis = t.axis.map_or("", |a| a.label());
+    let change = match (r_hat, t.restitution_without_correction) {
+        (Some(r), Some(r0)) => format!("; timed at the frames r̂ would be {r0:.4} ({:+.4})", r - r0),
+        _ => String::new(),
+    };
+    Some(format!(
+        "rolling shutter: readout {:.1} ms along {axis} of the frame ({source}){change}",
+        t.readout_s * 1e3
+    ))
 }
 
 /// The air drag the analysis used and how much it moved r̂, in one line.

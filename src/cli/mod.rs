@@ -182,6 +182,11 @@ pub struct AnalyzeArgs {
     /// speed in m/s.
     #[arg(long, value_name = "auto|none|VT_MPS", default_value = "auto")]
     pub drag: String,
+    /// The camera's rolling-shutter readout (the full frame's, in ms): auto (the file's tag,
+    /// else estimated from the flights where they determine it), none (each detection at its
+    /// frame's time), or the readout in ms (phones: 5–33).
+    #[arg(long, value_name = "auto|none|MS", default_value = "auto")]
+    pub readout: String,
     /// Narrow the search to a colour (as for `ricochet track`).
     #[arg(long, value_name = "NAME|HSV:HSV")]
     pub ball_color: Option<String>,
@@ -275,6 +280,7 @@ impl AnalyzeArgs {
             ball_diameter_m,
             ball,
             drag: self.drag.parse()?,
+            readout: self.readout.parse()?,
             eps,
             scheme: self.scheme.parse()?,
             known_alpha_rad,
@@ -341,6 +347,13 @@ pub struct RenderArgs {
     /// none (free flight, the paper's model).
     #[arg(long, value_name = "VT_MPS|none", default_value = "none")]
     pub drag: String,
+    /// A rolling shutter: the full-frame readout time (ms, under the frame interval; 0: global).
+    #[arg(long, value_name = "MS", default_value_t = 0.0)]
+    pub readout: f64,
+    /// The direction the readout sweeps the frame as written: +y (top to bottom, a landscape
+    /// sensor), -y, +x (left to right: an upright phone's stored rows shown turned) or -x.
+    #[arg(long, value_name = "AXIS", default_value = "+y", allow_hyphen_values = true)]
+    pub readout_axis: String,
     /// The video to write (.mp4).
     #[arg(long, value_name = "FILE")]
     pub out: PathBuf,
@@ -393,6 +406,8 @@ impl RenderArgs {
                     Error::invalid("drag", v, "none, or the ball's terminal speed in m/s")
                 })?),
             },
+            readout_s: self.readout * 1e-3,
+            readout_axis: self.readout_axis.parse()?,
         })
     }
 }

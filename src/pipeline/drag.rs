@@ -168,7 +168,7 @@ pub fn flights(points: &[Point], impacts: &[f64], search: &ImpactSearch) -> Vec<
 }
 
 /// The residual sum of squares of every flight fitted with drag k, or None if one cannot be.
-fn profile(flights: &[Vec<Point>], k: f64) -> Option<f64> {
+pub(crate) fn profile(flights: &[Vec<Point>], k: f64) -> Option<f64> {
     flights
         .iter()
         .map(|f| fit_free_flight(f, k).map(|(_, ss)| ss))
@@ -176,7 +176,7 @@ fn profile(flights: &[Vec<Point>], k: f64) -> Option<f64> {
 }
 
 /// Golden-section minimum of `f` on [lo, hi].
-fn golden(f: &dyn Fn(f64) -> f64, mut lo: f64, mut hi: f64) -> f64 {
+pub(crate) fn golden(f: &dyn Fn(f64) -> f64, mut lo: f64, mut hi: f64) -> f64 {
     let ratio = (5f64.sqrt() - 1.0) / 2.0;
     let mut a = hi - ratio * (hi - lo);
     let mut b = lo + ratio * (hi - lo);
@@ -261,7 +261,7 @@ pub fn estimate(points: &[Point], impacts: &[f64], search: &ImpactSearch) -> Opt
 }
 
 /// The k of least profile residual: the best of a scan, refined between its neighbours.
-fn minimise(flights: &[Vec<Point>]) -> Option<f64> {
+pub(crate) fn minimise(flights: &[Vec<Point>]) -> Option<f64> {
     if flights.is_empty() {
         return None;
     }

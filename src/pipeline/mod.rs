@@ -12,6 +12,7 @@
 
 pub mod drag;
 pub mod impacts;
+pub mod timing;
 pub mod verdict;
 
 use crate::audio::impacts::Detection as AudioDetection;
@@ -125,6 +126,8 @@ pub struct AnalyzeOptions {
     pub drag: DragOption,
     /// The kind of ball, for its drag when the flights do not determine it (None: unknown).
     pub ball: Option<crate::drag::Ball>,
+    /// The camera's rolling-shutter readout: `--readout auto|none|MS`.
+    pub readout: timing::ReadoutOption,
 }
 
 impl Default for AnalyzeOptions {
@@ -139,6 +142,7 @@ impl Default for AnalyzeOptions {
             gravity: GravityModel::Track,
             drag: DragOption::Auto,
             ball: Some(crate::drag::BALLS[0]),
+            readout: timing::ReadoutOption::Auto,
         }
     }
 }
@@ -146,7 +150,10 @@ impl Default for AnalyzeOptions {
 /// One row of the time series: a tracked frame and the observer's estimate after it.
 #[derive(Debug, Clone)]
 pub struct AnalysisRow {
+    /// When the ball was seen: the frame's time plus the rolling shutter's delay at its place.
     pub t_s: f64,
+    /// The frame's own time (its timestamp).
+    pub t_frame_s: f64,
     pub frame: usize,
     pub q: [f64; 2],
     pub q_hat: [f64; 2],
@@ -211,6 +218,8 @@ pub struct Analysis {
     /// The acoustic r with the drag's shorter flights undone (None without drag).
     pub acoustic_with_drag: Option<AcousticRestitution>,
     pub drag: DragModel,
+    /// The rolling shutter's readout the detections are timed with.
+    pub timing: timing::Timing,
     pub gravity: Option<GravityCheck>,
     /// 95 % intervals of r̂ and α̂.
     pub intervals: verdict::Intervals,
@@ -384,12 +393,94 @@ pub fn analyze(
     audio: Option<(&AudioTrack, &AudioDetection)>,
     opts: &AnalyzeOptions,
 ) -> Result<Analysis> {
+    analyze_with_camera(rows, audio, opts, None)
+}
+
+/// [`analyze`] with what the recording says of its frames' timing (`camera`: the displayed
+/// frame, the readout's direction, a readout tag), so that each detection is timed when its
+/// place in the frame was exposed (the rolling shutter, issue 13).
+///
+/// The track is analysed with the frame times first: that run's flights give the readout
+/// estimate (and its r̂ is reported as the uncorrected one); then again with the readout chosen
+/// (`--readout`, the tag, or the estimate where the track determines it).
+pub fn analyze_with_camera(
+    rows: &[TrackRow],
+    audio: Option<(&AudioTrack, &AudioDetection)>,
+    opts: &AnalyzeOptions,
+    camera: Option<&timing::CameraTiming>,
+) -> Result<Analysis> {
+    let axis = camera.map(|c| c.axis);
+    let mut plain = analyze_timed(rows, audio, opts, camera, &timing::Timing::none(axis))?;
+    let estimate = plain.timing.estimate;
+    let mut warnings = Vec::new();
+    let chosen = match (timing::fixed(opts.readout, camera), camera) {
+        (Some(t), _) => timing::Timing { estimate, ..t },
+        (None, Some(c)) => timing::choose(estimate, c.axis, &mut warnings),
+        (None, None) => timing::Timing::none(axis),
+    };
+    timing::cross_check(&chosen, &mut warnings);
+    let mut analysis = if chosen.readout_s > 0.0 {
+        let mut a = analyze_timed(rows, audio, opts, camera, &chosen)?;
+        widen_for_readout(&mut a, &plain, chosen.readout_s, chosen.readout_sd_s);
+        a.timing = timing::Timing {
+            restitution_without_correction: plain.restitution,
+            ..chosen
+        };
+        a
+    } else {
+        plain.timing = chosen;
+        plain
+    };
+    analysis.warnings.extend(warnings);
+    Ok(analysis)
+}
+
+/// Widens the intervals of `a` (timed with readout τ) by what the readout's uncertainty `sd`
+/// moves r̂ and α̂: their change from `plain` (τ = 0) is linear in τ to first order, so each
+/// moves by |Δ|/τ per second of readout.
+fn widen_for_readout(a: &mut Analysis, plain: &Analysis, tau: f64, sd: Option<f64>) {
+    let Some(sd) = sd.filter(|s| s.is_finite() && *s > 0.0) else {
+        return;
+    };
+    if let (Some(r), Some(r0), Some(ci)) = (a.restitution, plain.restitution, a.intervals.restitution_ci95) {
+        a.intervals.restitution_ci95 = Some(verdict::widen(ci, r, (r - r0).abs() / tau * sd));
+    }
+    if let (Some(al), Some(al0), Some(ci)) = (a.alpha_rad, plain.alpha_rad, a.intervals.alpha_ci95_deg) {
+        let (al, al0) = (al.to_degrees(), al0.to_degrees());
+        a.intervals.alpha_ci95_deg = Some(verdict::widen(ci, al, (al - al0).abs() / tau * sd));
+    }
+}
+
+/// One analysis with the detections timed by `timing`. With the frame times (τ = 0) and a
+/// known frame, it also estimates the readout from its flights.
+fn analyze_timed(
+    rows: &[TrackRow],
+    audio: Option<(&AudioTrack, &AudioDetection)>,
+    opts: &AnalyzeOptions,
+    camera: Option<&timing::CameraTiming>,
+    timing: &timing::Timing,
+) -> Result<Analysis> {
     let mut warnings: Vec<String> = Vec::new();
-    let detections: Vec<(f64, usize, crate::track::Detection)> = rows
+    let seen: Vec<&TrackRow> = rows
         .iter()
-        .filter(|r| !r.duplicate)
-        .filter_map(|r| r.detection.map(|d| (r.t_s, r.frame, d)))
+        .filter(|r| !r.duplicate && r.detection.is_some())
         .collect();
+    let detections: Vec<(f64, usize, crate::track::Detection)> = seen
+        .iter()
+        .filter_map(|r| {
+            let d = r.detection?;
+            Some((timing::retime(r.t_s, d.x_px, d.y_px, timing, camera), r.frame, d))
+        })
+        .collect();
+    let frame_times: Vec<f64> = seen.iter().map(|r| r.t_s).collect();
+    // Each detection's place in the readout, in the displayed frame (before any turn below).
+    let fractions: Vec<f64> = match camera {
+        Some(c) => detections
+            .iter()
+            .map(|(_, _, d)| c.axis.fraction(d.x_px, d.y_px, c.width_px, c.height_px))
+            .collect(),
+        None => Vec::new(),
+    };
     if detections.len() < 3 {
         return Err(Error::Analysis(format!(
             "the ball was found in {} frame(s): too few to analyse",
@@ -459,6 +550,25 @@ pub fn analyze(
     warnings.extend(fuse_warnings);
     warnings.extend(drag_warnings);
     let accepted = fused.accepted.clone();
+    // The readout the flights show, from the run with the frame times.
+    let timing_out = match camera {
+        Some(_) if timing.readout_s == 0.0 => {
+            let times: Vec<f64> = accepted.iter().map(|i| i.time_s).collect();
+            let clean = until_stop(&points, &fused, &search);
+            timing::Timing {
+                estimate: timing::estimate(
+                    &clean,
+                    &fractions,
+                    &times,
+                    &search,
+                    timing::drag_fit(&drag),
+                    frame_dt.min(0.04),
+                ),
+                ..timing.clone()
+            }
+        }
+        _ => timing.clone(),
+    };
     let offset_applied = fused.offset_applied_s;
     // The observer follows the track up to the end of the resolvable bounce sequence.
     let points = until_stop(&points, &fused, &search);
@@ -498,6 +608,7 @@ pub fn analyze(
     let run = Run {
         points: &points,
         detections: &detections,
+        frame_times: &frame_times,
         accepted: &accepted,
         search: &search,
         cfg,
@@ -594,6 +705,7 @@ pub fn analyze(
         acoustic,
         acoustic_with_drag,
         drag,
+        timing: timing_out,
         gravity,
         intervals,
         verdict,
@@ -681,6 +793,8 @@ fn track_line(i: &AcceptedImpact) -> Option<(f64, f64)> {
 struct Run<'a> {
     points: &'a [Point],
     detections: &'a [(f64, usize, crate::track::Detection)],
+    /// The frames' own times, one per detection.
+    frame_times: &'a [f64],
     accepted: &'a [AcceptedImpact],
     search: &'a ImpactSearch,
     cfg: ObserverConfig,
@@ -740,7 +854,8 @@ impl Run<'_> {
             .iter()
             .position(|i| i.time_s > t0)
             .unwrap_or(accepted.len());
-        for (p, (_, frame_index, _)) in points.iter().zip(self.detections) {
+        for (i, (p, (_, frame_index, _))) in points.iter().zip(self.detections).enumerate() {
+            let t_frame_s = self.frame_times.get(i).copied().unwrap_or(p.t);
             while next < accepted.len() && accepted[next].time_s < p.t {
                 if let Some(rec) = obs.impact(accepted[next].time_s, 0)? {
                     records.push(rec);
@@ -753,6 +868,7 @@ impl Run<'_> {
             let e = obs.estimate();
             series.push(AnalysisRow {
                 t_s: p.t,
+                t_frame_s,
                 frame: *frame_index,
                 q: p.q,
                 q_hat: [e.q_hat[0], e.q_hat[1]],

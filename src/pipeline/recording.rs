@@ -236,8 +236,19 @@ pub fn analyze_to_dir(
     // The track is written whatever the analysis makes of it.
     write_track_csv(&rec.track, &dir.join("track.csv")).map_err(Failure::at("write"))?;
     let audio = rec.audio.as_ref().map(|(t, d)| (t, d));
+    let info = &rec.track.info;
+    let camera = super::timing::CameraTiming {
+        width_px: info.width as f64,
+        height_px: info.height as f64,
+        axis: info.readout_axis,
+        tag: info
+            .camera
+            .readout_ms
+            .map(|ms| (ms * 1e-3, info.camera.readout_source.clone().unwrap_or_default())),
+    };
     let mut analysis =
-        super::analyze(&rec.track.rows, audio, &req.options).map_err(Failure::at("analysis"))?;
+        super::analyze_with_camera(&rec.track.rows, audio, &req.options, Some(&camera))
+            .map_err(Failure::at("analysis"))?;
     if let Some(note) = &rec.audio_note {
         analysis.warnings.insert(0, note.clone());
     }
@@ -249,6 +260,13 @@ pub fn analyze_to_dir(
     for w in rec.track.warnings.iter().rev() {
         analysis.warnings.insert(0, format!("video: {w}"));
     }
+    // The track again, with when each detection was exposed.
+    let exposed = |r: &crate::track::clean::TrackRow| {
+        r.detection
+            .map(|d| super::timing::retime(r.t_s, d.x_px, d.y_px, &analysis.timing, Some(&camera)))
+    };
+    crate::video::track::write_rows_csv_exposed(&rec.track.rows, &dir.join("track.csv"), &exposed)
+        .map_err(Failure::at("write"))?;
     check_estimates(&analysis, &req.video, dir)?;
     let title = req.video.file_name().map_or_else(
         || "recording".to_string(),

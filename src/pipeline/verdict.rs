@@ -93,7 +93,7 @@ pub(super) fn used(estimates: &[ImpactEstimate]) -> Vec<&ImpactEstimate> {
 }
 
 /// `ci` about `centre` widened by a further independent standard deviation `sd`.
-fn widen(ci: [f64; 2], centre: f64, sd: f64) -> [f64; 2] {
+pub(crate) fn widen(ci: [f64; 2], centre: f64, sd: f64) -> [f64; 2] {
     let e = Z95 * sd;
     [
         centre - (centre - ci[0]).max(0.0).hypot(e),

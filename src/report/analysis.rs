@@ -69,6 +69,7 @@ pub fn summary(a: &Analysis, input: Value) -> Value {
         "acoustic_restitution_with_drag": a.acoustic_with_drag.as_ref().map(|x| x.r),
         "acoustic_restitution_with_drag_sd": a.acoustic_with_drag.as_ref().map(|x| x.r_std),
         "drag": drag_summary(&a.drag),
+        "timing": timing_summary(&a.timing),
         "audio_video_offset": {
             "estimate_s": a.offset.map(|x| x.offset_s),
             "spread_s": a.offset.map(|x| x.spread_s),
@@ -102,6 +103,27 @@ fn drag_summary(d: &crate::pipeline::DragModel) -> Value {
     })
 }
 
+/// The `timing` block: the rolling shutter's readout the detections are timed with (ms), its sd,
+/// where it came from, its direction in the displayed frame, what the track says, and r̂ without
+/// the correction.
+fn timing_summary(t: &crate::pipeline::timing::Timing) -> Value {
+    let finite = |x: f64| x.is_finite().then_some(x);
+    json!({
+        "readout_ms": t.readout_s * 1e3,
+        "readout_sd_ms": t.readout_sd_s.and_then(|s| finite(s * 1e3)),
+        "readout_source": t.source,
+        "readout_axis": t.axis.map(|a| a.label()),
+        "exposure_ms": Value::Null,
+        "estimate": t.estimate.map(|e| json!({
+            "readout_ms": e.readout_s * 1e3,
+            "readout_sd_ms": finite(e.sd_s * 1e3),
+            "flights": e.flights,
+            "determined": e.determined,
+        })),
+        "restitution_without_correction": t.restitution_without_correction,
+    })
+}
+
 /// Writes `summary.json`.
 pub fn write_summary(summary: &Value, path: &Path) -> Result<()> {
     write_atomic(path, |w| {
@@ -110,12 +132,14 @@ pub fn write_summary(summary: &Value, path: &Path) -> Result<()> {
     })
 }
 
-/// Writes `timeseries.csv`: one row per tracked frame, measured q, q̂, v̂, α̂, r̂.
+/// Writes `timeseries.csv`: one row per tracked frame (its time, and when the ball was exposed in
+/// it: the time the observer used), measured q, q̂, v̂, α̂, r̂.
 pub fn write_timeseries(a: &Analysis, path: &Path) -> Result<()> {
     write_atomic(path, |w| {
         let mut out = csv::Writer::from_writer(w);
         out.write_record([
             "t_s",
+            "t_exposed_s",
             "frame",
             "q1_meas_m",
             "q2_meas_m",
@@ -128,6 +152,7 @@ pub fn write_timeseries(a: &Analysis, path: &Path) -> Result<()> {
         ])?;
         for r in &a.rows {
             out.write_record([
+                format!("{:.6}", r.t_frame_s),
                 format!("{:.6}", r.t_s),
                 r.frame.to_string(),
                 format!("{:.6}", r.q[0]),

@@ -100,6 +100,49 @@ pub fn draw_ball_path(
     )
 }
 
+/// Draws one line of a ball of diameter `d` (px) seen through a rolling shutter: row `line`
+/// (column when `column`) blended by the ball's coverage averaged over `path`, that line's own
+/// exposure.
+pub fn draw_ball_line(
+    buf: &mut [u8],
+    width: usize,
+    column: bool,
+    line: usize,
+    path: &[(f64, f64)],
+    d: f64,
+    bgr: [u8; 3],
+) {
+    let height = buf.len() / (3 * width);
+    let r = d / 2.0;
+    if path.is_empty() {
+        return;
+    }
+    let across = |p: &(f64, f64)| if column { p.1 } else { p.0 };
+    let lo = path.iter().map(across).fold(f64::MAX, f64::min);
+    let hi = path.iter().map(across).fold(f64::MIN, f64::max);
+    let extent = if column { height } else { width };
+    let a0 = (lo - r - 1.0).floor().max(0.0) as usize;
+    let a1 = ((hi + r + 2.0).ceil().max(0.0) as usize).min(extent);
+    for a in a0..a1 {
+        let (x, y) = if column { (line, a) } else { (a, line) };
+        if x >= width || y >= height {
+            continue;
+        }
+        let cover = path
+            .iter()
+            .map(|&(cx, cy)| disk_coverage(x, y, cx, cy, r))
+            .sum::<f64>()
+            / path.len() as f64;
+        if cover > 0.0 {
+            let i = 3 * (y * width + x);
+            for c in 0..3 {
+                buf[i + c] =
+                    (cover * bgr[c] as f64 + (1.0 - cover) * buf[i + c] as f64).round() as u8;
+            }
+        }
+    }
+}
+
 /// Draws a ball of diameter `d` (px) whose centre moves from `from` to `to` during the exposure
 /// (equal positions: no blur). Returns the true centre of the streak (the mean position).
 pub fn draw_ball(

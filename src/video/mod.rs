@@ -54,6 +54,8 @@ pub struct VideoInfo {
     /// The display matrix: the clockwise turn a player applies, and whether it mirrors.
     pub rotation_cw_deg: f64,
     pub mirrored: bool,
+    /// The direction the sensor's readout (its stored rows) sweeps the displayed frame.
+    pub readout_axis: crate::timing::ReadoutAxis,
     /// The camera's timing and identity, as the file states them (absent: null).
     pub camera: CameraTags,
 }
@@ -305,6 +307,7 @@ impl Recording {
             codec,
             rotation_cw_deg: matrix.rotation_cw_deg,
             mirrored: matrix.mirrored,
+            readout_axis: crate::timing::ReadoutAxis::of_orientation(matrix.orientation),
             camera,
         };
         Ok(Recording {

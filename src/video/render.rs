@@ -44,12 +44,12 @@ pub fn write_recording(
     commit(&tmp, out)?;
     let truth_path = dir.join(format!("{stem}.truth.csv"));
     write_atomic(&truth_path, |f| {
-        writeln!(f, "t_s,frame,x_px,y_px,diameter_px")?;
+        writeln!(f, "t_s,frame,x_px,y_px,diameter_px,t_exposed_s")?;
         for t in &truth {
             writeln!(
                 f,
-                "{:.9},{},{:.4},{:.4},{:.4}",
-                t.t_s, t.frame, t.x_px, t.y_px, t.diameter_px
+                "{:.9},{},{:.4},{:.4},{:.4},{:.9}",
+                t.t_s, t.frame, t.x_px, t.y_px, t.diameter_px, t.t_exposed_s
             )?;
         }
         Ok(())
@@ -94,6 +94,8 @@ pub fn write_recording(
         "ball_diameter_px": scene.diameter_px(),
         "ball_color_bgr": scene.opts.ball_color,
         "exposure_fraction": scene.opts.exposure,
+        "readout_ms": scene.opts.readout_s * 1e3,
+        "readout_axis": scene.opts.readout_axis.label(),
         "noise_grey_levels": scene.opts.noise,
         "clutter": scene.opts.clutter,
         "duration_s": scene.opts.duration_s,

@@ -384,9 +384,31 @@ pub fn write_track_csv(result: &TrackResult, path: &Path) -> Result<()> {
 
 /// `track.csv` of any track rows (a video's, or an imported track on the analysis's image).
 pub fn write_rows_csv(rows: &[TrackRow], path: &Path) -> Result<()> {
+    write_rows(rows, path, None)
+}
+
+/// `track.csv` with a last column `t_exposed_s`: when each detection was exposed (its frame's
+/// time plus the rolling shutter's delay at its place), from `exposed`.
+pub fn write_rows_csv_exposed(
+    rows: &[TrackRow],
+    path: &Path,
+    exposed: &dyn Fn(&TrackRow) -> Option<f64>,
+) -> Result<()> {
+    write_rows(rows, path, Some(exposed))
+}
+
+fn write_rows(
+    rows: &[TrackRow],
+    path: &Path,
+    exposed: Option<&dyn Fn(&TrackRow) -> Option<f64>>,
+) -> Result<()> {
     crate::report::write_atomic(path, |w| {
         let mut out = csv::Writer::from_writer(w);
-        out.write_record(["t_s", "frame", "x_px", "y_px", "diameter_px", "score"])?;
+        let mut header = vec!["t_s", "frame", "x_px", "y_px", "diameter_px", "score"];
+        if exposed.is_some() {
+            header.push("t_exposed_s");
+        }
+        out.write_record(&header)?;
         for r in rows {
             let (x, y, d, s) = match r.detection {
                 Some(d) => (
@@ -397,7 +419,11 @@ pub fn write_rows_csv(rows: &[TrackRow], path: &Path) -> Result<()> {
                 ),
                 None => Default::default(),
             };
-            out.write_record([format!("{:.6}", r.t_s), r.frame.to_string(), x, y, d, s])?;
+            let mut record = vec![format!("{:.6}", r.t_s), r.frame.to_string(), x, y, d, s];
+            if let Some(f) = exposed {
+                record.push(f(r).map_or_else(String::new, |t| format!("{t:.6}")));
+            }
+            out.write_record(&record)?;
         }
         out.flush()
     })

@@ -309,8 +309,14 @@ fn outputs_have_units_and_labelled_figures() {
     let header = header.lines().next().unwrap();
     assert_eq!(
         header,
-        "t_s,frame,q1_meas_m,q2_meas_m,q1_hat_m,q2_hat_m,v1_hat_mps,v2_hat_mps,alpha_hat_rad,r_hat"
+        "t_s,t_exposed_s,frame,q1_meas_m,q2_meas_m,q1_hat_m,q2_hat_m,v1_hat_mps,v2_hat_mps,alpha_hat_rad,r_hat"
     );
+    let track = std::fs::read_to_string(d.join("track.csv")).unwrap();
+    assert_eq!(
+        track.lines().next().unwrap(),
+        "t_s,frame,x_px,y_px,diameter_px,score,t_exposed_s"
+    );
+    assert_eq!(s["timing"]["readout_axis"], "+y");
     let est = std::fs::read_to_string(d.join("estimates.svg")).unwrap();
     for label in [
         "t [s]",

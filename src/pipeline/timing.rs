@@ -1,0 +1,435 @@
+//! When each detection was exposed: the rolling shutter's readout τ of one recording — from the
+//! file's tag, given, or estimated from the track — and the detections retimed with it
+//! ([`crate::timing`] has the sensor model).
+//!
+//! The estimate is a profile least squares over τ, like the drag's over k: each clean flight is
+//! fitted with its own start, velocity and acceleration (and the drag, shared), with every
+//! detection at t_frame + f·τ (f its place in the readout). A skewed time axis bends a flight
+//! in a way no parabola can follow: along the readout, the image of a free fall is
+//! y(t′ − y τ/H), whose cubic part ½ g² s³ τ/H (s from the apex) is what tells τ. Its uncertainty
+//! is var τ = 2σ²/(d²SS/dτ²). Across the readout only a time scale changes, which a parabola
+//! absorbs: a drop filmed with the readout across it (a phone held upright) cannot tell τ, and
+//! is barely skewed by it.
+
+use crate::error::{Error, Result};
+use crate::timing::{ReadoutAxis, Shutter};
+use crate::track::arcs::{ImpactSearch, Point};
+
+/// The readout is determined by the track when its sd is within 1 ms: at a phone's speeds and
+/// frame sizes r̂ moves by about 0.003 per ms of readout, (1 + r)·r·|v|/H.
+pub const DETERMINED_SD_S: f64 = 1e-3;
+
+/// `--readout`: auto (the file's tag, else the track's estimate where it determines one, else
+/// none), none, or the full-frame readout in ms.
+#[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize)]
+pub enum ReadoutOption {
+    #[default]
+    Auto,
+    None,
+    /// The readout (s).
+    Given(f64),
+}
+
+impl std::str::FromStr for ReadoutOption {
+    type Err = Error;
+    fn from_str(s: &str) -> Result<Self> {
+        match s {
+            "auto" => Ok(ReadoutOption::Auto),
+            "none" => Ok(ReadoutOption::None),
+            other => other
+                .parse::<f64>()
+                .ok()
+                .filter(|ms| ms.is_finite() && (0.0..100.0).contains(ms))
+                .map(|ms| ReadoutOption::Given(ms * 1e-3))
+                .ok_or_else(|| {
+                    Error::invalid(
+                        "readout",
+                        other,
+                        "auto, none, or the sensor's full-frame readout in ms (0 to 100; phones: 5–33)",
+                    )
+                }),
+        }
+    }
+}
+
+/// What the recording says of its frames' timing: the displayed frame, the readout's direction
+/// in it (from the display matrix) and the readout its camera tags state.
+#[derive(Debug, Clone, PartialEq)]
+pub struct CameraTiming {
+    pub width_px: f64,
+    pub height_px: f64,
+    pub axis: ReadoutAxis,
+    /// The tagged readout (s) and the tag's name (`apple`, `gpmf`, `camm`).
+    pub tag: Option<(f64, String)>,
+}
+
+/// Where the readout the analysis used came from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum ReadoutSource {
+    Tag,
+    Estimated,
+    Given,
+    None,
+}
+
+/// The readout the track shows.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct ReadoutEstimate {
+    pub readout_s: f64,
+    pub sd_s: f64,
+    pub flights: usize,
+    /// Whether the track determines τ: its sd within [`DETERMINED_SD_S`].
+    pub determined: bool,
+}
+
+/// The timing the analysis used.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct Timing {
+    /// The readout the detections are timed with (s), its sd (None when given or tagged) and
+    /// where it came from.
+    pub readout_s: f64,
+    pub readout_sd_s: Option<f64>,
+    pub source: ReadoutSource,
+    /// The readout's direction in the displayed frame; None when the frame is unknown (an
+    /// imported track).
+    pub axis: Option<ReadoutAxis>,
+    /// What the track says, whatever was used (a cross-check of a tag or a given value).
+    pub estimate: Option<ReadoutEstimate>,
+    /// r̂ with the detections timed at their frames (τ = 0): the size of the correction.
+    pub restitution_without_correction: Option<f64>,
+}
+
+impl Timing {
+    /// Frame times as they are (a global shutter, or nothing known).
+    pub fn none(axis: Option<ReadoutAxis>) -> Timing {
+        Timing {
+            readout_s: 0.0,
+            readout_sd_s: None,
+            source: ReadoutSource::None,
+            axis,
+            estimate: None,
+            restitution_without_correction: None,
+        }
+    }
+}
+
+/// The readout to time the detections with, before the track is looked at: `--readout`, else the
+/// file's tag. None: to be estimated from the track (`auto` without a tag).
+pub fn fixed(opt: ReadoutOption, camera: Option<&CameraTiming>) -> Option<Timing> {
+    let axis = camera.map(|c| c.axis);
+    let with = |readout_s, source| Timing {
+        readout_s,
+        source,
+        ..Timing::none(axis)
+    };
+    match (opt, camera) {
+        (ReadoutOption::None, _) | (_, None) => Some(Timing::none(axis)),
+        (ReadoutOption::Given(s), Some(_)) => Some(with(s, ReadoutSource::Given)),
+        (ReadoutOption::Auto, Some(c)) => c.tag.as_ref().map(|(s, _)| with(*s, ReadoutSource::Tag)),
+    }
+}
+
+/// The estimate used as the readout: when the track determines it, or when it is imprecise but
+/// more than three standard deviations from none (its sd then widens r̂'s interval). Otherwise
+/// the frame times are kept, and the user is told the track cannot tell.
+pub fn choose(estimate: Option<ReadoutEstimate>, axis: ReadoutAxis, warnings: &mut Vec<String>) -> Timing {
+    let none = Timing {
+        estimate,
+        ..Timing::none(Some(axis))
+    };
+    let used = |e: ReadoutEstimate| Timing {
+        readout_s: e.readout_s,
+        readout_sd_s: Some(e.sd_s),
+        source: ReadoutSource::Estimated,
+        ..none.clone()
+    };
+    match estimate {
+        Some(e) if e.determined => used(e),
+        Some(e) if e.readout_s > 3.0 * e.sd_s => {
+            warnings.push(format!(
+                "the flights show a rolling-shutter readout of {:.1} ± {:.1} ms, imprecisely (the air drag fitted from the same flights bends them much as a readout does): the detections are timed with it and r̂'s interval includes its uncertainty; --readout MS or --drag with the ball's known drag pins it down",
+                e.readout_s * 1e3,
+                e.sd_s * 1e3
+            ));
+            used(e)
+        }
+        Some(e) => {
+            warnings.push(format!(
+                "the track cannot tell the camera's rolling-shutter readout (τ̂ = {:.1} ± {:.1} ms{}): the detections are timed at their frames; give --readout MS if the camera's is known (phones: 5–33 ms)",
+                e.readout_s * 1e3,
+                e.sd_s * 1e3,
+                if axis.along_x() {
+                    ", the readout runs across the motion (a phone held upright), which it barely skews"
+                } else {
+                    ""
+                }
+            ));
+            none
+        }
+        None => none,
+    }
+}
+
+/// Says so when `--readout none` (or a given or tagged value) leaves a rolling shutter the track
+/// shows uncorrected.
+pub fn cross_check(timing: &Timing, warnings: &mut Vec<String>) {
+    let Some(e) = timing
+        .estimate
+        .filter(|e| e.determined || e.readout_s > 3.0 * e.sd_s)
+    else {
+        return;
+    };
+    let gap = e.readout_s - timing.readout_s;
+    if timing.source != ReadoutSource::Estimated && gap.abs() > 3.0 * e.sd_s.max(2e-4) {
+        warnings.push(format!(
+            "the track shows a rolling-shutter readout of {:.1} ± {:.1} ms, but the detections are timed with {:.1} ms ({}): r̂ and α̂ are biased by the difference (--readout auto uses the track's)",
+            e.readout_s * 1e3,
+            e.sd_s * 1e3,
+            timing.readout_s * 1e3,
+            match timing.source {
+                ReadoutSource::Tag => "the file's tag",
+                ReadoutSource::Given => "--readout",
+                _ => "--readout none",
+            }
+        ));
+    }
+}
+
+/// Each detection's time with the readout: t_frame + f·τ, f from its displayed position.
+pub fn retime(t: f64, x_px: f64, y_px: f64, timing: &Timing, camera: Option<&CameraTiming>) -> f64 {
+    match (camera, timing.readout_s > 0.0) {
+        (Some(c), true) => {
+            let shutter = Shutter {
+                readout_s: timing.readout_s,
+                axis: c.axis,
+                width: c.width_px,
+                height: c.height_px,
+            };
+            t + shutter.delay_s(x_px, y_px)
+        }
+        _ => t,
+    }
+}
+
+/// How the drag is fitted inside the readout's profile.
+#[derive(Debug, Clone, Copy)]
+pub enum DragFit {
+    /// A known k (1/m).
+    Fixed(f64),
+    /// k fitted for each τ (the drag is estimated from the same flights).
+    Free,
+}
+
+/// The readout the clean flights show: `points` at their frame times, `fractions` each point's
+/// place in the readout (0–1), the flights between `impacts`; τ searched on [0, `max_s`].
+pub fn estimate(
+    points: &[Point],
+    fractions: &[f64],
+    impacts: &[f64],
+    search: &ImpactSearch,
+    drag: DragFit,
+    max_s: f64,
+) -> Option<ReadoutEstimate> {
+    // The flights are chosen once, at the frame times, so that the profile is smooth in τ.
+    let flights: Vec<Vec<(Point, f64)>> = super::drag::flights(points, impacts, search)
+        .into_iter()
+        .map(|f| {
+            f.into_iter()
+                .filter_map(|p| {
+                    let i = points.partition_point(|q| q.t < p.t);
+                    fractions.get(i).map(|&fr| (p, fr))
+                })
+                .collect()
+        })
+        .collect();
+    if flights.is_empty() || !(max_s > 0.0) {
+        return None;
+    }
+    let profile = |tau: f64| -> f64 {
+        let shifted: Vec<Vec<Point>> = flights
+            .iter()
+            .map(|f| {
+                f.iter()
+                    .map(|(p, fr)| Point {
+                        t: p.t + fr * tau,
+                        q: p.q,
+                    })
+                    .collect()
+            })
+            .collect();
+        let k = match drag {
+            DragFit::Fixed(k) => Some(k),
+            DragFit::Free => super::drag::minimise(&shifted),
+        };
+        k.and_then(|k| super::drag::profile(&shifted, k))
+            .unwrap_or(f64::INFINITY)
+    };
+    let n_scan = 12;
+    let taus: Vec<f64> = (0..=n_scan).map(|i| max_s * i as f64 / n_scan as f64).collect();
+    let ss: Vec<f64> = taus.iter().map(|&t| profile(t)).collect();
+    let best = (0..taus.len()).min_by(|&a, &b| ss[a].total_cmp(&ss[b]))?;
+    if !ss[best].is_finite() {
+        return None;
+    }
+    let lo = taus[best.saturating_sub(1)];
+    let hi = taus[(best + 1).min(taus.len() - 1)];
+    let mut tau = super::drag::golden(&profile, lo, hi);
+    if profile(0.0) <= profile(tau) {
+        tau = 0.0;
+    }
+    let ss_min = profile(tau);
+    let n: usize = flights.iter().map(|f| 2 * f.len()).sum();
+    let params = 6 * flights.len() + 1 + usize::from(matches!(drag, DragFit::Free));
+    let sigma2 = ss_min / n.saturating_sub(params).max(1) as f64;
+    let h = 0.5e-3;
+    let curvature = if tau > h {
+        (profile(tau + h) - 2.0 * ss_min + profile(tau - h)) / (h * h)
+    } else {
+        (profile(tau + 2.0 * h) - 2.0 * profile(tau + h) + ss_min) / (h * h)
+    };
+    let sd = if curvature > 0.0 && curvature.is_finite() {
+        (2.0 * sigma2 / curvature).sqrt()
+    } else {
+        f64::INFINITY
+    };
+    Some(ReadoutEstimate {
+        readout_s: tau,
+        sd_s: sd,
+        flights: flights.len(),
+        determined: sd <= DETERMINED_SD_S,
+    })
+}
+
+/// The drag fit inside the readout's profile: the analysis's drag when it is given or preset,
+/// refitted when it is estimated from the same flights.
+pub fn drag_fit(drag: &super::DragModel) -> DragFit {
+    match drag.source {
+        super::DragSource::Estimated => DragFit::Free,
+        _ => DragFit::Fixed(drag.k_per_m),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn readout_options_parse_in_ms() {
+        assert_eq!("auto".parse::<ReadoutOption>().unwrap(), ReadoutOption::Auto);
+        assert_eq!("none".parse::<ReadoutOption>().unwrap(), ReadoutOption::None);
+        assert_eq!(
+            "16".parse::<ReadoutOption>().unwrap(),
+            ReadoutOption::Given(0.016)
+        );
+        for bad in ["-1", "100", "fast", "NaN"] {
+            assert!(bad.parse::<ReadoutOption>().is_err(), "{bad}");
+        }
+    }
+
+    #[test]
+    fn a_tag_is_used_unless_told_otherwise_and_nothing_without_a_frame() {
+        let camera = CameraTiming {
+            width_px: 1920.0,
+            height_px: 1080.0,
+            axis: ReadoutAxis::Down,
+            tag: Some((0.0143, "apple".into())),
+        };
+        let t = fixed(ReadoutOption::Auto, Some(&camera)).unwrap();
+        assert_eq!((t.readout_s, t.source), (0.0143, ReadoutSource::Tag));
+        let t = fixed(ReadoutOption::Given(0.01), Some(&camera)).unwrap();
+        assert_eq!((t.readout_s, t.source), (0.01, ReadoutSource::Given));
+        let t = fixed(ReadoutOption::None, Some(&camera)).unwrap();
+        assert_eq!((t.readout_s, t.source), (0.0, ReadoutSource::None));
+        let untagged = CameraTiming { tag: None, ..camera.clone() };
+        assert!(fixed(ReadoutOption::Auto, Some(&untagged)).is_none());
+        // An imported track has no frame: nothing to retime.
+        let t = fixed(ReadoutOption::Given(0.01), None).unwrap();
+        assert_eq!(t.source, ReadoutSource::None);
+        assert_eq!(retime(1.0, 5.0, 540.0, &t, None), 1.0);
+        let given = fixed(ReadoutOption::Given(0.01), Some(&camera)).unwrap();
+        assert!((retime(1.0, 5.0, 540.0, &given, Some(&camera)) - 1.005).abs() < 1e-12);
+    }
+
+    /// A drop filmed through a rolling shutter, as the tracker sees it: each detection at the
+    /// fixed point y = y(t + (y/H)·τ), in metres at 500 px/m (y up in the world).
+    fn skewed_drop(tau: f64, axis: ReadoutAxis, noise_px: f64) -> (Vec<Point>, Vec<f64>, Vec<f64>) {
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
+        let (px_per_m, w, h, fps, g): (f64, f64, f64, f64, f64) = (500.0, 1920.0, 1080.0, 60.0, 9.81);
+        let floor_px = 1000.0;
+        // Bounces of r = 0.8 from 0.6 m: impacts at the closed-form times.
+        let r: f64 = 0.8;
+        let mut impacts = vec![(2.0 * 0.6 / g).sqrt()];
+        let mut u = (2.0 * g * 0.6).sqrt() * r;
+        for _ in 0..5 {
+            let last = *impacts.last().unwrap();
+            impacts.push(last + 2.0 * u / g);
+            u *= r;
+        }
+        let height = |t: f64| -> f64 {
+            if t < impacts[0] {
+                return 0.6 - 0.5 * g * t * t;
+            }
+            let mut u = (2.0 * g * 0.6).sqrt() * r;
+            for k in 0..impacts.len() - 1 {
+                if t < impacts[k + 1] {
+                    let s = t - impacts[k];
+                    return u * s - 0.5 * g * s * s;
+                }
+                u *= r;
+            }
+            0.0
+        };
+        let image = |t: f64| (400.0 + 100.0 * t, floor_px - height(t) * px_per_m);
+        let shutter = Shutter { readout_s: tau, axis, width: w, height: h };
+        let (mut points, mut fractions) = (Vec::new(), Vec::new());
+        for k in 0..(3.0 * fps) as usize {
+            let t = k as f64 / fps;
+            let mut p = image(t);
+            for _ in 0..30 {
+                p = image(t + shutter.delay_s(p.0, p.1));
+            }
+            let (x, y) = (p.0 + noise_px * rng.gen_range(-1.0..1.0), p.1 + noise_px * rng.gen_range(-1.0..1.0));
+            points.push(Point {
+                t,
+                q: [(x - 400.0) / px_per_m, (floor_px - y) / px_per_m],
+            });
+            fractions.push(axis.fraction(x, y, w, h));
+        }
+        (points, fractions, impacts)
+    }
+
+    #[test]
+    fn the_profile_recovers_the_readout_of_a_skewed_drop() {
+        for tau in [0.0, 0.008, 0.016] {
+            let (points, fractions, impacts) = skewed_drop(tau, ReadoutAxis::Down, 0.05);
+            let mut search = ImpactSearch::new([0.0, -9.81], 1.0 / 60.0, 0.05 / 500.0);
+            search.sigma = 0.05 / 500.0;
+            let e = estimate(&points, &fractions, &impacts, &search, DragFit::Fixed(0.0), 0.016)
+                .unwrap();
+            assert!(
+                (e.readout_s - tau).abs() < 1e-3 && e.determined,
+                "τ {tau}: {e:?}"
+            );
+            eprintln!("fixed {tau}: {e:?}");
+            // With the drag fitted too, the readout is still told apart.
+            let e = estimate(&points, &fractions, &impacts, &search, DragFit::Free, 0.016).unwrap();
+            eprintln!("free {tau}: {e:?}");
+            assert!((e.readout_s - tau).abs() < 1.5e-3, "τ {tau}, drag free: {e:?}");
+        }
+    }
+
+    #[test]
+    fn a_readout_across_the_motion_is_not_determined() {
+        let (points, fractions, impacts) = skewed_drop(0.016, ReadoutAxis::Left, 0.05);
+        let mut search = ImpactSearch::new([0.0, -9.81], 1.0 / 60.0, 0.05 / 500.0);
+        search.sigma = 0.05 / 500.0;
+        let e = estimate(&points, &fractions, &impacts, &search, DragFit::Fixed(0.0), 0.016).unwrap();
+        let mut w = Vec::new();
+        let t = choose(Some(e), ReadoutAxis::Left, &mut w);
+        assert!(!e.determined, "{e:?}");
+        assert_eq!(t.source, ReadoutSource::None);
+        assert!(w[0].contains("cannot tell") && w[0].contains("across"), "{w:?}");
+    }
+}
