@@ -349,8 +349,13 @@ impl Scene {
         let n = ((blur_px * 2.0).ceil() as usize).clamp(1, 512);
         let shutter = self.shutter();
         let (x, y, t_exposed) = if shutter.readout_s == 0.0 {
-            let (x, y) =
-                draw_ball_path(buf, self.opts.width, &self.exposure_path(t, n), d, self.opts.ball_color);
+            let (x, y) = draw_ball_path(
+                buf,
+                self.opts.width,
+                &self.exposure_path(t, n),
+                d,
+                self.opts.ball_color,
+            );
             (x, y, t)
         } else {
             self.draw_rolling(buf, t, n, d)
@@ -384,7 +389,11 @@ impl Scene {
         // Every position the ball takes while the frame is read, for the lines to draw.
         let span_samples = ((n as f64) + 64.0) as usize;
         let tau = shutter.readout_s;
-        let span = self.exposure_path_between(t - self.opts.exposure / self.opts.fps, t + tau + self.opts.exposure / self.opts.fps, span_samples);
+        let span = self.exposure_path_between(
+            t - self.opts.exposure / self.opts.fps,
+            t + tau + self.opts.exposure / self.opts.fps,
+            span_samples,
+        );
         let line_of = |p: &(f64, f64)| if shutter.axis.along_x() { p.0 } else { p.1 };
         let lo = span.iter().map(line_of).fold(f64::MAX, f64::min) - d / 2.0 - 1.0;
         let hi = span.iter().map(line_of).fold(f64::MIN, f64::max) + d / 2.0 + 2.0;
@@ -399,7 +408,15 @@ impl Scene {
                 shutter.delay_s(0.0, centre)
             };
             let path = self.exposure_path(t + delay, n);
-            draw_ball_line(buf, w, shutter.axis.along_x(), line, &path, d, self.opts.ball_color);
+            draw_ball_line(
+                buf,
+                w,
+                shutter.axis.along_x(),
+                line,
+                &path,
+                d,
+                self.opts.ball_color,
+            );
         }
         let mut c = self.exposure_path(t, n);
         let mut t_line = t;

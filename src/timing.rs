@@ -134,7 +134,13 @@ mod tests {
         assert_eq!(turn(0, -one, one, 0), ReadoutAxis::Right);
         assert_eq!(turn(-one, 0, 0, -one), ReadoutAxis::Up);
         // The stored row of a displayed point, from the orientation's own mapping, agrees.
-        for m in [[one, 0, 0, one], [0, one, -one, 0], [0, -one, one, 0], [-one, 0, 0, -one], [-one, 0, 0, one]] {
+        for m in [
+            [one, 0, 0, one],
+            [0, one, -one, 0],
+            [0, -one, one, 0],
+            [-one, 0, 0, -one],
+            [-one, 0, 0, one],
+        ] {
             let dm = DisplayMatrix::from_entries([m[0], m[1], 0, m[2], m[3], 0, 0, 0, w]);
             let o = dm.orientation;
             let (sw, sh) = (64usize, 48usize);
@@ -146,7 +152,10 @@ mod tests {
                 }
                 let (_, sy) = o.stored_pixel(x, y, sw, sh);
                 let f = axis.fraction(x as f64 + 0.5, y as f64 + 0.5, dw as f64, dh as f64);
-                assert!((f - (sy as f64 + 0.5) / sh as f64).abs() < 1e-12, "{m:?} ({x},{y})");
+                assert!(
+                    (f - (sy as f64 + 0.5) / sh as f64).abs() < 1e-12,
+                    "{m:?} ({x},{y})"
+                );
             }
         }
     }

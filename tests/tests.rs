@@ -28,6 +28,8 @@ mod sampled;
 mod schema;
 #[path = "tests/slurm.rs"]
 mod slurm;
+#[path = "tests/timing.rs"]
+mod timing;
 #[path = "tests/track.rs"]
 mod track;
 #[path = "tests/video.rs"]

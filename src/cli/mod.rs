@@ -352,7 +352,12 @@ pub struct RenderArgs {
     pub readout: f64,
     /// The direction the readout sweeps the frame as written: +y (top to bottom, a landscape
     /// sensor), -y, +x (left to right: an upright phone's stored rows shown turned) or -x.
-    #[arg(long, value_name = "AXIS", default_value = "+y", allow_hyphen_values = true)]
+    #[arg(
+        long,
+        value_name = "AXIS",
+        default_value = "+y",
+        allow_hyphen_values = true
+    )]
     pub readout_axis: String,
     /// The video to write (.mp4).
     #[arg(long, value_name = "FILE")]

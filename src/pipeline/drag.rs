@@ -129,6 +129,16 @@ impl DragModel {
         (r - r0).abs() * relative
     }
 
+    /// The standard deviation of k (1/m): the estimate's, a preset's [`PRESET_K_RELATIVE_SD`] of
+    /// it, none for a given k or none.
+    pub fn k_sd_per_m(&self) -> f64 {
+        match (self.source, self.estimate) {
+            (DragSource::Estimated, Some(e)) if e.k_sd_per_m.is_finite() => e.k_sd_per_m,
+            (DragSource::Ball, _) => PRESET_K_RELATIVE_SD * self.k_per_m,
+            _ => 0.0,
+        }
+    }
+
     /// Its standard deviation, when it is estimated.
     pub fn terminal_speed_sd_mps(&self) -> Option<f64> {
         match (self.source, self.estimate) {

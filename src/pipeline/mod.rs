@@ -442,10 +442,16 @@ fn widen_for_readout(a: &mut Analysis, plain: &Analysis, tau: f64, sd: Option<f6
     let Some(sd) = sd.filter(|s| s.is_finite() && *s > 0.0) else {
         return;
     };
-    if let (Some(r), Some(r0), Some(ci)) = (a.restitution, plain.restitution, a.intervals.restitution_ci95) {
+    if let (Some(r), Some(r0), Some(ci)) = (
+        a.restitution,
+        plain.restitution,
+        a.intervals.restitution_ci95,
+    ) {
         a.intervals.restitution_ci95 = Some(verdict::widen(ci, r, (r - r0).abs() / tau * sd));
     }
-    if let (Some(al), Some(al0), Some(ci)) = (a.alpha_rad, plain.alpha_rad, a.intervals.alpha_ci95_deg) {
+    if let (Some(al), Some(al0), Some(ci)) =
+        (a.alpha_rad, plain.alpha_rad, a.intervals.alpha_ci95_deg)
+    {
         let (al, al0) = (al.to_degrees(), al0.to_degrees());
         a.intervals.alpha_ci95_deg = Some(verdict::widen(ci, al, (al - al0).abs() / tau * sd));
     }
@@ -469,7 +475,11 @@ fn analyze_timed(
         .iter()
         .filter_map(|r| {
             let d = r.detection?;
-            Some((timing::retime(r.t_s, d.x_px, d.y_px, timing, camera), r.frame, d))
+            Some((
+                timing::retime(r.t_s, d.x_px, d.y_px, timing, camera),
+                r.frame,
+                d,
+            ))
         })
         .collect();
     let frame_times: Vec<f64> = seen.iter().map(|r| r.t_s).collect();

@@ -241,10 +241,12 @@ pub fn analyze_to_dir(
         width_px: info.width as f64,
         height_px: info.height as f64,
         axis: info.readout_axis,
-        tag: info
-            .camera
-            .readout_ms
-            .map(|ms| (ms * 1e-3, info.camera.readout_source.clone().unwrap_or_default())),
+        tag: info.camera.readout_ms.map(|ms| {
+            (
+                ms * 1e-3,
+                info.camera.readout_source.clone().unwrap_or_default(),
+            )
+        }),
     };
     let mut analysis =
         super::analyze_with_camera(&rec.track.rows, audio, &req.options, Some(&camera))

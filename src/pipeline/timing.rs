@@ -19,6 +19,16 @@ use crate::track::arcs::{ImpactSearch, Point};
 /// frame sizes r̂ moves by about 0.003 per ms of readout, (1 + r)·r·|v|/H.
 pub const DETERMINED_SD_S: f64 = 1e-3;
 
+/// What the flights' model misses moves τ̂ by this much on recordings without a rolling shutter
+/// (a tracker's sub-pixel errors along a blur streak, the codec): measured 0.0–0.9 ms on the
+/// eleven global-shutter renders of `fixtures/analyze` (the largest under full-exposure blur at
+/// 30 fps). Added to the estimate's sd, so that it is not mistaken for a readout; it moves r̂ by
+/// about 0.0015.
+pub const SYSTEMATIC_SD_S: f64 = 0.5e-3;
+
+/// An estimate is told from none when it exceeds this many standard deviations.
+pub const SIGNIFICANT_SD: f64 = 3.0;
+
 /// `--readout`: auto (the file's tag, else the track's estimate where it determines one, else
 /// none), none, or the full-frame readout in ms.
 #[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize)]
@@ -130,45 +140,54 @@ pub fn fixed(opt: ReadoutOption, camera: Option<&CameraTiming>) -> Option<Timing
     }
 }
 
-/// The estimate used as the readout: when the track determines it, or when it is imprecise but
-/// more than three standard deviations from none (its sd then widens r̂'s interval). Otherwise
-/// the frame times are kept, and the user is told the track cannot tell.
-pub fn choose(estimate: Option<ReadoutEstimate>, axis: ReadoutAxis, warnings: &mut Vec<String>) -> Timing {
+/// The estimate used as the readout: when it is more than three standard deviations from none
+/// (with a warning when its sd is over [`DETERMINED_SD_S`]: imprecise, it widens r̂'s interval).
+/// An estimate within its noise of none keeps the frames' times: silently when the track
+/// determines it (a global shutter, or a negligible readout), else with a warning that the track
+/// cannot tell.
+pub fn choose(
+    estimate: Option<ReadoutEstimate>,
+    axis: ReadoutAxis,
+    warnings: &mut Vec<String>,
+) -> Timing {
     let none = Timing {
         estimate,
         ..Timing::none(Some(axis))
     };
-    let used = |e: ReadoutEstimate| Timing {
-        readout_s: e.readout_s,
-        readout_sd_s: Some(e.sd_s),
-        source: ReadoutSource::Estimated,
-        ..none.clone()
+    let Some(e) = estimate else {
+        return none;
     };
-    match estimate {
-        Some(e) if e.determined => used(e),
-        Some(e) if e.readout_s > 3.0 * e.sd_s => {
+    if e.readout_s > SIGNIFICANT_SD * e.sd_s {
+        if !e.determined {
             warnings.push(format!(
                 "the flights show a rolling-shutter readout of {:.1} ± {:.1} ms, imprecisely (the air drag fitted from the same flights bends them much as a readout does): the detections are timed with it and r̂'s interval includes its uncertainty; --readout MS or --drag with the ball's known drag pins it down",
                 e.readout_s * 1e3,
                 e.sd_s * 1e3
             ));
-            used(e)
         }
-        Some(e) => {
-            warnings.push(format!(
-                "the track cannot tell the camera's rolling-shutter readout (τ̂ = {:.1} ± {:.1} ms{}): the detections are timed at their frames; give --readout MS if the camera's is known (phones: 5–33 ms)",
-                e.readout_s * 1e3,
-                e.sd_s * 1e3,
-                if axis.along_x() {
-                    ", the readout runs across the motion (a phone held upright), which it barely skews"
-                } else {
-                    ""
-                }
-            ));
-            none
-        }
-        None => none,
+        return Timing {
+            readout_s: e.readout_s,
+            readout_sd_s: Some(e.sd_s),
+            source: ReadoutSource::Estimated,
+            ..none
+        };
     }
+    if !e.determined {
+        let what = if e.sd_s.is_finite() {
+            format!("τ̂ = {:.1} ± {:.1} ms", e.readout_s * 1e3, e.sd_s * 1e3)
+        } else {
+            "the flights do not constrain it".to_string()
+        };
+        warnings.push(format!(
+            "the track cannot tell the camera's rolling-shutter readout ({what}{}): the detections are timed at their frames; give --readout MS if the camera's is known (phones: 5–33 ms)",
+            if axis.along_x() {
+                "; the readout runs across the fall (a phone held upright), so it delays the track against the sound rather than bending the flights"
+            } else {
+                ""
+            }
+        ));
+    }
+    none
 }
 
 /// Says so when `--readout none` (or a given or tagged value) leaves a rolling shutter the track
@@ -176,7 +195,7 @@ pub fn choose(estimate: Option<ReadoutEstimate>, axis: ReadoutAxis, warnings: &m
 pub fn cross_check(timing: &Timing, warnings: &mut Vec<String>) {
     let Some(e) = timing
         .estimate
-        .filter(|e| e.determined || e.readout_s > 3.0 * e.sd_s)
+        .filter(|e| e.readout_s > SIGNIFICANT_SD * e.sd_s)
     else {
         return;
     };
@@ -212,13 +231,14 @@ pub fn retime(t: f64, x_px: f64, y_px: f64, timing: &Timing, camera: Option<&Cam
     }
 }
 
-/// How the drag is fitted inside the readout's profile.
-#[derive(Debug, Clone, Copy)]
-pub enum DragFit {
-    /// A known k (1/m).
-    Fixed(f64),
-    /// k fitted for each τ (the drag is estimated from the same flights).
-    Free,
+/// The drag the readout's profile flies the flights with: the analysis's k (1/m) and its sd.
+/// The readout is estimated at that k, and its sd includes what k's sd moves it by: a drag
+/// bends a flight much as a readout does (in the opposite sense), so the two are not told apart
+/// by the flights alone.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct DragFit {
+    pub k_per_m: f64,
+    pub k_sd_per_m: f64,
 }
 
 /// The readout the clean flights show: `points` at their frame times, `fractions` each point's
@@ -246,8 +266,8 @@ pub fn estimate(
     if flights.is_empty() || !(max_s > 0.0) {
         return None;
     }
-    let profile = |tau: f64| -> f64 {
-        let shifted: Vec<Vec<Point>> = flights
+    let shifted = |tau: f64| -> Vec<Vec<Point>> {
+        flights
             .iter()
             .map(|f| {
                 f.iter()
@@ -257,30 +277,17 @@ pub fn estimate(
                     })
                     .collect()
             })
-            .collect();
-        let k = match drag {
-            DragFit::Fixed(k) => Some(k),
-            DragFit::Free => super::drag::minimise(&shifted),
-        };
-        k.and_then(|k| super::drag::profile(&shifted, k))
-            .unwrap_or(f64::INFINITY)
+            .collect()
     };
-    let n_scan = 12;
-    let taus: Vec<f64> = (0..=n_scan).map(|i| max_s * i as f64 / n_scan as f64).collect();
-    let ss: Vec<f64> = taus.iter().map(|&t| profile(t)).collect();
-    let best = (0..taus.len()).min_by(|&a, &b| ss[a].total_cmp(&ss[b]))?;
-    if !ss[best].is_finite() {
-        return None;
-    }
-    let lo = taus[best.saturating_sub(1)];
-    let hi = taus[(best + 1).min(taus.len() - 1)];
-    let mut tau = super::drag::golden(&profile, lo, hi);
-    if profile(0.0) <= profile(tau) {
-        tau = 0.0;
-    }
+    let profile_at = |k: f64, tau: f64| -> f64 {
+        super::drag::profile(&shifted(tau), k).unwrap_or(f64::INFINITY)
+    };
+    let k = drag.k_per_m;
+    let profile = |tau: f64| profile_at(k, tau);
+    let tau = minimise_readout(&|t| profile(t), max_s)?;
     let ss_min = profile(tau);
     let n: usize = flights.iter().map(|f| 2 * f.len()).sum();
-    let params = 6 * flights.len() + 1 + usize::from(matches!(drag, DragFit::Free));
+    let params = 6 * flights.len() + 1;
     let sigma2 = ss_min / n.saturating_sub(params).max(1) as f64;
     let h = 0.5e-3;
     let curvature = if tau > h {
@@ -288,11 +295,22 @@ pub fn estimate(
     } else {
         (profile(tau + 2.0 * h) - 2.0 * profile(tau + h) + ss_min) / (h * h)
     };
-    let sd = if curvature > 0.0 && curvature.is_finite() {
-        (2.0 * sigma2 / curvature).sqrt()
+    // The residuals of neighbouring frames are not independent (a tracker's sub-pixel errors
+    // and a codec's drift change slowly): the sd is that of the effective number of points.
+    let inflation = correlation_inflation(&shifted(tau), k);
+    let sd_noise = if curvature > 0.0 && curvature.is_finite() {
+        (2.0 * sigma2 / curvature).sqrt() * inflation
     } else {
         f64::INFINITY
     };
+    // What the drag's uncertainty moves τ̂ by: τ̂ again with k one sd stronger.
+    let sd_drag = if drag.k_sd_per_m > 0.0 {
+        let k1 = k + drag.k_sd_per_m;
+        minimise_readout(&|t| profile_at(k1, t), max_s).map_or(f64::INFINITY, |t1| (t1 - tau).abs())
+    } else {
+        0.0
+    };
+    let sd = sd_noise.hypot(sd_drag).hypot(SYSTEMATIC_SD_S);
     Some(ReadoutEstimate {
         readout_s: tau,
         sd_s: sd,
@@ -301,12 +319,55 @@ pub fn estimate(
     })
 }
 
-/// The drag fit inside the readout's profile: the analysis's drag when it is given or preset,
-/// refitted when it is estimated from the same flights.
+/// The τ in [0, `max_s`] of least `profile`: the best of a scan, refined between its neighbours
+/// (the edge, none, is its own candidate).
+fn minimise_readout(profile: &dyn Fn(f64) -> f64, max_s: f64) -> Option<f64> {
+    let n_scan = 12;
+    let taus: Vec<f64> = (0..=n_scan)
+        .map(|i| max_s * i as f64 / n_scan as f64)
+        .collect();
+    let ss: Vec<f64> = taus.iter().map(|&t| profile(t)).collect();
+    let best = (0..taus.len()).min_by(|&a, &b| ss[a].total_cmp(&ss[b]))?;
+    if !ss[best].is_finite() {
+        return None;
+    }
+    let lo = taus[best.saturating_sub(1)];
+    let hi = taus[(best + 1).min(taus.len() - 1)];
+    let tau = super::drag::golden(profile, lo, hi);
+    Some(if profile(0.0) <= profile(tau) {
+        0.0
+    } else {
+        tau
+    })
+}
+
+/// √((1 + ρ)/(1 − ρ)), ρ the lag-one autocorrelation of the flights' residuals (pooled over
+/// flights and axes, from 0 to 0.95): how much a least-squares sd from n correlated points
+/// understates the one from n·(1 − ρ)/(1 + ρ) independent ones.
+fn correlation_inflation(flights: &[Vec<Point>], k: f64) -> f64 {
+    let (mut lag, mut zero) = (0.0, 0.0);
+    for f in flights {
+        let Some(res) = crate::track::arcs::free_flight_residuals(f, k) else {
+            continue;
+        };
+        for axis in 0..2 {
+            zero += res.iter().map(|r| r[axis] * r[axis]).sum::<f64>();
+            lag += res.windows(2).map(|w| w[0][axis] * w[1][axis]).sum::<f64>();
+        }
+    }
+    let rho = if zero > 0.0 {
+        (lag / zero).clamp(0.0, 0.95)
+    } else {
+        0.0
+    };
+    ((1.0 + rho) / (1.0 - rho)).sqrt()
+}
+
+/// The drag the readout's profile uses: the analysis's, with its uncertainty.
 pub fn drag_fit(drag: &super::DragModel) -> DragFit {
-    match drag.source {
-        super::DragSource::Estimated => DragFit::Free,
-        _ => DragFit::Fixed(drag.k_per_m),
+    DragFit {
+        k_per_m: drag.k_per_m,
+        k_sd_per_m: drag.k_sd_per_m(),
     }
 }
 
@@ -316,8 +377,14 @@ mod tests {
 
     #[test]
     fn readout_options_parse_in_ms() {
-        assert_eq!("auto".parse::<ReadoutOption>().unwrap(), ReadoutOption::Auto);
-        assert_eq!("none".parse::<ReadoutOption>().unwrap(), ReadoutOption::None);
+        assert_eq!(
+            "auto".parse::<ReadoutOption>().unwrap(),
+            ReadoutOption::Auto
+        );
+        assert_eq!(
+            "none".parse::<ReadoutOption>().unwrap(),
+            ReadoutOption::None
+        );
         assert_eq!(
             "16".parse::<ReadoutOption>().unwrap(),
             ReadoutOption::Given(0.016)
@@ -341,7 +408,10 @@ mod tests {
         assert_eq!((t.readout_s, t.source), (0.01, ReadoutSource::Given));
         let t = fixed(ReadoutOption::None, Some(&camera)).unwrap();
         assert_eq!((t.readout_s, t.source), (0.0, ReadoutSource::None));
-        let untagged = CameraTiming { tag: None, ..camera.clone() };
+        let untagged = CameraTiming {
+            tag: None,
+            ..camera.clone()
+        };
         assert!(fixed(ReadoutOption::Auto, Some(&untagged)).is_none());
         // An imported track has no frame: nothing to retime.
         let t = fixed(ReadoutOption::Given(0.01), None).unwrap();
@@ -356,7 +426,8 @@ mod tests {
     fn skewed_drop(tau: f64, axis: ReadoutAxis, noise_px: f64) -> (Vec<Point>, Vec<f64>, Vec<f64>) {
         use rand::{Rng, SeedableRng};
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
-        let (px_per_m, w, h, fps, g): (f64, f64, f64, f64, f64) = (500.0, 1920.0, 1080.0, 60.0, 9.81);
+        let (px_per_m, w, h, fps, g): (f64, f64, f64, f64, f64) =
+            (500.0, 1920.0, 1080.0, 60.0, 9.81);
         let floor_px = 1000.0;
         // Bounces of r = 0.8 from 0.6 m: impacts at the closed-form times.
         let r: f64 = 0.8;
@@ -382,7 +453,12 @@ mod tests {
             0.0
         };
         let image = |t: f64| (400.0 + 100.0 * t, floor_px - height(t) * px_per_m);
-        let shutter = Shutter { readout_s: tau, axis, width: w, height: h };
+        let shutter = Shutter {
+            readout_s: tau,
+            axis,
+            width: w,
+            height: h,
+        };
         let (mut points, mut fractions) = (Vec::new(), Vec::new());
         for k in 0..(3.0 * fps) as usize {
             let t = k as f64 / fps;
@@ -390,7 +466,10 @@ mod tests {
             for _ in 0..30 {
                 p = image(t + shutter.delay_s(p.0, p.1));
             }
-            let (x, y) = (p.0 + noise_px * rng.gen_range(-1.0..1.0), p.1 + noise_px * rng.gen_range(-1.0..1.0));
+            let (x, y) = (
+                p.0 + noise_px * rng.gen_range(-1.0..1.0),
+                p.1 + noise_px * rng.gen_range(-1.0..1.0),
+            );
             points.push(Point {
                 t,
                 q: [(x - 400.0) / px_per_m, (floor_px - y) / px_per_m],
@@ -406,17 +485,36 @@ mod tests {
             let (points, fractions, impacts) = skewed_drop(tau, ReadoutAxis::Down, 0.05);
             let mut search = ImpactSearch::new([0.0, -9.81], 1.0 / 60.0, 0.05 / 500.0);
             search.sigma = 0.05 / 500.0;
-            let e = estimate(&points, &fractions, &impacts, &search, DragFit::Fixed(0.0), 0.016)
-                .unwrap();
+            let known = DragFit {
+                k_per_m: 0.0,
+                k_sd_per_m: 0.0,
+            };
+            let e = estimate(&points, &fractions, &impacts, &search, known, 1.0 / 60.0).unwrap();
             assert!(
                 (e.readout_s - tau).abs() < 1e-3 && e.determined,
                 "τ {tau}: {e:?}"
             );
-            eprintln!("fixed {tau}: {e:?}");
-            // With the drag fitted too, the readout is still told apart.
-            let e = estimate(&points, &fractions, &impacts, &search, DragFit::Free, 0.016).unwrap();
-            eprintln!("free {tau}: {e:?}");
-            assert!((e.readout_s - tau).abs() < 1.5e-3, "τ {tau}, drag free: {e:?}");
+            // An uncertain drag (k = 0 ± 0.02 /m) makes the readout less certain, not different.
+            let uncertain = DragFit {
+                k_per_m: 0.0,
+                k_sd_per_m: 0.02,
+            };
+            let e2 = estimate(
+                &points,
+                &fractions,
+                &impacts,
+                &search,
+                uncertain,
+                1.0 / 60.0,
+            )
+            .unwrap();
+            assert!(
+                e2.sd_s >= e.sd_s && e2.readout_s == e.readout_s,
+                "τ {tau}: {e2:?} vs {e:?}"
+            );
+            if tau > 0.0 {
+                assert!(e2.sd_s > e.sd_s, "τ {tau}: {e2:?} vs {e:?}");
+            }
         }
     }
 
@@ -425,11 +523,18 @@ mod tests {
         let (points, fractions, impacts) = skewed_drop(0.016, ReadoutAxis::Left, 0.05);
         let mut search = ImpactSearch::new([0.0, -9.81], 1.0 / 60.0, 0.05 / 500.0);
         search.sigma = 0.05 / 500.0;
-        let e = estimate(&points, &fractions, &impacts, &search, DragFit::Fixed(0.0), 0.016).unwrap();
+        let known = DragFit {
+            k_per_m: 0.0,
+            k_sd_per_m: 0.0,
+        };
+        let e = estimate(&points, &fractions, &impacts, &search, known, 1.0 / 60.0).unwrap();
         let mut w = Vec::new();
         let t = choose(Some(e), ReadoutAxis::Left, &mut w);
         assert!(!e.determined, "{e:?}");
         assert_eq!(t.source, ReadoutSource::None);
-        assert!(w[0].contains("cannot tell") && w[0].contains("across"), "{w:?}");
+        assert!(
+            w[0].contains("cannot tell") && w[0].contains("across the fall"),
+            "{w:?}"
+        );
     }
 }

@@ -355,6 +355,25 @@ fn meeting_of_parabolas(before: &ArcFit, after: &ArcFit) -> Option<Meeting> {
 /// flight is a free parabola ([`fit_free_acceleration`]'s); with drag, Gauss–Newton over (v, a)
 /// from it, the start position eliminated.
 pub fn fit_free_flight(points: &[Point], drag_k: f64) -> Option<([f64; 2], f64)> {
+    let fit = fit_free_flight_arc(points, drag_k)?;
+    let ss: f64 = squared_residuals(points, &fit).iter().sum();
+    Some((fit.accel, ss))
+}
+
+/// The residuals (measured − fitted, m) of [`fit_free_flight`], point by point.
+pub fn free_flight_residuals(points: &[Point], drag_k: f64) -> Option<Vec<[f64; 2]>> {
+    let fit = fit_free_flight_arc(points, drag_k)?;
+    let ts: Vec<f64> = points.iter().map(|p| p.t).collect();
+    Some(
+        points
+            .iter()
+            .zip(fit.positions(&ts))
+            .map(|(pt, q)| [pt.q[0] - q[0], pt.q[1] - q[1]])
+            .collect(),
+    )
+}
+
+fn fit_free_flight_arc(points: &[Point], drag_k: f64) -> Option<ArcFit> {
     if points.len() < 5 {
         return None;
     }
@@ -375,8 +394,7 @@ pub fn fit_free_flight(points: &[Point], drag_k: f64) -> Option<([f64; 2], f64)>
             ..fit
         };
     }
-    let ss: f64 = squared_residuals(points, &fit).iter().sum();
-    Some((fit.accel, ss))
+    Some(fit)
 }
 
 /// What the track says about a velocity jump at one time.

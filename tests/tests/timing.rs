@@ -1,0 +1,232 @@
+//! The rolling shutter (issue 13) on rendered recordings with exact truth: landscape 1080p60 at
+//! τ = 0, 8, 16 ms, a phone held upright (stored with a −90° display rotation, τ = 25 ms) and its
+//! untagged control, and a file whose tag states the readout.
+#![cfg(feature = "video")]
+
+use crate::analyze::{analyze, Run};
+use serde_json::Value;
+
+const R: f64 = 0.8;
+const ALPHA_DEG: f64 = 5.0;
+
+fn num(v: &Value) -> f64 {
+    v.as_f64().unwrap_or_else(|| panic!("not a number: {v}"))
+}
+
+fn r_hat(run: &Run) -> f64 {
+    num(&run.summary["restitution"])
+}
+
+fn readout_ms(run: &Run) -> f64 {
+    num(&run.summary["timing"]["readout_ms"])
+}
+
+fn landscape(tau_ms: u32) -> String {
+    format!("rs_plate5_60fps_1080p_{tau_ms}ms.mp4")
+}
+
+#[test]
+fn a_landscape_rolling_shutter_is_estimated_from_the_flights_and_corrected() {
+    // The default analysis (--readout auto, the drag estimated from the same flights).
+    for tau in [0u32, 8, 16] {
+        let run = analyze(&landscape(tau), &[]);
+        let t = &run.summary["timing"];
+        let (r, alpha) = (r_hat(&run), num(&run.summary["alpha_deg"]));
+        assert_eq!(t["readout_axis"], "+y");
+        let estimate = num(&t["estimate"]["readout_ms"]);
+        let tol = if tau == 0 { 1.0 } else { 1.5 };
+        assert!(
+            (estimate - tau as f64).abs() <= tol,
+            "τ {tau}: τ̂ {estimate} ms"
+        );
+        // No readout: within its noise of none, the frames' times are kept.
+        let expected = if tau == 0 { "none" } else { "estimated" };
+        assert_eq!(t["readout_source"], expected, "τ {tau}: {t}");
+        let tau_hat = readout_ms(&run);
+        assert!(
+            (r - R).abs() <= 0.005 && (alpha - ALPHA_DEG).abs() <= 0.3,
+            "τ {tau} ms: r̂ {r}, α̂ {alpha}° ({})",
+            run.stderr
+        );
+        let ci = &run.summary["restitution_ci95"];
+        assert!(num(&ci[0]) <= R && R <= num(&ci[1]), "τ {tau}: {ci}");
+        if tau > 0 {
+            // Without the correction r̂ is low by about (1 + r)·r·|v|·τ/H; the summary says so.
+            let r0 = num(&t["restitution_without_correction"]);
+            assert!(R - r0 > 0.02, "τ {tau}: r̂ at the frame times {r0}");
+            assert!(
+                run.stderr.contains("rolling shutter: readout"),
+                "{}",
+                run.stderr
+            );
+        }
+        // The track's exposure times are its frames' plus the readout's delay at the ball's row.
+        let track = std::fs::read_to_string(run.dir.path().join("track.csv")).unwrap();
+        let mut lines = track.lines();
+        assert!(lines.next().unwrap().ends_with(",t_exposed_s"));
+        for l in lines.take(40) {
+            let f: Vec<&str> = l.split(',').collect();
+            if f[2].is_empty() {
+                continue;
+            }
+            let (t, y, te): (f64, f64, f64) = (
+                f[0].parse().unwrap(),
+                f[3].parse().unwrap(),
+                f[6].parse().unwrap(),
+            );
+            assert!((te - (t + y / 1080.0 * tau_hat * 1e-3)).abs() < 2e-6, "{l}");
+        }
+    }
+}
+
+#[test]
+fn without_the_correction_the_bias_is_reported_and_at_no_readout_nothing_changes() {
+    let run = analyze(&landscape(16), &["--drag", "none", "--readout", "none"]);
+    assert_eq!(run.summary["timing"]["readout_source"], "none");
+    assert_eq!(readout_ms(&run), 0.0);
+    assert!(R - r_hat(&run) > 0.03, "r̂ {}", r_hat(&run));
+    let est = num(&run.summary["timing"]["estimate"]["readout_ms"]);
+    assert!((est - 16.0).abs() <= 1.5, "{est}");
+    assert!(
+        run.summary["warnings"].as_array().unwrap().iter().any(|w| w
+            .as_str()
+            .unwrap()
+            .contains("the track shows a rolling-shutter readout")
+            && w.as_str().unwrap().contains("--readout none")),
+        "{}",
+        run.summary["warnings"]
+    );
+    // τ = 0: the correction leaves r̂ within 0.001 of the uncorrected one.
+    let corrected = analyze(&landscape(0), &["--drag", "none"]);
+    let plain = analyze(&landscape(0), &["--drag", "none", "--readout", "none"]);
+    assert!(
+        (r_hat(&corrected) - r_hat(&plain)).abs() <= 0.001,
+        "{} {}",
+        r_hat(&corrected),
+        r_hat(&plain)
+    );
+}
+
+#[test]
+fn a_known_drag_makes_the_readout_more_precise_and_an_imprecise_one_is_said() {
+    // A drag fitted from the same flights bends them much as a readout does (in the opposite
+    // sense): its uncertainty is part of τ̂'s. Told there is no drag, the track pins τ down.
+    let auto = analyze(&landscape(8), &[]);
+    let known = analyze(&landscape(8), &["--drag", "none"]);
+    let sd = |run: &Run| num(&run.summary["timing"]["readout_sd_ms"]);
+    assert!(sd(&known) < sd(&auto), "{} vs {}", sd(&known), sd(&auto));
+    assert!(sd(&known) <= 1.0 && (readout_ms(&known) - 8.0).abs() <= 1.5);
+    if sd(&auto) > 1.0 {
+        assert!(auto.stderr.contains("imprecisely"), "{}", auto.stderr);
+    }
+    for run in [&auto, &known] {
+        let ci = &run.summary["restitution_ci95"];
+        assert!(num(&ci[0]) <= R && R <= num(&ci[1]), "{ci}");
+    }
+}
+
+#[test]
+fn global_shutter_renders_are_left_as_they_are() {
+    // Renders without a rolling shutter: the estimate stays within its noise of none, and r̂ is
+    // the frames' (nothing is "corrected").
+    for f in [
+        "level_240fps_720p.mp4",
+        "blur_clap_30fps_720p.mp4",
+        "drag_drop_60fps_720p.mp4",
+    ] {
+        let run = analyze(f, &[]);
+        let t = &run.summary["timing"];
+        assert_eq!(t["readout_source"], "none", "{f}: {t}");
+        assert_eq!(readout_ms(&run), 0.0);
+    }
+}
+
+#[test]
+fn a_phone_held_upright_is_corrected_along_the_displayed_x_axis() {
+    // Stored landscape with a −90° display rotation: the sensor's rows run along displayed x.
+    let run = analyze(
+        "rs_portrait_30fps_25ms.mp4",
+        &["--readout", "25", "--drag", "none"],
+    );
+    let t = &run.summary["timing"];
+    assert_eq!(t["readout_axis"], "-x", "{t}");
+    assert_eq!(t["readout_source"], "given");
+    assert_eq!(run.summary["input"]["video"]["width"], 720);
+    let r = r_hat(&run);
+    assert!((r - R).abs() <= 0.005, "r̂ {r}: {}", run.stderr);
+    // Corrected along x, every impact agrees with the others and with its sound.
+    let range = |run: &Run| {
+        let rs: Vec<f64> = run.summary["restitution_per_impact"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .filter_map(Value::as_f64)
+            .collect();
+        rs.iter().cloned().fold(f64::MIN, f64::max) - rs.iter().cloned().fold(f64::MAX, f64::min)
+    };
+    let spread = |run: &Run| num(&run.summary["audio_video_offset"]["spread_s"]);
+    assert!(
+        range(&run) < 0.005 && spread(&run) < 0.5e-3,
+        "{}",
+        run.summary
+    );
+    // The same pixels stored upright (no rotation): the same readout applied along displayed y
+    // is the wrong correction. The impacts disagree with each other and with their sounds.
+    let wrong = analyze(
+        "rs_portrait_30fps_25ms_untagged.mp4",
+        &["--readout", "25", "--drag", "none"],
+    );
+    assert_eq!(wrong.summary["timing"]["readout_axis"], "+y");
+    assert!(
+        range(&wrong) > 0.02 && spread(&wrong) > 1e-3 && (r_hat(&wrong) - R).abs() > 0.005,
+        "along y: r̂ {}, per-impact range {}, offset spread {} s",
+        r_hat(&wrong),
+        range(&wrong),
+        spread(&wrong)
+    );
+    // Across the fall, the flights cannot tell the readout: auto says so and keeps the frames'
+    // times.
+    let auto = analyze("rs_portrait_30fps_25ms.mp4", &["--drag", "none"]);
+    assert_eq!(auto.summary["timing"]["readout_source"], "none");
+    assert!(
+        auto.stderr.contains("cannot tell") && auto.stderr.contains("across the fall"),
+        "{}",
+        auto.stderr
+    );
+}
+
+#[test]
+fn the_readout_a_file_states_is_used() {
+    let run = analyze("rs_plate5_60fps_1080p_16ms_tagged.mov", &[]);
+    let t = &run.summary["timing"];
+    assert_eq!(t["readout_source"], "tag", "{t}");
+    assert_eq!(readout_ms(&run), 16.0);
+    assert_eq!(
+        run.summary["input"]["video"]["camera"]["readout_ms"],
+        serde_json::json!(16.0)
+    );
+    let r = r_hat(&run);
+    assert!((r - R).abs() <= 0.005, "r̂ {r}");
+    // --readout overrides the tag.
+    let none = analyze(
+        "rs_plate5_60fps_1080p_16ms_tagged.mov",
+        &["--readout", "none"],
+    );
+    assert_eq!(none.summary["timing"]["readout_source"], "none");
+    assert!(R - r_hat(&none) > 0.03);
+}
+
+#[test]
+fn the_renderer_times_each_line_of_its_rolling_shutter() {
+    // The truth of the 16 ms render: the ball's centre line is exposed at its row's share of τ.
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("fixtures/analyze");
+    let truth = std::fs::read_to_string(dir.join("rs_plate5_60fps_1080p_16ms.truth.csv")).unwrap();
+    let mut n = 0;
+    for l in truth.lines().skip(1) {
+        let f: Vec<f64> = l.split(',').map(|x| x.parse().unwrap()).collect();
+        let (t, y, te) = (f[0], f[3], f[5]);
+        assert!((te - (t + y / 1080.0 * 0.016)).abs() < 1e-6, "{l}");
+        n += 1;
+    }
+    assert_eq!(n, 180);
+}
