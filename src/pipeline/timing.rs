@@ -263,7 +263,7 @@ pub fn estimate(
                 .collect()
         })
         .collect();
-    if flights.is_empty() || !(max_s > 0.0) {
+    if flights.is_empty() || max_s.is_nan() || max_s <= 0.0 {
         return None;
     }
     let shifted = |tau: f64| -> Vec<Vec<Point>> {

@@ -387,12 +387,15 @@ pub fn write_rows_csv(rows: &[TrackRow], path: &Path) -> Result<()> {
     write_rows(rows, path, None)
 }
 
+/// When a row's detection was exposed (s), for `track.csv`'s `t_exposed_s`.
+pub type ExposedTime<'a> = &'a dyn Fn(&TrackRow) -> Option<f64>;
+
 /// `track.csv` with a last column `t_exposed_s`: when each detection was exposed (its frame's
 /// time plus the rolling shutter's delay at its place), from `exposed`.
 pub fn write_rows_csv_exposed(
     rows: &[TrackRow],
     path: &Path,
-    exposed: &dyn Fn(&TrackRow) -> Option<f64>,
+    exposed: ExposedTime,
 ) -> Result<()> {
     write_rows(rows, path, Some(exposed))
 }
@@ -400,7 +403,7 @@ pub fn write_rows_csv_exposed(
 fn write_rows(
     rows: &[TrackRow],
     path: &Path,
-    exposed: Option<&dyn Fn(&TrackRow) -> Option<f64>>,
+    exposed: Option<ExposedTime>,
 ) -> Result<()> {
     crate::report::write_atomic(path, |w| {
         let mut out = csv::Writer::from_writer(w);
