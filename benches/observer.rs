@@ -115,9 +115,11 @@ fn bench_impacts(c: &mut Criterion) {
 
 /// The whole analysis of a finished track (arcs, impacts, drag, observer): 3 s of a table-tennis
 /// ball with drag (v_t 8.5 m/s) at 240 fps, 0.2 px of noise, no sound; with the drag-free model
-/// (`--drag none`) and with the drag estimated from the flights (`--drag auto`, the default).
+/// (`--drag none`) and with the drag estimated from the flights (`--drag auto`, the default);
+/// then with a known frame, so that the rolling shutter's readout is estimated, not, or given.
 fn bench_analysis(c: &mut Criterion) {
-    use ricochet::pipeline::{analyze, AnalyzeOptions, DragOption};
+    use ricochet::pipeline::timing::{CameraTiming, ReadoutOption};
+    use ricochet::pipeline::{analyze, analyze_with_camera, AnalyzeOptions, DragOption};
     use ricochet::track::{clean::TrackRow, Detection};
     let ex = ricochet::hybrid::examples::drop_onto_line(0.0, 0.9, 0.9, 0.2);
     let arc =
@@ -154,6 +156,33 @@ fn bench_analysis(c: &mut Criterion) {
         };
         g.bench_function(name, |b| {
             b.iter(|| black_box(analyze(&rows, None, &opts).unwrap().restitution))
+        });
+    }
+    // With the frame known (a video's analysis): the run at the frames' times, the rolling
+    // shutter's profile over τ, and, when it is used, the run with the detections retimed.
+    let camera = CameraTiming {
+        width_px: 1280.0,
+        height_px: 720.0,
+        axis: ricochet::timing::ReadoutAxis::Down,
+        tag: None,
+    };
+    for (name, readout) in [
+        ("drag_auto_readout_none", ReadoutOption::None),
+        ("drag_auto_readout_auto", ReadoutOption::Auto),
+        ("drag_auto_readout_given", ReadoutOption::Given(0.01)),
+    ] {
+        let opts = AnalyzeOptions {
+            readout,
+            ..AnalyzeOptions::default()
+        };
+        g.bench_function(name, |b| {
+            b.iter(|| {
+                black_box(
+                    analyze_with_camera(&rows, None, &opts, Some(&camera))
+                        .unwrap()
+                        .restitution,
+                )
+            })
         });
     }
     g.finish();

@@ -392,19 +392,11 @@ pub type ExposedTime<'a> = &'a dyn Fn(&TrackRow) -> Option<f64>;
 
 /// `track.csv` with a last column `t_exposed_s`: when each detection was exposed (its frame's
 /// time plus the rolling shutter's delay at its place), from `exposed`.
-pub fn write_rows_csv_exposed(
-    rows: &[TrackRow],
-    path: &Path,
-    exposed: ExposedTime,
-) -> Result<()> {
+pub fn write_rows_csv_exposed(rows: &[TrackRow], path: &Path, exposed: ExposedTime) -> Result<()> {
     write_rows(rows, path, Some(exposed))
 }
 
-fn write_rows(
-    rows: &[TrackRow],
-    path: &Path,
-    exposed: Option<ExposedTime>,
-) -> Result<()> {
+fn write_rows(rows: &[TrackRow], path: &Path, exposed: Option<ExposedTime>) -> Result<()> {
     crate::report::write_atomic(path, |w| {
         let mut out = csv::Writer::from_writer(w);
         let mut header = vec!["t_s", "frame", "x_px", "y_px", "diameter_px", "score"];
