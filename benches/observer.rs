@@ -139,6 +139,7 @@ fn bench_analysis(c: &mut Criterion) {
                     y_px: 650.0 - 600.0 * q[1] - j,
                     diameter_px: 24.0,
                     score: 1.0,
+                    streak_px: 0.0,
                 }),
                 duplicate: false,
             }

@@ -65,6 +65,7 @@ fn main() {
                         y_px: p.1,
                         diameter_px: 0.04 * px_per_m,
                         score: 1.0,
+                        streak_px: 0.0,
                     }),
                     duplicate: false,
                 }

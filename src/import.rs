@@ -81,6 +81,11 @@ pub fn parse_track_text(
 
 fn parse_ricochet(text: &str, name: &str) -> Result<ImportedTrack> {
     let mut rows = Vec::new();
+    // The blur streak's column, in the files that have it.
+    let streak_col = text
+        .lines()
+        .next()
+        .and_then(|h| h.split(',').position(|c| c.trim() == "streak_px"));
     for (k, line) in text.lines().enumerate().skip(1) {
         if line.trim().is_empty() {
             continue;
@@ -97,6 +102,7 @@ fn parse_ricochet(text: &str, name: &str) -> Result<ImportedTrack> {
                 y_px: y,
                 diameter_px: d,
                 score: field(5).unwrap_or(1.0),
+                streak_px: streak_col.and_then(field).unwrap_or(0.0),
             }),
             _ => None,
         };
@@ -210,6 +216,7 @@ fn parse_tracker(
                 y_px: -y / px_per_m * IMPORT_PX_PER_M,
                 diameter_px,
                 score: 1.0,
+                streak_px: 0.0,
             }),
             _ => None,
         };

@@ -262,8 +262,15 @@ fn verdict_result(v: &crate::pipeline::verdict::Verdict) -> Result<()> {
 #[cfg(feature = "video")]
 fn readout_line(t: &crate::pipeline::timing::Timing, r_hat: Option<f64>) -> Option<String> {
     use crate::pipeline::timing::ReadoutSource;
+    let exposure = t.exposure.map_or(String::new(), |e| {
+        format!(
+            "exposure {:.1} ± {:.1} ms (from the blur streaks)",
+            e.exposure_s * 1e3,
+            e.sd_s * 1e3
+        )
+    });
     if t.readout_s == 0.0 {
-        return None;
+        return (!exposure.is_empty()).then_some(exposure);
     }
     let source = match t.source {
         ReadoutSource::Tag => "the file's tag".to_string(),
@@ -279,8 +286,13 @@ fn readout_line(t: &crate::pipeline::timing::Timing, r_hat: Option<f64>) -> Opti
         (Some(r), Some(r0)) => format!("; timed at the frames r̂ would be {r0:.4} ({:+.4})", r - r0),
         _ => String::new(),
     };
+    let exposure = if exposure.is_empty() {
+        exposure
+    } else {
+        format!("; {exposure}")
+    };
     Some(format!(
-        "rolling shutter: readout {:.1} ms along {axis} of the frame ({source}){change}",
+        "rolling shutter: readout {:.1} ms along {axis} of the frame ({source}){change}{exposure}",
         t.readout_s * 1e3
     ))
 }

@@ -418,6 +418,10 @@ pub fn analyze_with_camera(
         (None, Some(c)) => timing::choose(estimate, c.axis, &mut warnings),
         (None, None) => timing::Timing::none(axis),
     };
+    let chosen = timing::Timing {
+        exposure: plain.timing.exposure,
+        ..chosen
+    };
     timing::cross_check(&chosen, &mut warnings);
     let mut analysis = if chosen.readout_s > 0.0 {
         let mut a = analyze_timed(rows, audio, opts, camera, &chosen)?;
@@ -561,7 +565,7 @@ fn analyze_timed(
     warnings.extend(drag_warnings);
     let accepted = fused.accepted.clone();
     // The readout the flights show, from the run with the frame times.
-    let timing_out = match camera {
+    let mut timing_out = match camera {
         Some(_) if timing.readout_s == 0.0 => {
             let times: Vec<f64> = accepted.iter().map(|i| i.time_s).collect();
             let clean = until_stop(&points, &fused, &search);
@@ -579,6 +583,8 @@ fn analyze_timed(
         }
         _ => timing.clone(),
     };
+    let impact_times: Vec<f64> = accepted.iter().map(|i| i.time_s).collect();
+    timing_out.exposure = timing::exposure(&timing::streak_samples(&detections, &impact_times));
     let offset_applied = fused.offset_applied_s;
     // The observer follows the track up to the end of the resolvable bounce sequence.
     let points = until_stop(&points, &fused, &search);
@@ -952,6 +958,7 @@ mod tests {
                         y_px: y,
                         diameter_px: 20.0,
                         score: 1.0,
+                        streak_px: 0.0,
                     },
                 )
             })

@@ -26,6 +26,12 @@ pub const DETERMINED_SD_S: f64 = 1e-3;
 /// about 0.0015.
 pub const SYSTEMATIC_SD_S: f64 = 0.5e-3;
 
+/// What the streaks' model misses moves the exposure by this much: the streak a sharp ball shows
+/// grows with its speed (the codec's motion blur), 1.1–1.2 ms of apparent exposure on the sharp
+/// 120 and 240 fps renders, and a full 33.3 ms exposure at 30 fps reads 1.7 ms short (the
+/// streak's faint ends). Added to the fit's sd.
+pub const EXPOSURE_SYSTEMATIC_SD_S: f64 = 1.5e-3;
+
 /// An estimate is told from none when it exceeds this many standard deviations.
 pub const SIGNIFICANT_SD: f64 = 3.0;
 
@@ -108,6 +114,17 @@ pub struct Timing {
     pub estimate: Option<ReadoutEstimate>,
     /// r̂ with the detections timed at their frames (τ = 0): the size of the correction.
     pub restitution_without_correction: Option<f64>,
+    /// The exposure the blur streaks show (s), and its sd; None where they cannot tell.
+    pub exposure: Option<Exposure>,
+}
+
+/// The exposure time the blur streaks show.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct Exposure {
+    pub exposure_s: f64,
+    pub sd_s: f64,
+    /// The detections it rests on.
+    pub detections: usize,
 }
 
 impl Timing {
@@ -120,6 +137,7 @@ impl Timing {
             axis,
             estimate: None,
             restitution_without_correction: None,
+            exposure: None,
         }
     }
 }
@@ -363,6 +381,105 @@ fn correlation_inflation(flights: &[Vec<Point>], k: f64) -> f64 {
     ((1.0 + rho) / (1.0 - rho)).sqrt()
 }
 
+/// The exposure T the blur streaks show: a ball moving at |v| during the exposure leaves a
+/// streak of length |v|·T, so over the detections streak² = (|v|·T)² + s₀², s₀² the streak the
+/// measurement shows at rest (noise, a codec's blur, the ball's shading), fitted by weighted
+/// least squares with outlier rejection (4 MADs, repeated). `samples` are (|v| in px/s, streak
+/// in px). None from under ten samples, or where T is not three sd (with
+/// [`EXPOSURE_SYSTEMATIC_SD_S`]) from zero.
+pub fn exposure(samples: &[(f64, f64)]) -> Option<Exposure> {
+    // Weighted least squares of s² on v²: a streak's error is about the same in px whatever its
+    // length, so s² has an sd of about 2·s·σ: weights 1/s² (s at least 1 px), residuals read in
+    // px as (s² − fit)/(2s).
+    let fit = |pts: &[(f64, f64)]| -> Option<(f64, f64, f64, Vec<f64>)> {
+        let w: Vec<f64> = pts.iter().map(|&(_, s)| 1.0 / s.max(1.0).powi(2)).collect();
+        let sw: f64 = w.iter().sum();
+        let (xs, ys): (Vec<f64>, Vec<f64>) = pts.iter().map(|&(v, s)| (v * v, s * s)).unzip();
+        let mx = xs.iter().zip(&w).map(|(x, w)| x * w).sum::<f64>() / sw;
+        let my = ys.iter().zip(&w).map(|(y, w)| y * w).sum::<f64>() / sw;
+        let sxx: f64 = xs.iter().zip(&w).map(|(x, w)| w * (x - mx).powi(2)).sum();
+        if sxx <= 0.0 {
+            return None;
+        }
+        let sxy: f64 = xs
+            .iter()
+            .zip(&ys)
+            .zip(&w)
+            .map(|((x, y), w)| w * (x - mx) * (y - my))
+            .sum();
+        let b = sxy / sxx;
+        let a = my - b * mx;
+        let res: Vec<f64> = pts
+            .iter()
+            .map(|&(v, s)| (s * s - a - b * v * v) / (2.0 * s.max(1.0)))
+            .collect();
+        let n = pts.len() as f64;
+        // σ² in px² per unit weight of s²: the weighted residual variance times 4.
+        let s2 = 4.0 * res.iter().map(|r| r * r).sum::<f64>() / (n - 2.0).max(1.0);
+        Some((a, b, (s2 / sxx).sqrt(), res))
+    };
+    let usable: Vec<(f64, f64)> = samples
+        .iter()
+        .copied()
+        .filter(|(v, s)| v.is_finite() && s.is_finite() && *v > 0.0 && *s >= 0.0)
+        .collect();
+    if usable.len() < 10 {
+        return None;
+    }
+    // Outliers (a frame whose streak is another object's, or cut by the frame's edge) out, until
+    // none is left beyond 4 MADs of the fit.
+    let mut kept = usable;
+    for _ in 0..5 {
+        let (_, _, _, res) = fit(&kept)?;
+        let mut abs: Vec<f64> = res.iter().map(|r| r.abs()).collect();
+        abs.sort_by(f64::total_cmp);
+        let mad = abs[abs.len() / 2].max(1e-9);
+        let next: Vec<(f64, f64)> = kept
+            .iter()
+            .zip(&res)
+            .filter(|(_, r)| r.abs() <= 4.0 * 1.4826 * mad)
+            .map(|(p, _)| *p)
+            .collect();
+        if next.len() == kept.len() {
+            break;
+        }
+        kept = next;
+        if kept.len() < 10 {
+            return None;
+        }
+    }
+    let (_, b, sd_b, _) = fit(&kept)?;
+    if b <= 0.0 {
+        return None;
+    }
+    let t = b.sqrt();
+    let sd = (sd_b / (2.0 * t)).hypot(EXPOSURE_SYSTEMATIC_SD_S);
+    (t > SIGNIFICANT_SD * sd).then_some(Exposure {
+        exposure_s: t,
+        sd_s: sd,
+        detections: kept.len(),
+    })
+}
+
+/// (speed in px/s, streak in px) of each detection whose neighbours are the frames just before
+/// and after it with no impact between them: the speed is their chord's.
+pub fn streak_samples(
+    detections: &[(f64, usize, crate::track::Detection)],
+    impacts: &[f64],
+) -> Vec<(f64, f64)> {
+    detections
+        .windows(3)
+        .filter(|w| w[0].1 + 1 == w[1].1 && w[1].1 + 1 == w[2].1)
+        .filter(|w| !impacts.iter().any(|&t| t > w[0].0 && t < w[2].0))
+        .filter(|w| w[1].2.streak_px > 0.0)
+        .map(|w| {
+            let (a, b) = (&w[0].2, &w[2].2);
+            let v = (b.x_px - a.x_px).hypot(b.y_px - a.y_px) / (w[2].0 - w[0].0);
+            (v, w[1].2.streak_px)
+        })
+        .collect()
+}
+
 /// The drag the readout's profile uses: the analysis's, with its uncertainty.
 pub fn drag_fit(drag: &super::DragModel) -> DragFit {
     DragFit {
@@ -374,6 +491,35 @@ pub fn drag_fit(drag: &super::DragModel) -> DragFit {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_exposure_is_the_streaks_growth_with_speed() {
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
+        // T = 8 ms, a streak of 0.6 px at rest, ±0.2 px of noise, and two outliers.
+        let mut samples: Vec<(f64, f64)> = (0..60)
+            .map(|k| {
+                let v = 100.0 + 40.0 * k as f64;
+                let s = ((v * 0.008f64).powi(2) + 0.36).sqrt() + rng.gen_range(-0.2..0.2);
+                (v, s)
+            })
+            .collect();
+        samples[10].1 = 40.0;
+        samples[30].1 = 0.0;
+        let e = exposure(&samples).unwrap();
+        assert!(
+            (e.exposure_s - 0.008).abs() < 3.0 * e.sd_s.max(1e-5),
+            "{e:?}"
+        );
+        assert!((e.exposure_s - 0.008).abs() < 2e-4, "{e:?}");
+        assert_eq!(e.detections, 58);
+        // A sharp camera (no streak growth) and too few samples tell nothing.
+        let sharp: Vec<(f64, f64)> = (0..40)
+            .map(|k| (100.0 + 50.0 * k as f64, 0.5 + 0.1 * ((k % 3) as f64)))
+            .collect();
+        assert!(exposure(&sharp).is_none());
+        assert!(exposure(&samples[..8]).is_none());
+    }
 
     #[test]
     fn readout_options_parse_in_ms() {

@@ -113,7 +113,8 @@ fn timing_summary(t: &crate::pipeline::timing::Timing) -> Value {
         "readout_sd_ms": t.readout_sd_s.and_then(|s| finite(s * 1e3)),
         "readout_source": t.source,
         "readout_axis": t.axis.map(|a| a.label()),
-        "exposure_ms": Value::Null,
+        "exposure_ms": t.exposure.map(|e| e.exposure_s * 1e3),
+        "exposure_sd_ms": t.exposure.map(|e| e.sd_s * 1e3),
         "estimate": t.estimate.map(|e| json!({
             "readout_ms": e.readout_s * 1e3,
             "readout_sd_ms": finite(e.sd_s * 1e3),

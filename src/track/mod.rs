@@ -68,6 +68,9 @@ pub struct Detection {
     pub diameter_px: f64,
     /// Confidence 0–1.
     pub score: f64,
+    /// Length of the motion-blur streak along the motion (px; 0 when not measured): how far the
+    /// ball moved during the exposure.
+    pub streak_px: f64,
 }
 
 /// Named ball colours for `--ball-color`, as HSV ranges on OpenCV's scale (H 0–180, S and V

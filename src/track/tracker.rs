@@ -641,5 +641,6 @@ fn detection(m: &Moments, score: f64) -> Detection {
         // the coverage mass with the sensor noise it sums. The smaller is the better one.
         diameter_px: m.diameter.min(m.mass_diameter),
         score: score.clamp(0.0, 1.0),
+        streak_px: m.streak,
     }
 }

@@ -377,7 +377,7 @@ pub fn write_track_png(result: &TrackResult, path: &Path) -> Result<()> {
     crate::report::commit(&tmp, path)
 }
 
-/// Writes `track.csv`: `t_s,frame,x_px,y_px,diameter_px,score`, gaps as empty fields.
+/// Writes `track.csv`: `t_s,frame,x_px,y_px,diameter_px,score,streak_px`, gaps as empty fields.
 pub fn write_track_csv(result: &TrackResult, path: &Path) -> Result<()> {
     write_rows_csv(&result.rows, path)
 }
@@ -399,22 +399,39 @@ pub fn write_rows_csv_exposed(rows: &[TrackRow], path: &Path, exposed: ExposedTi
 fn write_rows(rows: &[TrackRow], path: &Path, exposed: Option<ExposedTime>) -> Result<()> {
     crate::report::write_atomic(path, |w| {
         let mut out = csv::Writer::from_writer(w);
-        let mut header = vec!["t_s", "frame", "x_px", "y_px", "diameter_px", "score"];
+        let mut header = vec![
+            "t_s",
+            "frame",
+            "x_px",
+            "y_px",
+            "diameter_px",
+            "score",
+            "streak_px",
+        ];
         if exposed.is_some() {
             header.push("t_exposed_s");
         }
         out.write_record(&header)?;
         for r in rows {
-            let (x, y, d, s) = match r.detection {
+            let (x, y, d, s, streak) = match r.detection {
                 Some(d) => (
                     format!("{:.3}", d.x_px),
                     format!("{:.3}", d.y_px),
                     format!("{:.3}", d.diameter_px),
                     format!("{:.3}", d.score),
+                    format!("{:.3}", d.streak_px),
                 ),
                 None => Default::default(),
             };
-            let mut record = vec![format!("{:.6}", r.t_s), r.frame.to_string(), x, y, d, s];
+            let mut record = vec![
+                format!("{:.6}", r.t_s),
+                r.frame.to_string(),
+                x,
+                y,
+                d,
+                s,
+                streak,
+            ];
             if let Some(f) = exposed {
                 record.push(f(r).map_or_else(String::new, |t| format!("{t:.6}")));
             }

@@ -105,6 +105,7 @@ fn camera(
                     y_px: 600.0 - q[1] * PX_PER_M + noise_px * gauss(),
                     diameter_px: ball_m * PX_PER_M * (1.0 + 0.02 * gauss()),
                     score: 1.0,
+                    streak_px: 0.0,
                 }),
                 duplicate: false,
             }

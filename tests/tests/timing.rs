@@ -72,7 +72,7 @@ fn a_landscape_rolling_shutter_is_estimated_from_the_flights_and_corrected() {
             let (t, y, te): (f64, f64, f64) = (
                 f[0].parse().unwrap(),
                 f[3].parse().unwrap(),
-                f[6].parse().unwrap(),
+                f[7].parse().unwrap(),
             );
             assert!((te - (t + y / 1080.0 * tau_hat * 1e-3)).abs() < 2e-6, "{l}");
         }
@@ -214,6 +214,28 @@ fn the_readout_a_file_states_is_used() {
     );
     assert_eq!(none.summary["timing"]["readout_source"], "none");
     assert!(R - r_hat(&none) > 0.03);
+}
+
+#[test]
+fn the_blur_streaks_give_the_exposure() {
+    // Full-shutter blur at 30 fps: a 33.3 ms exposure. Sharp renders: none that can be told.
+    let blur = analyze("blur_clap_30fps_720p.mp4", &[]);
+    let t = &blur.summary["timing"];
+    let (e, sd) = (num(&t["exposure_ms"]), num(&t["exposure_sd_ms"]));
+    assert!(
+        (e - 1000.0 / 30.0).abs() <= 2.0 * sd && sd < 3.0,
+        "{e} ± {sd} ms"
+    );
+    for f in ["level_240fps_720p.mp4", "rs_plate5_60fps_1080p_8ms.mp4"] {
+        let sharp = analyze(f, &[]);
+        assert!(
+            sharp.summary["timing"]["exposure_ms"].is_null(),
+            "{f}: {}",
+            sharp.summary["timing"]
+        );
+    }
+    let track = std::fs::read_to_string(blur.dir.path().join("track.csv")).unwrap();
+    assert!(track.starts_with("t_s,frame,x_px,y_px,diameter_px,score,streak_px,t_exposed_s\n"));
 }
 
 #[test]
