@@ -69,7 +69,7 @@ pub fn summary(a: &Analysis, input: Value) -> Value {
         "acoustic_restitution_with_drag": a.acoustic_with_drag.as_ref().map(|x| x.r),
         "acoustic_restitution_with_drag_sd": a.acoustic_with_drag.as_ref().map(|x| x.r_std),
         "drag": drag_summary(&a.drag),
-        "timing": timing_summary(&a.timing),
+        "timing": timing_summary(a),
         "audio_video_offset": {
             "estimate_s": a.offset.map(|x| x.offset_s),
             "spread_s": a.offset.map(|x| x.spread_s),
@@ -104,10 +104,23 @@ fn drag_summary(d: &crate::pipeline::DragModel) -> Value {
 }
 
 /// The `timing` block: the rolling shutter's readout the detections are timed with (ms), its sd,
-/// where it came from, its direction in the displayed frame, what the track says, and r̂ without
-/// the correction.
-fn timing_summary(t: &crate::pipeline::timing::Timing) -> Value {
+/// where it came from, its direction in the displayed frame, what the track says, r̂ without
+/// the correction, the exposure, and the acoustic r minus r̂ (the shutter-free cross-check).
+fn timing_summary(a: &Analysis) -> Value {
+    let t = &a.timing;
     let finite = |x: f64| x.is_finite().then_some(x);
+    // The acoustic r never saw the shutter: the cross-check, on a level floor (where it applies),
+    // the drag's version when the analysis has drag.
+    let acoustic = if a.drag.k_per_m > 0.0 {
+        a.acoustic_with_drag.as_ref()
+    } else {
+        a.acoustic.as_ref()
+    };
+    let level = a.alpha_rad.is_some_and(|al| al.abs() <= 2f64.to_radians());
+    let acoustic_difference = match (acoustic, a.restitution, level) {
+        (Some(ac), Some(r), true) => Some(ac.r - r),
+        _ => None,
+    };
     json!({
         "readout_ms": t.readout_s * 1e3,
         "readout_sd_ms": t.readout_sd_s.and_then(|s| finite(s * 1e3)),
@@ -122,6 +135,7 @@ fn timing_summary(t: &crate::pipeline::timing::Timing) -> Value {
             "determined": e.determined,
         })),
         "restitution_without_correction": t.restitution_without_correction,
+        "acoustic_difference": acoustic_difference,
     })
 }
 

@@ -188,6 +188,15 @@ fn a_phone_held_upright_is_corrected_along_the_displayed_x_axis() {
     // times.
     let auto = analyze("rs_portrait_30fps_25ms.mp4", &["--drag", "none"]);
     assert_eq!(auto.summary["timing"]["readout_source"], "none");
+    // The acoustic r, which never saw the shutter, shows what was left uncorrected; corrected,
+    // the two agree.
+    let gap = |run: &Run| num(&run.summary["timing"]["acoustic_difference"]);
+    assert!(
+        gap(&auto) > 0.01 && gap(&run).abs() < 0.005,
+        "{} {}",
+        gap(&auto),
+        gap(&run)
+    );
     assert!(
         auto.stderr.contains("cannot tell") && auto.stderr.contains("across the fall"),
         "{}",
