@@ -311,19 +311,7 @@ impl Scene {
     /// The ball's image centre (px) over an exposure centred on `t`: `n` evenly spaced samples.
     fn exposure_path(&self, t: f64, n: usize) -> Vec<(f64, f64)> {
         let open = self.opts.exposure / self.opts.fps;
-        (0..n)
-            .map(|i| {
-                let s = if n == 1 {
-                    t
-                } else {
-                    t - open / 2.0 + open * i as f64 / (n - 1) as f64
-                };
-                let (q, _) = self
-                    .motion
-                    .position_velocity(&self.example.plant, s.max(0.0));
-                self.to_px(q[0], q[1])
-            })
-            .collect()
+        self.path_between(t - open / 2.0, t + open / 2.0, n)
     }
 
     /// The rolling shutter of this camera.
@@ -389,7 +377,7 @@ impl Scene {
         // Every position the ball takes while the frame is read, for the lines to draw.
         let span_samples = ((n as f64) + 64.0) as usize;
         let tau = shutter.readout_s;
-        let span = self.exposure_path_between(
+        let span = self.path_between(
             t - self.opts.exposure / self.opts.fps,
             t + tau + self.opts.exposure / self.opts.fps,
             span_samples,
@@ -429,11 +417,15 @@ impl Scene {
         (mean.0, mean.1, t_line)
     }
 
-    /// `n` positions of the ball's image centre evenly over [a, b].
-    fn exposure_path_between(&self, a: f64, b: f64, n: usize) -> Vec<(f64, f64)> {
-        (0..n.max(2))
+    /// `n` positions of the ball's image centre evenly over [a, b] (one: at its middle).
+    fn path_between(&self, a: f64, b: f64, n: usize) -> Vec<(f64, f64)> {
+        (0..n)
             .map(|i| {
-                let s = a + (b - a) * i as f64 / (n.max(2) - 1) as f64;
+                let s = if n == 1 {
+                    0.5 * (a + b)
+                } else {
+                    a + (b - a) * i as f64 / (n - 1) as f64
+                };
                 let (q, _) = self
                     .motion
                     .position_velocity(&self.example.plant, s.max(0.0));

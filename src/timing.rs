@@ -97,16 +97,6 @@ pub struct Shutter {
 }
 
 impl Shutter {
-    /// A global shutter (τ = 0).
-    pub fn global(width: f64, height: f64) -> Shutter {
-        Shutter {
-            readout_s: 0.0,
-            axis: ReadoutAxis::Down,
-            width,
-            height,
-        }
-    }
-
     /// The delay (s) after the frame's timestamp at which the displayed point (x, y) was exposed.
     pub fn delay_s(&self, x: f64, y: f64) -> f64 {
         self.readout_s * self.axis.fraction(x, y, self.width, self.height)
@@ -181,7 +171,6 @@ mod tests {
         assert_eq!(ReadoutAxis::Right.fraction(960.0, 3.0, w, h), 0.5);
         // Off the frame: clamped to the first or last line.
         assert_eq!(ReadoutAxis::Down.fraction(0.0, -3.0, w, h), 0.0);
-        assert_eq!(Shutter::global(w, h).delay_s(10.0, 900.0), 0.0);
         for a in ["+y", "-y", "+x", "-x"] {
             assert_eq!(a.parse::<ReadoutAxis>().unwrap().label(), a);
         }

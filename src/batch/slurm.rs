@@ -171,22 +171,18 @@ pub fn submit(job: &Job, plan: &Plan, sbatch_args: &[String]) -> Result<Submitte
             format!("--array={array}"),
             "--job-name=ricochet-batch".into(),
             format!("--output={}", dir.join("slurm-%A_%a.out").display()),
-        ]
-        .into_iter()
-        .chain(sbatch_args.iter().cloned())
-        .chain([task.display().to_string()])
-        .collect::<Vec<_>>(),
+        ],
+        sbatch_args,
+        &task,
     )?;
     let report_job = sbatch(
         &[
             format!("--dependency=afterany:{array_job}"),
             "--job-name=ricochet-report".into(),
             format!("--output={}", dir.join("report-%j.out").display()),
-        ]
-        .into_iter()
-        .chain(sbatch_args.iter().cloned())
-        .chain([report.display().to_string()])
-        .collect::<Vec<_>>(),
+        ],
+        sbatch_args,
+        &report,
     )?;
     Ok(Submitted {
         array_job,
@@ -206,11 +202,14 @@ fn write_script(path: &Path, text: &str) -> Result<()> {
     })
 }
 
-/// Runs `sbatch --parsable ARGS` and returns the job id.
-fn sbatch(args: &[String]) -> Result<u64> {
+/// Runs `sbatch --parsable OWN USER SCRIPT` (the user's options after ricochet's, so that they
+/// win) and returns the job id.
+fn sbatch(own: &[String], user: &[String], script: &Path) -> Result<u64> {
     let out = std::process::Command::new("sbatch")
         .arg("--parsable")
-        .args(args)
+        .args(own)
+        .args(user)
+        .arg(script)
         .output()
         .map_err(|e| {
             Error::Slurm(format!(

@@ -262,39 +262,38 @@ fn verdict_result(v: &crate::pipeline::verdict::Verdict) -> Result<()> {
 #[cfg(feature = "video")]
 fn readout_line(t: &crate::pipeline::timing::Timing, r_hat: Option<f64>) -> Option<String> {
     use crate::pipeline::timing::ReadoutSource;
-    let exposure = t.exposure.map_or(String::new(), |e| {
-        format!(
+    // The readout (when one is used) and the exposure (when the streaks tell it), joined.
+    let mut parts = Vec::new();
+    if t.readout_s > 0.0 {
+        let source = match t.source {
+            ReadoutSource::Tag => "the file's tag".to_string(),
+            ReadoutSource::Estimated => format!(
+                "estimated from the flights, ± {:.1} ms",
+                t.readout_sd_s.unwrap_or(f64::NAN) * 1e3
+            ),
+            ReadoutSource::Given => "given".into(),
+            ReadoutSource::None => "none".into(),
+        };
+        let axis = t.axis.map_or("", |a| a.label());
+        let change = match (r_hat, t.restitution_without_correction) {
+            (Some(r), Some(r0)) => {
+                format!("; timed at the frames r̂ would be {r0:.4} ({:+.4})", r - r0)
+            }
+            _ => String::new(),
+        };
+        parts.push(format!(
+            "rolling shutter: readout {:.1} ms along {axis} of the frame ({source}){change}",
+            t.readout_s * 1e3
+        ));
+    }
+    if let Some(e) = t.exposure {
+        parts.push(format!(
             "exposure {:.1} ± {:.1} ms (from the blur streaks)",
             e.exposure_s * 1e3,
             e.sd_s * 1e3
-        )
-    });
-    if t.readout_s == 0.0 {
-        return (!exposure.is_empty()).then_some(exposure);
+        ));
     }
-    let source = match t.source {
-        ReadoutSource::Tag => "the file's tag".to_string(),
-        ReadoutSource::Estimated => format!(
-            "estimated from the flights, ± {:.1} ms",
-            t.readout_sd_s.unwrap_or(f64::NAN) * 1e3
-        ),
-        ReadoutSource::Given => "given".into(),
-        ReadoutSource::None => "none".into(),
-    };
-    let axis = t.axis.map_or("", |a| a.label());
-    let change = match (r_hat, t.restitution_without_correction) {
-        (Some(r), Some(r0)) => format!("; timed at the frames r̂ would be {r0:.4} ({:+.4})", r - r0),
-        _ => String::new(),
-    };
-    let exposure = if exposure.is_empty() {
-        exposure
-    } else {
-        format!("; {exposure}")
-    };
-    Some(format!(
-        "rolling shutter: readout {:.1} ms along {axis} of the frame ({source}){change}{exposure}",
-        t.readout_s * 1e3
-    ))
+    (!parts.is_empty()).then(|| parts.join("; "))
 }
 
 /// The air drag the analysis used and how much it moved r̂, in one line.

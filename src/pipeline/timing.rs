@@ -235,8 +235,8 @@ pub fn cross_check(timing: &Timing, warnings: &mut Vec<String>) {
 
 /// Each detection's time with the readout: t_frame + f·τ, f from its displayed position.
 pub fn retime(t: f64, x_px: f64, y_px: f64, timing: &Timing, camera: Option<&CameraTiming>) -> f64 {
-    match (camera, timing.readout_s > 0.0) {
-        (Some(c), true) => {
+    match camera {
+        Some(c) => {
             let shutter = Shutter {
                 readout_s: timing.readout_s,
                 axis: c.axis,
@@ -245,7 +245,7 @@ pub fn retime(t: f64, x_px: f64, y_px: f64, timing: &Timing, camera: Option<&Cam
             };
             t + shutter.delay_s(x_px, y_px)
         }
-        _ => t,
+        None => t,
     }
 }
 
@@ -625,17 +625,25 @@ mod tests {
         (points, fractions, impacts)
     }
 
+    /// The impact search of [`skewed_drop`]'s track (0.05 px of noise at 500 px/m, 60 fps).
+    fn drop_search() -> ImpactSearch {
+        let mut search = ImpactSearch::new([0.0, -9.81], 1.0 / 60.0, 0.05 / 500.0);
+        search.sigma = 0.05 / 500.0;
+        search
+    }
+
+    /// No drag, known.
+    const NO_DRAG: DragFit = DragFit {
+        k_per_m: 0.0,
+        k_sd_per_m: 0.0,
+    };
+
     #[test]
     fn the_profile_recovers_the_readout_of_a_skewed_drop() {
         for tau in [0.0, 0.008, 0.016] {
             let (points, fractions, impacts) = skewed_drop(tau, ReadoutAxis::Down, 0.05);
-            let mut search = ImpactSearch::new([0.0, -9.81], 1.0 / 60.0, 0.05 / 500.0);
-            search.sigma = 0.05 / 500.0;
-            let known = DragFit {
-                k_per_m: 0.0,
-                k_sd_per_m: 0.0,
-            };
-            let e = estimate(&points, &fractions, &impacts, &search, known, 1.0 / 60.0).unwrap();
+            let search = drop_search();
+            let e = estimate(&points, &fractions, &impacts, &search, NO_DRAG, 1.0 / 60.0).unwrap();
             assert!(
                 (e.readout_s - tau).abs() < 1e-3 && e.determined,
                 "τ {tau}: {e:?}"
@@ -667,13 +675,15 @@ mod tests {
     #[test]
     fn a_readout_across_the_motion_is_not_determined() {
         let (points, fractions, impacts) = skewed_drop(0.016, ReadoutAxis::Left, 0.05);
-        let mut search = ImpactSearch::new([0.0, -9.81], 1.0 / 60.0, 0.05 / 500.0);
-        search.sigma = 0.05 / 500.0;
-        let known = DragFit {
-            k_per_m: 0.0,
-            k_sd_per_m: 0.0,
-        };
-        let e = estimate(&points, &fractions, &impacts, &search, known, 1.0 / 60.0).unwrap();
+        let e = estimate(
+            &points,
+            &fractions,
+            &impacts,
+            &drop_search(),
+            NO_DRAG,
+            1.0 / 60.0,
+        )
+        .unwrap();
         let mut w = Vec::new();
         let t = choose(Some(e), ReadoutAxis::Left, &mut w);
         assert!(!e.determined, "{e:?}");

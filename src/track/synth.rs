@@ -52,6 +52,15 @@ fn disk_coverage(x: usize, y: usize, cx: f64, cy: f64, r: f64) -> f64 {
     n as f64 / 16.0
 }
 
+/// Blends `bgr` over the pixel at byte `i` by the ball's coverage `a` (nothing at 0).
+fn blend(buf: &mut [u8], i: usize, a: f64, bgr: [u8; 3]) {
+    if a > 0.0 {
+        for c in 0..3 {
+            buf[i + c] = (a * bgr[c] as f64 + (1.0 - a) * buf[i + c] as f64).round() as u8;
+        }
+    }
+}
+
 /// Draws a ball of diameter `d` (px) along `path` (its centre at evenly spaced instants of the
 /// exposure), blending `bgr` over the frame by its time-averaged coverage. Returns the true
 /// centre of the streak (the mean position).
@@ -85,12 +94,7 @@ pub fn draw_ball_path(
                 .map(|&(cx, cy)| disk_coverage(x, y, cx, cy, r))
                 .sum::<f64>()
                 / path.len() as f64;
-            if a > 0.0 {
-                let i = 3 * (y * width + x);
-                for c in 0..3 {
-                    buf[i + c] = (a * bgr[c] as f64 + (1.0 - a) * buf[i + c] as f64).round() as u8;
-                }
-            }
+            blend(buf, 3 * (y * width + x), a, bgr);
         }
     }
     let n = path.len() as f64;
@@ -133,13 +137,7 @@ pub fn draw_ball_line(
             .map(|&(cx, cy)| disk_coverage(x, y, cx, cy, r))
             .sum::<f64>()
             / path.len() as f64;
-        if cover > 0.0 {
-            let i = 3 * (y * width + x);
-            for c in 0..3 {
-                buf[i + c] =
-                    (cover * bgr[c] as f64 + (1.0 - cover) * buf[i + c] as f64).round() as u8;
-            }
-        }
+        blend(buf, 3 * (y * width + x), cover, bgr);
     }
 }
 
