@@ -185,33 +185,6 @@ pub(crate) fn profile(flights: &[Vec<Point>], k: f64) -> Option<f64> {
         .sum()
 }
 
-/// Golden-section minimum of `f` on [lo, hi].
-pub(crate) fn golden(f: &dyn Fn(f64) -> f64, mut lo: f64, mut hi: f64) -> f64 {
-    let ratio = (5f64.sqrt() - 1.0) / 2.0;
-    let mut a = hi - ratio * (hi - lo);
-    let mut b = lo + ratio * (hi - lo);
-    let (mut fa, mut fb) = (f(a), f(b));
-    for _ in 0..40 {
-        if fa < fb {
-            hi = b;
-            b = a;
-            fb = fa;
-            a = hi - ratio * (hi - lo);
-            fa = f(a);
-        } else {
-            lo = a;
-            a = b;
-            fa = fb;
-            b = lo + ratio * (hi - lo);
-            fb = f(b);
-        }
-        if hi - lo < 1e-5 * (1.0 + hi) {
-            break;
-        }
-    }
-    0.5 * (lo + hi)
-}
-
 /// Terminal speeds of the coarse scan (m/s): 2 to 300, geometric.
 fn scan_ks() -> Vec<f64> {
     let mut ks = vec![0.0];
@@ -288,7 +261,7 @@ pub(crate) fn minimise(flights: &[Vec<Point>]) -> Option<f64> {
     let lo = ks[best.saturating_sub(1)];
     let hi = ks[(best + 1).min(ks.len() - 1)];
     let f = |k: f64| profile(flights, k).unwrap_or(f64::INFINITY);
-    let k = golden(&f, lo, hi);
+    let k = super::minimise::golden(&f, lo, hi);
     // The edge of the range (no drag) is its own candidate: golden never evaluates it.
     Some(if f(0.0) <= f(k) { 0.0 } else { k })
 }

@@ -12,6 +12,7 @@
 
 pub mod drag;
 pub mod impacts;
+mod minimise;
 pub mod timing;
 pub mod verdict;
 
@@ -425,7 +426,6 @@ pub fn analyze_with_camera(
     timing::cross_check(&chosen, &mut warnings);
     let mut analysis = if chosen.readout_s > 0.0 {
         let mut a = analyze_timed(rows, audio, opts, camera, &chosen)?;
-        widen_for_readout(&mut a, &plain, chosen.readout_s, chosen.readout_sd_s);
         a.timing = timing::Timing {
             restitution_without_correction: plain.restitution,
             ..chosen
@@ -435,29 +435,60 @@ pub fn analyze_with_camera(
         plain.timing = chosen;
         plain
     };
+    let max_s = frame_interval(rows).unwrap_or(1.0 / 30.0).min(0.04);
+    for probe in readout_probes(&analysis.timing, opts.readout, max_s) {
+        let probed = timing::Timing {
+            readout_s: probe,
+            ..analysis.timing.clone()
+        };
+        if let Ok(other) = analyze_timed(rows, audio, opts, camera, &probed) {
+            widen_for_readout(&mut analysis, &other);
+        }
+    }
     analysis.warnings.extend(warnings);
     Ok(analysis)
 }
 
-/// Widens the intervals of `a` (timed with readout τ) by what the readout's uncertainty `sd`
-/// moves r̂ and α̂: their change from `plain` (τ = 0) is linear in τ to first order, so each
-/// moves by |Δ|/τ per second of readout.
-fn widen_for_readout(a: &mut Analysis, plain: &Analysis, tau: f64, sd: Option<f64>) {
-    let Some(sd) = sd.filter(|s| s.is_finite() && *s > 0.0) else {
-        return;
+/// The readouts the track cannot exclude, at which r̂ and α̂ are found again to widen their
+/// intervals: τ̂ ± its sd when the estimate is used; when `--readout auto` keeps the frames'
+/// times because the estimate is within its noise of none, up to τ̂ + sd. A stated readout (a
+/// tag, `--readout`) has none. The drag is fitted again at each, so the intervals follow the
+/// drag-readout valley, where r̂ is not linear in τ (the drag cannot be negative).
+fn readout_probes(t: &timing::Timing, opt: timing::ReadoutOption, max_s: f64) -> Vec<f64> {
+    let Some(e) = t.estimate.filter(|e| e.sd_s.is_finite()) else {
+        return Vec::new();
     };
-    if let (Some(r), Some(r0), Some(ci)) = (
+    let within = |tau: f64| tau.clamp(0.0, max_s);
+    let probes = match (t.source, opt) {
+        (timing::ReadoutSource::Estimated, _) => {
+            vec![within(t.readout_s - e.sd_s), within(t.readout_s + e.sd_s)]
+        }
+        (timing::ReadoutSource::None, timing::ReadoutOption::Auto) => {
+            vec![within(e.readout_s + e.sd_s)]
+        }
+        _ => Vec::new(),
+    };
+    probes
+        .into_iter()
+        .filter(|p| (p - t.readout_s).abs() > 1e-5)
+        .collect()
+}
+
+/// Widens the intervals of `a` by how far r̂ and α̂ move in `other`, the same analysis timed
+/// with a readout one sd away: that move is the sd the readout's uncertainty gives them.
+fn widen_for_readout(a: &mut Analysis, other: &Analysis) {
+    if let (Some(r), Some(r1), Some(ci)) = (
         a.restitution,
-        plain.restitution,
+        other.restitution,
         a.intervals.restitution_ci95,
     ) {
-        a.intervals.restitution_ci95 = Some(verdict::widen(ci, r, (r - r0).abs() / tau * sd));
+        a.intervals.restitution_ci95 = Some(verdict::widen(ci, r, (r1 - r).abs()));
     }
-    if let (Some(al), Some(al0), Some(ci)) =
-        (a.alpha_rad, plain.alpha_rad, a.intervals.alpha_ci95_deg)
+    if let (Some(al), Some(al1), Some(ci)) =
+        (a.alpha_rad, other.alpha_rad, a.intervals.alpha_ci95_deg)
     {
-        let (al, al0) = (al.to_degrees(), al0.to_degrees());
-        a.intervals.alpha_ci95_deg = Some(verdict::widen(ci, al, (al - al0).abs() / tau * sd));
+        let shift = (al1 - al).to_degrees().abs();
+        a.intervals.alpha_ci95_deg = Some(verdict::widen(ci, al.to_degrees(), shift));
     }
 }
 

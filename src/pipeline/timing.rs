@@ -15,16 +15,18 @@ use crate::error::{Error, Result};
 use crate::timing::{ReadoutAxis, Shutter};
 use crate::track::arcs::{ImpactSearch, Point};
 
-/// The readout is determined by the track when its sd is within 1 ms: at a phone's speeds and
-/// frame sizes r̂ moves by about 0.003 per ms of readout, (1 + r)·r·|v|/H.
-pub const DETERMINED_SD_S: f64 = 1e-3;
+/// The readout is determined by the track when its sd is within 1.5 ms: at a phone's speeds and
+/// frame sizes r̂ moves by 0.003–0.013 per ms of readout, (1 + r)·r·|v|/H.
+pub const DETERMINED_SD_S: f64 = 1.5e-3;
 
 /// What the flights' model misses moves τ̂ by this much on recordings without a rolling shutter
-/// (a tracker's sub-pixel errors along a blur streak, the codec): measured 0.0–0.9 ms on the
-/// eleven global-shutter renders of `fixtures/analyze` (the largest under full-exposure blur at
-/// 30 fps). Added to the estimate's sd, so that it is not mistaken for a readout; it moves r̂ by
-/// about 0.0015.
-pub const SYSTEMATIC_SD_S: f64 = 0.5e-3;
+/// (a tracker's sub-pixel errors, the codec), added to the estimate's sd so that it is not
+/// mistaken for a readout. Measured with the drag fitted jointly (as `--drag auto` does) on 35
+/// global-shutter renders (the eleven of `fixtures/analyze` and 24 more, sharp and blurred, 30 to
+/// 240 fps, landscape and upside down): τ̂ has an RMS of 1.56 ms where their noise alone, with
+/// the estimate held at τ ≥ 0, gives 1.06, so the model misses about 1.1 ms; most of it is a
+/// bias toward a readout down the frame (mean 0.97 ms), the largest 4.3 and 4.7 ms.
+pub const SYSTEMATIC_SD_S: f64 = 1.0e-3;
 
 /// What the streaks' model misses moves the exposure by this much: the streak a sharp ball shows
 /// grows with its speed (the codec's motion blur), 1.1–1.2 ms of apparent exposure on the sharp
@@ -94,6 +96,8 @@ pub enum ReadoutSource {
 pub struct ReadoutEstimate {
     pub readout_s: f64,
     pub sd_s: f64,
+    /// The drag k (1/m) the readout was fitted with: jointly with it, unless the drag is given.
+    pub drag_k_per_m: f64,
     pub flights: usize,
     /// Whether the track determines τ: its sd within [`DETERMINED_SD_S`].
     pub determined: bool,
@@ -249,18 +253,28 @@ pub fn retime(t: f64, x_px: f64, y_px: f64, timing: &Timing, camera: Option<&Cam
     }
 }
 
-/// The drag the readout's profile flies the flights with: the analysis's k (1/m) and its sd.
-/// The readout is estimated at that k, and its sd includes what k's sd moves it by: a drag
-/// bends a flight much as a readout does (in the opposite sense), so the two are not told apart
-/// by the flights alone.
+/// The drag the readout's profile flies the flights with: the analysis's k (1/m) and how well
+/// it is known. A drag bends a flight much as a readout does (in the opposite sense when the
+/// readout runs down the frame, in the same sense when it runs up: a phone's clip stored upside
+/// down), so k is fitted jointly with τ unless it is given: free when the analysis estimated it
+/// from these same flights (`k_sd_per_m` infinite), held near a ball preset's typical k by a
+/// Gaussian prior of the preset's sd, fixed when given or none (0).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct DragFit {
     pub k_per_m: f64,
     pub k_sd_per_m: f64,
 }
 
+/// The largest k the joint fit searches (1/m): a terminal speed of 2 m/s, a balloon's.
+const MAX_JOINT_K: f64 = crate::scale::GRAVITY_MPS2 / 4.0;
+
 /// The readout the clean flights show: `points` at their frame times, `fractions` each point's
 /// place in the readout (0–1), the flights between `impacts`; τ searched on [0, `max_s`].
+///
+/// With the drag known, a profile over τ: var τ = 2σ²/(d²SS/dτ²). Otherwise the least of
+/// J(k, τ) = SS(k, τ) + σ²·((k − k₀)/sd₀)² (no prior term when k is free), and τ's marginal
+/// variance, 2σ²·(H⁻¹)ττ of J's Hessian H: the uncertainty of k, and how much of the bend it
+/// could take from τ, are in it.
 pub fn estimate(
     points: &[Point],
     fractions: &[f64],
@@ -297,41 +311,62 @@ pub fn estimate(
             })
             .collect()
     };
-    let profile_at = |k: f64, tau: f64| -> f64 {
+    let ss = |k: f64, tau: f64| -> f64 {
         super::drag::profile(&shifted(tau), k).unwrap_or(f64::INFINITY)
     };
-    let k = drag.k_per_m;
-    let profile = |tau: f64| profile_at(k, tau);
-    let tau = minimise_readout(&|t| profile(t), max_s)?;
-    let ss_min = profile(tau);
+    let k0 = drag.k_per_m;
+    let tau0 = minimise_readout(&|t| ss(k0, t), max_s)?;
+    let joint = drag.k_sd_per_m > 0.0;
     let n: usize = flights.iter().map(|f| 2 * f.len()).sum();
-    let params = 6 * flights.len() + 1;
-    let sigma2 = ss_min / n.saturating_sub(params).max(1) as f64;
-    let h = 0.5e-3;
-    let curvature = if tau > h {
-        (profile(tau + h) - 2.0 * ss_min + profile(tau - h)) / (h * h)
+    let params = 6 * flights.len() + 1 + usize::from(joint);
+    let sigma2 = ss(k0, tau0) / n.saturating_sub(params).max(1) as f64;
+    let h_tau = 0.5e-3;
+    let (k, tau, var_tau) = if joint {
+        let prior_weight = if drag.k_sd_per_m.is_finite() {
+            sigma2 / (drag.k_sd_per_m * drag.k_sd_per_m)
+        } else {
+            0.0
+        };
+        let j = |x: [f64; 2]| ss(x[0], x[1]) + prior_weight * (x[0] - k0).powi(2);
+        let h = [(0.05 * k0).max(2e-3), h_tau];
+        let (x, model) = super::minimise::newton_on_box(
+            &j,
+            [k0, tau0],
+            [0.0, 0.0],
+            [MAX_JOINT_K, max_s],
+            h,
+        )?;
+        let var = model
+            .inverse_hessian()
+            .map_or(f64::INFINITY, |inv| 2.0 * sigma2 * inv[1][1]);
+        (x[0], x[1], var)
     } else {
-        (profile(tau + 2.0 * h) - 2.0 * profile(tau + h) + ss_min) / (h * h)
+        let ss_min = ss(k0, tau0);
+        let curvature = if tau0 > h_tau {
+            (ss(k0, tau0 + h_tau) - 2.0 * ss_min + ss(k0, tau0 - h_tau)) / (h_tau * h_tau)
+        } else {
+            (ss(k0, tau0 + 2.0 * h_tau) - 2.0 * ss(k0, tau0 + h_tau) + ss_min) / (h_tau * h_tau)
+        };
+        let var = if curvature > 0.0 {
+            2.0 * sigma2 / curvature
+        } else {
+            f64::INFINITY
+        };
+        (k0, tau0, var)
     };
     // The residuals of neighbouring frames are not independent (a tracker's sub-pixel errors
     // and a codec's drift change slowly): the sd is that of the effective number of points.
     let inflation = correlation_inflation(&shifted(tau), k);
-    let sd_noise = if curvature > 0.0 && curvature.is_finite() {
-        (2.0 * sigma2 / curvature).sqrt() * inflation
+    let sd_noise = if var_tau.is_finite() && var_tau >= 0.0 {
+        var_tau.sqrt() * inflation
     } else {
         f64::INFINITY
     };
-    // What the drag's uncertainty moves τ̂ by: τ̂ again with k one sd stronger.
-    let sd_drag = if drag.k_sd_per_m > 0.0 {
-        let k1 = k + drag.k_sd_per_m;
-        minimise_readout(&|t| profile_at(k1, t), max_s).map_or(f64::INFINITY, |t1| (t1 - tau).abs())
-    } else {
-        0.0
-    };
-    let sd = sd_noise.hypot(sd_drag).hypot(SYSTEMATIC_SD_S);
+    let sd = sd_noise.hypot(SYSTEMATIC_SD_S);
     Some(ReadoutEstimate {
         readout_s: tau,
         sd_s: sd,
+        drag_k_per_m: k,
         flights: flights.len(),
         determined: sd <= DETERMINED_SD_S,
     })
@@ -351,7 +386,7 @@ fn minimise_readout(profile: &dyn Fn(f64) -> f64, max_s: f64) -> Option<f64> {
     }
     let lo = taus[best.saturating_sub(1)];
     let hi = taus[(best + 1).min(taus.len() - 1)];
-    let tau = super::drag::golden(profile, lo, hi);
+    let tau = super::minimise::golden(profile, lo, hi);
     Some(if profile(0.0) <= profile(tau) {
         0.0
     } else {
@@ -480,11 +515,17 @@ pub fn streak_samples(
         .collect()
 }
 
-/// The drag the readout's profile uses: the analysis's, with its uncertainty.
+/// The drag the readout is fitted with: the analysis's k, free when the analysis estimated it,
+/// a preset's with its typical spread, fixed when given or none.
 pub fn drag_fit(drag: &super::DragModel) -> DragFit {
+    use super::DragSource;
     DragFit {
         k_per_m: drag.k_per_m,
-        k_sd_per_m: drag.k_sd_per_m(),
+        k_sd_per_m: match drag.source {
+            DragSource::Estimated => f64::INFINITY,
+            DragSource::Ball => drag.k_sd_per_m(),
+            DragSource::Given | DragSource::None => 0.0,
+        },
     }
 }
 
@@ -663,13 +704,43 @@ mod tests {
             )
             .unwrap();
             assert!(
-                e2.sd_s >= e.sd_s && e2.readout_s == e.readout_s,
+                e2.sd_s >= e.sd_s && (e2.readout_s - tau).abs() < 1e-3,
                 "τ {tau}: {e2:?} vs {e:?}"
             );
+            assert!(e2.drag_k_per_m < 0.005, "τ {tau}: {e2:?}");
             if tau > 0.0 {
                 assert!(e2.sd_s > e.sd_s, "τ {tau}: {e2:?} vs {e:?}");
             }
         }
+    }
+
+    #[test]
+    fn a_readout_up_the_frame_is_told_from_the_drag_it_resembles() {
+        // Stored upside down, the readout runs up the displayed frame: it slows the falls and
+        // speeds the rises as a drag does. The drag estimated at the frame times takes the bend
+        // for air; fitted jointly, the readout is found and the drag goes.
+        let tau = 0.012;
+        let (points, fractions, impacts) = skewed_drop(tau, ReadoutAxis::Up, 0.05);
+        let search = drop_search();
+        let clean = crate::pipeline::drag::estimate(&points, &impacts, &search).unwrap();
+        assert!(clean.k_per_m > 0.01, "the frame-time drag absorbs the readout: {clean:?}");
+        let free = DragFit {
+            k_per_m: clean.k_per_m,
+            k_sd_per_m: f64::INFINITY,
+        };
+        let e = estimate(&points, &fractions, &impacts, &search, free, 1.0 / 60.0).unwrap();
+        assert!(
+            (e.readout_s - tau).abs() < 1e-3 && (e.readout_s - tau).abs() < 2.0 * e.sd_s,
+            "{e:?}"
+        );
+        assert!(e.drag_k_per_m < 0.1 * clean.k_per_m, "{e:?}");
+        // Held at that drag, the readout is missed.
+        let held = DragFit {
+            k_per_m: clean.k_per_m,
+            k_sd_per_m: 0.0,
+        };
+        let e_held = estimate(&points, &fractions, &impacts, &search, held, 1.0 / 60.0).unwrap();
+        assert!((e_held.readout_s - tau).abs() > 3e-3, "{e_held:?}");
     }
 
     #[test]

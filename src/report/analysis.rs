@@ -131,6 +131,7 @@ fn timing_summary(a: &Analysis) -> Value {
         "estimate": t.estimate.map(|e| json!({
             "readout_ms": e.readout_s * 1e3,
             "readout_sd_ms": finite(e.sd_s * 1e3),
+            "drag_k_per_m": e.drag_k_per_m,
             "flights": e.flights,
             "determined": e.determined,
         })),

@@ -1,6 +1,7 @@
 //! The rolling shutter (issue 13) on rendered recordings with exact truth: landscape 1080p60 at
-//! τ = 0, 8, 16 ms, a phone held upright (stored with a −90° display rotation, τ = 25 ms) and its
-//! untagged control, and a file whose tag states the readout.
+//! τ = 0, 8, 16 ms, a table-tennis ball's drag through a 12 ms readout in landscape and upside
+//! down, a phone held upright (stored with a −90° display rotation, τ = 25 ms) and its untagged
+//! control, and a file whose tag states the readout.
 #![cfg(feature = "video")]
 
 use crate::analyze::{analyze, Run};
@@ -27,9 +28,10 @@ fn landscape(tau_ms: u32) -> String {
 
 #[test]
 fn a_landscape_rolling_shutter_is_estimated_from_the_flights_and_corrected() {
-    // The default analysis (--readout auto, the drag estimated from the same flights).
+    // Issue 13's floors, with the ball's drag known (these renders have none): τ̂ within 1.5 ms
+    // (1 ms of none), r̂ within 0.005 and α̂ within 0.3°.
     for tau in [0u32, 8, 16] {
-        let run = analyze(&landscape(tau), &[]);
+        let run = analyze(&landscape(tau), &["--drag", "none"]);
         let t = &run.summary["timing"];
         let (r, alpha) = (r_hat(&run), num(&run.summary["alpha_deg"]));
         assert_eq!(t["readout_axis"], "+y");
@@ -80,6 +82,66 @@ fn a_landscape_rolling_shutter_is_estimated_from_the_flights_and_corrected() {
 }
 
 #[test]
+fn with_the_drag_unknown_the_readout_is_fitted_with_it_and_the_interval_holds_the_truth() {
+    // The default analysis: the drag is estimated from the same flights, and a drag bends them
+    // much as a readout does, so the two are fitted together. τ̂ is less precise than with the
+    // drag known, within two of its sds of the truth, and r̂'s interval (widened by r̂ found again
+    // a readout sd either side, the drag refitted at each) holds the truth.
+    for tau in [0u32, 8, 16] {
+        let run = analyze(&landscape(tau), &[]);
+        let t = &run.summary["timing"];
+        let e = &t["estimate"];
+        let (estimate, sd) = (num(&e["readout_ms"]), num(&e["readout_sd_ms"]));
+        assert!(
+            (estimate - tau as f64).abs() <= 2.0 * sd,
+            "τ {tau}: τ̂ {estimate} ± {sd} ms"
+        );
+        assert!(num(&e["drag_k_per_m"]) >= 0.0);
+        let ci = &run.summary["restitution_ci95"];
+        assert!(num(&ci[0]) <= R && R <= num(&ci[1]), "τ {tau}: {ci}");
+        if tau > 0 {
+            assert_eq!(t["readout_source"], "estimated", "τ {tau}: {t}");
+            assert!(
+                (r_hat(&run) - R).abs() < (R - num(&t["restitution_without_correction"])).abs(),
+                "τ {tau}: the correction brings r̂ toward the truth: {t}"
+            );
+        }
+    }
+}
+
+#[test]
+fn a_table_tennis_ball_through_a_rolling_shutter_is_read_right_whichever_way_up() {
+    // A real table-tennis ball has a drag (here v_t 9 m/s, k = 0.121 /m) and a phone a readout
+    // (12 ms). Read down the frame, the readout undoes part of the drag's bend; read up it (a
+    // phone upside down), it adds to it. Fitting the drag first and the readout at that drag read
+    // the first as no readout and no drag, r̂ 0.726 [0.700, 0.752] "ok"; fitted together, both
+    // are found and r̂'s interval holds the truth.
+    let k_truth = 9.81 / 81.0;
+    for (f, axis) in [
+        ("rs_drag_plate5_60fps_1080p_12ms.mp4", "+y"),
+        ("rs_drag_plate5_60fps_1080p_12ms_upside_down.mp4", "-y"),
+    ] {
+        let run = analyze(f, &[]);
+        let t = &run.summary["timing"];
+        assert_eq!(t["readout_axis"], axis, "{f}");
+        assert_eq!(t["readout_source"], "estimated", "{f}: {t}");
+        let (tau, sd) = (readout_ms(&run), num(&t["readout_sd_ms"]));
+        assert!((tau - 12.0).abs() <= 2.0 * sd, "{f}: τ̂ {tau} ± {sd} ms");
+        let k = num(&run.summary["drag"]["k_per_m"]);
+        assert!((k - k_truth).abs() <= 0.3 * k_truth, "{f}: k {k} /m");
+        let r = r_hat(&run);
+        let ci = &run.summary["restitution_ci95"];
+        assert!(num(&ci[0]) <= R && R <= num(&ci[1]), "{f}: r̂ {r} {ci}");
+        assert!((r - R).abs() <= 0.015, "{f}: r̂ {r}");
+        assert!(
+            (num(&run.summary["alpha_deg"]) - ALPHA_DEG).abs() <= 0.3,
+            "{f}: α̂ {}",
+            run.summary["alpha_deg"]
+        );
+    }
+}
+
+#[test]
 fn without_the_correction_the_bias_is_reported_and_at_no_readout_nothing_changes() {
     let run = analyze(&landscape(16), &["--drag", "none", "--readout", "none"]);
     assert_eq!(run.summary["timing"]["readout_source"], "none");
@@ -110,15 +172,16 @@ fn without_the_correction_the_bias_is_reported_and_at_no_readout_nothing_changes
 #[test]
 fn a_known_drag_makes_the_readout_more_precise_and_an_imprecise_one_is_said() {
     // A drag fitted from the same flights bends them much as a readout does (in the opposite
-    // sense): its uncertainty is part of τ̂'s. Told there is no drag, the track pins τ down.
+    // sense when the readout runs down the frame): fitted together, the drag's uncertainty is
+    // part of τ̂'s. Told there is no drag, the track pins τ down.
     let auto = analyze(&landscape(8), &[]);
     let known = analyze(&landscape(8), &["--drag", "none"]);
     let sd = |run: &Run| num(&run.summary["timing"]["readout_sd_ms"]);
     assert!(sd(&known) < sd(&auto), "{} vs {}", sd(&known), sd(&auto));
-    assert!(sd(&known) <= 1.0 && (readout_ms(&known) - 8.0).abs() <= 1.5);
-    if sd(&auto) > 1.0 {
-        assert!(auto.stderr.contains("imprecisely"), "{}", auto.stderr);
-    }
+    let determined = |run: &Run| run.summary["timing"]["estimate"]["determined"] == true;
+    assert!(determined(&known) && (readout_ms(&known) - 8.0).abs() <= 1.5);
+    assert!(!determined(&auto), "{}", auto.summary["timing"]);
+    assert!(auto.stderr.contains("imprecisely"), "{}", auto.stderr);
     for run in [&auto, &known] {
         let ci = &run.summary["restitution_ci95"];
         assert!(num(&ci[0]) <= R && R <= num(&ci[1]), "{ci}");
