@@ -22,6 +22,8 @@ mod observer_api;
 mod pipeline;
 #[path = "tests/properties.rs"]
 mod properties;
+#[path = "tests/real_clips.rs"]
+mod real_clips;
 #[path = "tests/sampled.rs"]
 mod sampled;
 #[path = "tests/schema.rs"]

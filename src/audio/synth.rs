@@ -18,19 +18,64 @@ pub fn bounce_times(t1: f64, first_interval: f64, r: f64, n: usize) -> Vec<f64> 
     out
 }
 
-/// Adds a ball click starting exactly at `t0_s`: two damped modes (a table-tennis ball rings at a
-/// few kHz), A·e^{−(t−t₀)/τ}·sin(2πf(t−t₀)), zero before t₀.
+/// The sound of one kind of impact: damped modes A·e^{−t/τ}·sin(2πft), (f Hz, τ s, weight),
+/// under an attack 1 − e^{−t/rise} (0: instant) that starts exactly at the impact.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ClickShape {
+    pub name: &'static str,
+    pub modes: &'static [(f64, f64, f64)],
+    pub rise_s: f64,
+}
+
+/// A table-tennis ball on a table: a bright click ringing at a few kHz, instant attack.
+pub const TABLE_TENNIS_ON_TABLE: ClickShape = ClickShape {
+    name: "table-tennis on a table",
+    modes: &[(4200.0, 0.0012, 1.0), (7300.0, 0.0006, 0.5)],
+    rise_s: 0.0,
+};
+
+/// A tennis ball on stone: a dull thud (a 4–5 ms contact), low modes and a soft attack.
+pub const TENNIS_ON_STONE: ClickShape = ClickShape {
+    name: "tennis ball on stone",
+    modes: &[(1100.0, 0.003, 1.0), (2600.0, 0.0015, 0.4)],
+    rise_s: 0.0002,
+};
+
+/// A rubber ball on a wooden floor: the board's low ringing and a mid-frequency knock.
+pub const RUBBER_ON_WOOD: ClickShape = ClickShape {
+    name: "rubber ball on wood",
+    modes: &[(620.0, 0.006, 1.0), (2200.0, 0.002, 0.6)],
+    rise_s: 0.0001,
+};
+
+/// The impact sounds the synthetic recordings are made of.
+pub const CLICK_SHAPES: [ClickShape; 3] = [TABLE_TENNIS_ON_TABLE, TENNIS_ON_STONE, RUBBER_ON_WOOD];
+
+/// Adds a table-tennis ball's click starting exactly at `t0_s` ([`TABLE_TENNIS_ON_TABLE`]).
 pub fn add_click(x: &mut [f32], sr: f64, t0_s: f64, amplitude: f64) {
-    let modes = [(4200.0, 0.0012, 1.0), (7300.0, 0.0006, 0.5)];
+    add_shaped_click(x, sr, t0_s, amplitude, &TABLE_TENNIS_ON_TABLE);
+}
+
+/// Adds an impact of `shape` starting exactly at `t0_s` (zero before it), its largest excursion
+/// about `amplitude`.
+pub fn add_shaped_click(x: &mut [f32], sr: f64, t0_s: f64, amplitude: f64, shape: &ClickShape) {
+    let longest = shape.modes.iter().map(|m| m.1).fold(0.0, f64::max);
     let start = (t0_s * sr).ceil().max(0.0) as usize;
-    let len = (0.012 * sr) as usize;
+    let len = (10.0 * longest * sr) as usize;
+    let weights: f64 = shape.modes.iter().map(|m| m.2).sum::<f64>().max(1e-12);
     for i in start..(start + len).min(x.len()) {
         let t = i as f64 / sr - t0_s;
-        let v: f64 = modes
+        let attack = if shape.rise_s > 0.0 {
+            1.0 - (-t / shape.rise_s).exp()
+        } else {
+            1.0
+        };
+        let v: f64 = shape
+            .modes
             .iter()
             .map(|&(f, tau, w)| w * (-t / tau).exp() * (2.0 * PI * f * t).sin())
             .sum();
-        x[i] += (amplitude * v / 1.2) as f32;
+        x[i] += (amplitude * attack * v / (0.8 * weights)) as f32;
     }
 }
 

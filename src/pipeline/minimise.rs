@@ -185,7 +185,11 @@ mod tests {
         let product = |i: usize, j: usize| h[i][0] * inv[0][j] + h[i][1] * inv[1][j];
         for (i, j) in [(0, 0), (0, 1), (1, 0), (1, 1)] {
             let identity = if i == j { 1.0 } else { 0.0 };
-            assert!((product(i, j) - identity).abs() < 1e-6, "{i}{j}: {}", product(i, j));
+            assert!(
+                (product(i, j) - identity).abs() < 1e-6,
+                "{i}{j}: {}",
+                product(i, j)
+            );
         }
     }
 
@@ -195,14 +199,20 @@ mod tests {
         // Inside, from far off along the valley.
         let f = valley([0.05, 0.012]);
         let (x, q) = newton_on_box(&f, [0.3, 0.0], lo, hi, h).unwrap();
-        assert!((x[0] - 0.05).abs() < 1e-6 && (x[1] - 0.012).abs() < 1e-7, "{x:?}");
+        assert!(
+            (x[0] - 0.05).abs() < 1e-6 && (x[1] - 0.012).abs() < 1e-7,
+            "{x:?}"
+        );
         assert!(q.inverse_hessian().is_some());
         // Beyond the k = 0 edge: the least value on it.
         let f = valley([-0.02, 0.005]);
         let (x, _) = newton_on_box(&f, [0.1, 0.02], lo, hi, h).unwrap();
         // On k = 0, a = 1 and a² + b² + 2ρab is least at b = −ρ.
         let on_edge = 0.005 - 0.97 * 0.002;
-        assert!(x[0] == 0.0 && (x[1] - on_edge).abs() < 1e-8, "{x:?} vs {on_edge}");
+        assert!(
+            x[0] == 0.0 && (x[1] - on_edge).abs() < 1e-8,
+            "{x:?} vs {on_edge}"
+        );
         // Beyond both: the corner.
         let f = |x: [f64; 2]| (x[0] + 0.1).powi(2) + (x[1] + 0.01).powi(2);
         let (x, _) = newton_on_box(&f, [0.5, 0.02], lo, hi, h).unwrap();
@@ -215,7 +225,11 @@ mod tests {
     fn a_non_convex_model_still_steps_downhill() {
         // A saddle: the box's least corner or edge.
         let f = |x: [f64; 2]| (x[0] - 0.5).powi(2) - (x[1] - 0.02).powi(2) * 100.0;
-        let (x, _) = newton_on_box(&f, [0.2, 0.02], [0.0, 0.0], [1.0, 0.04], [0.01, 0.001]).unwrap();
-        assert!((x[0] - 0.5).abs() < 1e-6 && (x[1] == 0.0 || x[1] == 0.04), "{x:?}");
+        let (x, _) =
+            newton_on_box(&f, [0.2, 0.02], [0.0, 0.0], [1.0, 0.04], [0.01, 0.001]).unwrap();
+        assert!(
+            (x[0] - 0.5).abs() < 1e-6 && (x[1] == 0.0 || x[1] == 0.04),
+            "{x:?}"
+        );
     }
 }

@@ -329,13 +329,8 @@ pub fn estimate(
         };
         let j = |x: [f64; 2]| ss(x[0], x[1]) + prior_weight * (x[0] - k0).powi(2);
         let h = [(0.05 * k0).max(2e-3), h_tau];
-        let (x, model) = super::minimise::newton_on_box(
-            &j,
-            [k0, tau0],
-            [0.0, 0.0],
-            [MAX_JOINT_K, max_s],
-            h,
-        )?;
+        let (x, model) =
+            super::minimise::newton_on_box(&j, [k0, tau0], [0.0, 0.0], [MAX_JOINT_K, max_s], h)?;
         let var = model
             .inverse_hessian()
             .map_or(f64::INFINITY, |inv| 2.0 * sigma2 * inv[1][1]);
@@ -723,7 +718,10 @@ mod tests {
         let (points, fractions, impacts) = skewed_drop(tau, ReadoutAxis::Up, 0.05);
         let search = drop_search();
         let clean = crate::pipeline::drag::estimate(&points, &impacts, &search).unwrap();
-        assert!(clean.k_per_m > 0.01, "the frame-time drag absorbs the readout: {clean:?}");
+        assert!(
+            clean.k_per_m > 0.01,
+            "the frame-time drag absorbs the readout: {clean:?}"
+        );
         let free = DragFit {
             k_per_m: clean.k_per_m,
             k_sd_per_m: f64::INFINITY,

@@ -96,6 +96,35 @@ fn synthetic_click_trains_are_timed_to_a_fraction_of_a_millisecond() {
 }
 
 #[test]
+fn each_kind_of_impact_sound_is_timed_within_a_twentieth_of_a_millisecond() {
+    // Issue 14's click shapes (a table-tennis ball's bright click, a tennis ball's soft thud, a
+    // rubber ball on a ringing board) uncoded, 25 dB above room noise: every onset within 0.05 ms.
+    // Through AAC, `examples/onset_accuracy` measures them (the bright click's pre-echo is what
+    // is left).
+    use ricochet::audio::synth::{add_shaped_click, bounce_times, room_noise, CLICK_SHAPES};
+    for (k, shape) in CLICK_SHAPES.iter().enumerate() {
+        for sr in [44_100.0, 48_000.0] {
+            let times = bounce_times(0.31, 0.4, 0.9, 12);
+            let mut x = room_noise(((times[11] + 0.4) * sr) as usize, sr, 0.003, 60 + k as u64);
+            for (j, &t) in times.iter().enumerate() {
+                add_shaped_click(&mut x, sr, t, 0.7 * 0.9f64.powi(j as i32), shape);
+            }
+            let det = detect(&x, sr, &DetectorConfig::default());
+            let found = rhythm(&det.impacts);
+            assert_eq!(found.len(), times.len(), "{}: {sr} Hz", shape.name);
+            for (t, i) in times.iter().zip(&found) {
+                assert!(
+                    (i.time_s - t).abs() < 0.05e-3,
+                    "{} at {sr} Hz: onset {} for {t}",
+                    shape.name,
+                    i.time_s
+                );
+            }
+        }
+    }
+}
+
+#[test]
 fn weaker_candidates_are_kept_with_low_scores() {
     let s = bouncing_ball(44100, 0.9, 12, 20.0, true, 3);
     let det = detect(&s.samples, 44100.0, &DetectorConfig::default());
