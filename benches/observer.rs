@@ -102,13 +102,42 @@ fn bench_solver(c: &mut Criterion) {
     g.finish();
 }
 
+/// Impact detection on a 48 kHz bounce recording with each onset method, beside the decoding of
+/// the same sound from AAC in .m4a (a fixture of issue 14: 128 kbit/s, 3.6 s).
 fn bench_impacts(c: &mut Criterion) {
-    use ricochet::audio::impacts::{detect, DetectorConfig};
+    use ricochet::audio::impacts::{detect, DetectorConfig, OnsetMethod};
     let s = ricochet::audio::synth::bouncing_ball(48000, 0.9, 20, 20.0, true, 1);
     let mut g = c.benchmark_group("impacts");
     g.throughput(Throughput::Elements(s.samples.len() as u64));
-    g.bench_function("detect_48k", |b| {
-        b.iter(|| black_box(detect(&s.samples, 48000.0, &DetectorConfig::default())))
+    for (name, onset) in [
+        ("detect_48k", OnsetMethod::Template),
+        ("detect_48k_threshold", OnsetMethod::Threshold),
+    ] {
+        let cfg = DetectorConfig {
+            onset,
+            ..DetectorConfig::default()
+        };
+        g.bench_function(name, |b| {
+            b.iter(|| black_box(detect(&s.samples, 48000.0, &cfg)))
+        });
+    }
+    g.finish();
+    let m4a = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("fixtures/audio/onsets/table-tennis_48000_128k_1ch.m4a");
+    let track = ricochet::audio::decode::decode(&m4a).expect("the onset fixture decodes");
+    let mut g = c.benchmark_group("impacts_aac");
+    g.throughput(Throughput::Elements(track.samples.len() as u64));
+    g.bench_function("decode_m4a", |b| {
+        b.iter(|| black_box(ricochet::audio::decode::decode(&m4a).unwrap()))
+    });
+    g.bench_function("detect_decoded", |b| {
+        b.iter(|| {
+            black_box(detect(
+                &track.samples,
+                track.sample_rate as f64,
+                &DetectorConfig::default(),
+            ))
+        })
     });
     g.finish();
 }

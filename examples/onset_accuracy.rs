@@ -2,15 +2,16 @@
 //!
 //! Bounce trains of each click shape (`audio::synth::CLICK_SHAPES`) in room noise are written as
 //! WAV, encoded by ffmpeg's AAC encoder at 64, 96 and 128 kbit/s (44.1 and 48 kHz, mono and
-//! stereo) into `.m4a`, decoded as ricochet decodes a phone's sound (edit list, priming) and
-//! detected; each true onset is matched with the nearest detected one within 5 ms. Prints, per
-//! file, the median and largest |error| and the number of onsets more than
+//! stereo) into `OUT_DIR/STEM.m4a` (the onset times in `OUT_DIR/truth.csv`; the committed copies
+//! are `fixtures/audio/onsets/`), decoded as ricochet decodes a phone's sound (edit list,
+//! priming) and detected; each true onset is matched with the nearest detected one within 5 ms. Prints, per
+//! file and onset method, the median and largest |error| and the number of onsets more than
 //! 0.1 ms off. Needs ffmpeg on PATH.
 //!
 //!     cargo run --release --example onset_accuracy [-- OUT_DIR]
 
 use ricochet::audio::decode::decode;
-use ricochet::audio::impacts::{detect, DetectorConfig};
+use ricochet::audio::impacts::{detect, DetectorConfig, OnsetMethod};
 use ricochet::audio::synth::{add_shaped_click, bounce_times, room_noise, write_wav, CLICK_SHAPES};
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -21,24 +22,31 @@ fn main() {
         .map(PathBuf::from)
         .unwrap_or_else(|| std::env::temp_dir().join("ricochet-onsets"));
     std::fs::create_dir_all(&out).expect("output directory");
-    println!("file,onsets,found,median_abs_ms,max_abs_ms,over_0.1ms,median_signed_ms");
+    println!("file,method,onsets,found,median_abs_ms,max_abs_ms,over_0.1ms,median_signed_ms");
     for (s, shape) in CLICK_SHAPES.iter().enumerate() {
         for (rate, kbps, channels) in [(48_000, 128, 1), (44_100, 96, 2), (48_000, 64, 1)] {
             let stem = format!(
                 "{}_{rate}_{kbps}k_{channels}ch",
                 shape.name.split(' ').next().unwrap_or("click")
             );
-            let wav = out.join(format!("{stem}.wav"));
+            let wav = std::env::temp_dir().join(format!("ricochet-onset-{stem}.wav"));
             let truth = write_train(&wav, rate, shape, 40 + s as u64);
             let m4a = out.join(format!("{stem}.m4a"));
             encode(&wav, &m4a, kbps, channels);
+            std::fs::remove_file(&wav).ok();
+            let lines: Vec<String> = truth.iter().map(|t| format!("{t:.9}")).collect();
+            std::fs::write(
+                out.join("truth.csv"),
+                format!("onset_s\n{}\n", lines.join("\n")),
+            )
+            .expect("truth.csv");
             let track = decode(&m4a).expect("decode");
-            {
-                let det = detect(
-                    &track.samples,
-                    track.sample_rate as f64,
-                    &DetectorConfig::default(),
-                );
+            for method in [OnsetMethod::Threshold, OnsetMethod::Template] {
+                let cfg = DetectorConfig {
+                    onset: method,
+                    ..DetectorConfig::default()
+                };
+                let det = detect(&track.samples, track.sample_rate as f64, &cfg);
                 let found: Vec<f64> = det.impacts.iter().map(|i| i.time_s + track.t0_s).collect();
                 let errors: Vec<f64> = truth
                     .iter()
@@ -56,7 +64,7 @@ fn main() {
                 signed.sort_by(f64::total_cmp);
                 let mid = |v: &[f64]| v.get(v.len() / 2).copied().unwrap_or(f64::NAN);
                 println!(
-                    "{stem},{},{},{:.4},{:.4},{},{:.4}",
+                    "{stem},{method:?},{},{},{:.4},{:.4},{},{:.4}",
                     truth.len(),
                     errors.len(),
                     mid(&abs),
@@ -66,6 +74,61 @@ fn main() {
                 );
             }
         }
+    }
+    real_pingpong();
+}
+
+/// The real ping-pong recording (fixtures/real/) against its author's table of 30 bounce times
+/// (the peaks of a 1 kHz smoothed copy, to 1 ms): the offset table − onset of each bounce, its
+/// median, how many are within ±1 ms of it and the largest departure, and the acoustic r.
+fn real_pingpong() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("fixtures/real");
+    let Ok(track) = decode(&root.join("pingpong_bounces_erickson.wav")) else {
+        return;
+    };
+    let table: Vec<f64> =
+        std::fs::read_to_string(root.join("pingpong_bounces_erickson_30bounces.csv"))
+            .unwrap_or_default()
+            .lines()
+            .skip(1)
+            .filter_map(|l| l.split(',').next()?.parse::<f64>().ok())
+            .map(|ms| ms / 1000.0)
+            .collect();
+    println!("\nreal ping-pong (30 bounces): method,median_offset_ms,within_1ms,max_departure_ms,acoustic_r");
+    for method in [OnsetMethod::Threshold, OnsetMethod::Template] {
+        let cfg = DetectorConfig {
+            onset: method,
+            ..DetectorConfig::default()
+        };
+        let det = detect(&track.samples, track.sample_rate as f64, &cfg);
+        let rhythm: Vec<f64> = det
+            .impacts
+            .iter()
+            .filter(|i| i.in_rhythm)
+            .map(|i| i.time_s)
+            .collect();
+        let offsets: Vec<f64> = table
+            .iter()
+            .filter_map(|t| {
+                rhythm
+                    .iter()
+                    .map(|o| (t - o) * 1e3)
+                    .min_by(|a, b| a.abs().total_cmp(&b.abs()))
+            })
+            .collect();
+        let mut sorted = offsets.clone();
+        sorted.sort_by(f64::total_cmp);
+        let median = sorted.get(sorted.len() / 2).copied().unwrap_or(f64::NAN);
+        let departures: Vec<f64> = offsets.iter().map(|o| (o - median).abs()).collect();
+        let r = ricochet::audio::restitution::acoustic_restitution(&rhythm).map(|a| a.r);
+        println!(
+            "{method:?},{median:.3},{},{:.3},{:.4}",
+            departures.iter().filter(|d| **d <= 1.0).count(),
+            departures.iter().cloned().fold(0.0, f64::max),
+            r.unwrap_or(f64::NAN)
+        );
+        let list: Vec<String> = offsets.iter().map(|o| format!("{o:.2}")).collect();
+        println!("  offsets (ms): {}", list.join(" "));
     }
 }
 

@@ -18,6 +18,8 @@
 //! find the click and the onset is then read off the raw samples: going back from the click's
 //! peak to the first sample of its first half-wave above max(4σ, 10 % of the peak), with no quiet
 //! stretch (0.5 ms below that level) in between, and interpolating the crossing between samples.
+//! With [`OnsetMethod::Template`] (the default) that onset is then refined on the recording's own
+//! impact template ([`super::onset`]), which a codec's pre-echo does not pull early.
 //!
 //! Scores: each candidate's level score rises from 0 at 10 dB to 1 at 25 dB above the floor; the
 //! candidates that form the longest consistent bounce rhythm (each flight time 50–105 % of the
@@ -50,6 +52,36 @@ pub struct DetectorConfig {
     /// Bounds of the ratio of successive flight times in a bounce rhythm.
     pub min_ratio: f64,
     pub max_ratio: f64,
+    /// How each candidate's onset is read off the samples.
+    pub onset: OnsetMethod,
+}
+
+/// How an impact's onset is read off the samples around its click (`--onset`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum OnsetMethod {
+    /// The first crossing of [`ONSET_FRACTION`] of the click's peak, going back from the peak:
+    /// the reference, which a codec's pre-echo can pull early by up to 1.7 ms.
+    Threshold,
+    /// The threshold onset refined on the recording's own impact template
+    /// ([`super::onset`]), where the template fits the click.
+    #[default]
+    Template,
+}
+
+impl std::str::FromStr for OnsetMethod {
+    type Err = crate::error::Error;
+    fn from_str(s: &str) -> crate::error::Result<Self> {
+        match s {
+            "template" => Ok(OnsetMethod::Template),
+            "threshold" => Ok(OnsetMethod::Threshold),
+            other => Err(crate::error::Error::invalid(
+                "onset",
+                other,
+                "template (the recording's own impact sound fitted to each click) or threshold (the first crossing of a quarter of the click's peak)",
+            )),
+        }
+    }
 }
 
 impl Default for DetectorConfig {
@@ -65,6 +97,7 @@ impl Default for DetectorConfig {
             rise_db: 12.0,
             min_ratio: 0.5,
             max_ratio: 1.05,
+            onset: OnsetMethod::default(),
         }
     }
 }
@@ -219,31 +252,9 @@ pub fn detect(x: &[f32], sr: f64, cfg: &DetectorConfig) -> Detection {
                     .map(|k| (k, y[k].abs()))
                     .fold((peak, 0.0), |m, c| if c.1 > m.1 { c } else { m });
                 let theta = (4.0 * sigma).max(ONSET_FRACTION * peak_abs);
-                // Back from the peak to the first sample above θ with no quiet stretch in between.
                 let limit = start.saturating_sub(look_back).max(1);
-                let mut onset = p_abs;
-                let mut below = 0;
-                let mut k = p_abs;
-                while k > limit {
-                    k -= 1;
-                    if y[k].abs() >= theta {
-                        onset = k;
-                        below = 0;
-                    } else {
-                        below += 1;
-                        if below >= quiet {
-                            break;
-                        }
-                    }
-                }
-                // Sub-sample: where |y| crosses θ between onset−1 and onset.
-                let (a, b) = (y[onset - 1].abs(), y[onset].abs());
-                let frac = if b > a {
-                    ((theta - a) / (b - a)).clamp(0.0, 1.0)
-                } else {
-                    1.0
-                };
-                let t_on = (onset as f64 - 1.0 + frac) / sr;
+                let (onset, t_on) = threshold_onset(&y, p_abs, theta, limit, quiet);
+                let t_on = t_on / sr;
                 let e5 = (ps[(onset + five_ms).min(n)] - ps[onset]) / five_ms.max(1) as f64;
                 let strength_db = 10.0 * ((e5 + tiny) / floor_at(onset)).log10();
                 Impact {
@@ -256,6 +267,9 @@ pub fn detect(x: &[f32], sr: f64, cfg: &DetectorConfig) -> Detection {
             })
             .collect();
     mark_rhythm(&mut impacts, cfg);
+    if cfg.onset == OnsetMethod::Template {
+        refine_on_template(&y, sr, quiet, &mut impacts);
+    }
 
     // The detection function at 1 kHz for figures.
     let step = ((sr / 1000.0).round() as usize).max(1);
@@ -270,6 +284,68 @@ pub fn detect(x: &[f32], sr: f64, cfg: &DetectorConfig) -> Detection {
         function_db,
         function_rate_hz: sr / step as f64,
         noise_floor,
+    }
+}
+
+/// Going back from the click's largest sample `p_abs` to the first sample at or above `theta`
+/// with no quiet stretch (`quiet` samples below it) in between, not before `limit`: that sample,
+/// and the onset between samples (where |y| crosses θ from the one before), in samples.
+fn threshold_onset(
+    y: &[f64],
+    p_abs: usize,
+    theta: f64,
+    limit: usize,
+    quiet: usize,
+) -> (usize, f64) {
+    let limit = limit.max(1);
+    let mut onset = p_abs.max(1);
+    let mut below = 0;
+    let mut k = onset;
+    while k > limit {
+        k -= 1;
+        if y[k].abs() >= theta {
+            onset = k;
+            below = 0;
+        } else {
+            below += 1;
+            if below >= quiet {
+                break;
+            }
+        }
+    }
+    let (a, b) = (y[onset - 1].abs(), y[onset].abs());
+    let frac = if b > a {
+        ((theta - a) / (b - a)).clamp(0.0, 1.0)
+    } else {
+        1.0
+    };
+    (onset, onset as f64 - 1.0 + frac)
+}
+
+/// Moves each impact's onset to where the recording's own impact template puts it, where the
+/// template fits (correlation at least [`super::onset::MIN_CORRELATION`]); nothing without a
+/// template (under three clicks in the rhythm).
+fn refine_on_template(y: &[f64], sr: f64, quiet: usize, impacts: &mut [Impact]) {
+    let mut members: Vec<&Impact> = impacts.iter().filter(|i| i.in_rhythm).collect();
+    members.sort_by(|a, b| b.strength_db.total_cmp(&a.strength_db));
+    let onsets: Vec<usize> = members
+        .iter()
+        .map(|i| (i.time_s * sr).round() as usize)
+        .collect();
+    let on_template = |t: &[f64]| -> Option<f64> {
+        let p = (0..t.len()).max_by(|&a, &b| t[a].abs().total_cmp(&t[b].abs()))?;
+        Some(threshold_onset(t, p, ONSET_FRACTION * t[p].abs(), 1, quiet).1)
+    };
+    let Some(template) = super::onset::template(y, &onsets, sr, &on_template) else {
+        return;
+    };
+    for imp in impacts.iter_mut() {
+        let rough = (imp.time_s * sr).round() as usize;
+        if let Some((onset, c)) = super::onset::refine(y, rough, &template, sr) {
+            if c >= super::onset::MIN_CORRELATION {
+                imp.time_s = onset / sr;
+            }
+        }
     }
 }
 

@@ -7,6 +7,7 @@
 
 pub mod decode;
 pub mod impacts;
+pub mod onset;
 pub mod restitution;
 pub mod synth;
 

@@ -33,6 +33,7 @@ pub fn simulate(args: &SimulateArgs) -> Result<()> {
 /// `ricochet impacts`.
 pub fn impacts(args: &ImpactsArgs) -> Result<()> {
     let terminal_speed = args.terminal_speed_mps()?;
+    let onset: crate::audio::impacts::OnsetMethod = args.onset.parse()?;
     if let Some(p) = &args.phyphox {
         return phyphox_impacts(args, p, terminal_speed);
     }
@@ -58,7 +59,10 @@ pub fn impacts(args: &ImpactsArgs) -> Result<()> {
     let det = detect(
         &track.samples,
         track.sample_rate as f64,
-        &DetectorConfig::default(),
+        &DetectorConfig {
+            onset,
+            ..DetectorConfig::default()
+        },
     );
     let dir = args.out_dir();
     ensure_dir(&dir)?;

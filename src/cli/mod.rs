@@ -187,6 +187,11 @@ pub struct AnalyzeArgs {
     /// frame's time), or the readout in ms (phones: 5–33).
     #[arg(long, value_name = "auto|none|MS", default_value = "auto")]
     pub readout: String,
+    /// How each impact's onset is read off the sound: template (the recording's own impact
+    /// sound fitted to each click, which a codec's pre-echo does not pull early) or threshold
+    /// (the first crossing of a quarter of the click's peak: the reference).
+    #[arg(long, value_name = "template|threshold", default_value = "template")]
+    pub onset: String,
     /// Narrow the search to a colour (as for `ricochet track`).
     #[arg(long, value_name = "NAME|HSV:HSV")]
     pub ball_color: Option<String>,
@@ -281,6 +286,7 @@ impl AnalyzeArgs {
             ball,
             drag: self.drag.parse()?,
             readout: self.readout.parse()?,
+            onset: self.onset.parse()?,
             eps,
             scheme: self.scheme.parse()?,
             known_alpha_rad,
@@ -458,6 +464,11 @@ pub struct ImpactsArgs {
     /// none, or the terminal speed in m/s.
     #[arg(long, value_name = "auto|none|VT_MPS", default_value = "auto")]
     pub drag: String,
+    /// How each impact's onset is read off the sound: template (the recording's own impact
+    /// sound fitted to each click) or threshold (the first crossing of a quarter of the click's
+    /// peak: the reference).
+    #[arg(long, value_name = "template|threshold", default_value = "template")]
+    pub onset: String,
     /// Output directory [default: FILE's stem + .ricochet, beside FILE].
     #[arg(long, value_name = "DIR")]
     pub out: Option<PathBuf>,

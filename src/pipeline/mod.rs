@@ -129,6 +129,8 @@ pub struct AnalyzeOptions {
     pub ball: Option<crate::drag::Ball>,
     /// The camera's rolling-shutter readout: `--readout auto|none|MS`.
     pub readout: timing::ReadoutOption,
+    /// How the impacts' onsets are read off the sound: `--onset template|threshold`.
+    pub onset: crate::audio::impacts::OnsetMethod,
 }
 
 impl Default for AnalyzeOptions {
@@ -144,6 +146,7 @@ impl Default for AnalyzeOptions {
             drag: DragOption::Auto,
             ball: Some(crate::drag::BALLS[0]),
             readout: timing::ReadoutOption::Auto,
+            onset: crate::audio::impacts::OnsetMethod::default(),
         }
     }
 }

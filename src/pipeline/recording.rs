@@ -1,6 +1,14 @@
 //! A recording on disk: the video's track and the sound (of the video, or of a separate file).
 
-use crate::audio::impacts::{detect, Detection as AudioDetection, DetectorConfig};
+use crate::audio::impacts::{detect, Detection as AudioDetection, DetectorConfig, OnsetMethod};
+
+/// The sound's impact detector with the onsets read by `onset`.
+fn detector(onset: OnsetMethod) -> DetectorConfig {
+    DetectorConfig {
+        onset,
+        ..DetectorConfig::default()
+    }
+}
 use crate::audio::AudioTrack;
 use crate::error::{Error, Result};
 use crate::track::tracker::TrackerConfig;
@@ -21,6 +29,7 @@ pub fn load(
     video: &Path,
     audio: Option<&Path>,
     cfg: TrackerConfig,
+    onset: OnsetMethod,
     progress: &mut dyn Progress,
 ) -> Result<Recording> {
     if !video.exists() {
@@ -49,7 +58,7 @@ pub fn load(
         },
     };
     let audio = sound.map(|t| {
-        let det = detect(&t.samples, t.sample_rate as f64, &DetectorConfig::default());
+        let det = detect(&t.samples, t.sample_rate as f64, &detector(onset));
         (t, det)
     });
     let track = track_recording(&mut rec, cfg, progress)?;
@@ -222,7 +231,14 @@ pub fn analyze_to_dir(
     let made_here = !dir.exists();
     ensure_dir(dir).map_err(Failure::at("write"))?;
     let summary_path = remove_old_summary(dir)?;
-    let rec = load(&req.video, req.audio.as_deref(), cfg, progress).map_err(|e| {
+    let rec = load(
+        &req.video,
+        req.audio.as_deref(),
+        cfg,
+        req.options.onset,
+        progress,
+    )
+    .map_err(|e| {
         if made_here {
             // Only an empty folder is removed.
             let _ = std::fs::remove_dir(dir);
@@ -343,7 +359,11 @@ pub fn analyze_track_file(req: &TrackRequest) -> std::result::Result<ImportOutco
         .transpose()
         .map_err(Failure::at("audio"))?
         .map(|t| {
-            let det = detect(&t.samples, t.sample_rate as f64, &DetectorConfig::default());
+            let det = detect(
+                &t.samples,
+                t.sample_rate as f64,
+                &detector(req.options.onset),
+            );
             (t, det)
         });
     crate::video::track::write_rows_csv(&imported.rows, &dir.join("track.csv"))

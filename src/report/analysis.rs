@@ -47,6 +47,7 @@ pub fn summary(a: &Analysis, input: Value) -> Value {
             "impacts": o.impacts,
             "sync": o.sync,
             "gravity": o.gravity,
+            "onset": o.onset,
             "model_acceleration_mps2": a.model_acceleration_mps2,
         },
         "verdict": a.verdict,

@@ -124,6 +124,101 @@ fn each_kind_of_impact_sound_is_timed_within_a_twentieth_of_a_millisecond() {
     }
 }
 
+/// The onsets of `file` by `method` against `fixtures/audio/onsets/truth.csv`: each true onset's
+/// error (s) to the nearest detection in the rhythm.
+fn onset_errors(file: &Path, method: ricochet::audio::impacts::OnsetMethod) -> Vec<f64> {
+    let truth: Vec<f64> = std::fs::read_to_string(fixture("audio/onsets/truth.csv"))
+        .unwrap()
+        .lines()
+        .skip(1)
+        .map(|l| l.parse().unwrap())
+        .collect();
+    let track = decode(file).unwrap();
+    let cfg = DetectorConfig {
+        onset: method,
+        ..DetectorConfig::default()
+    };
+    let det = detect(&track.samples, track.sample_rate as f64, &cfg);
+    let found = rhythm(&det.impacts);
+    assert_eq!(found.len(), truth.len(), "{}", file.display());
+    truth
+        .iter()
+        .zip(&found)
+        .map(|(t, i)| i.time_s + track.t0_s - t)
+        .collect()
+}
+
+#[test]
+fn onsets_through_aac_pre_echo_are_within_a_tenth_of_a_millisecond() {
+    // Issue 14: three impact sounds through AAC at 64, 96 and 128 kbit/s, 44.1 and 48 kHz, mono
+    // and stereo. The template onset: every one within 0.1 ms of the truth, median ≤ 0.03 ms, and
+    // its worst never worse than the threshold reference's (beyond 0.03 ms), whose first
+    // crossing the bright click's pre-echo pulls early (measured up to 1.7 ms at 64 kbit/s).
+    use ricochet::audio::impacts::OnsetMethod;
+    let dir = fixture("audio/onsets");
+    let mut files: Vec<PathBuf> = std::fs::read_dir(&dir)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|e| e == "m4a"))
+        .collect();
+    files.sort();
+    assert_eq!(files.len(), 9);
+    let largest = |e: &[f64]| e.iter().map(|x| x.abs()).fold(0.0, f64::max);
+    let mut reference_misses = 0;
+    for f in &files {
+        let template = onset_errors(f, OnsetMethod::Template);
+        let threshold = onset_errors(f, OnsetMethod::Threshold);
+        let med = median(template.iter().map(|e| e.abs()).collect());
+        assert!(
+            largest(&template) <= 0.1e-3 && med <= 0.03e-3,
+            "{}: largest {:.4} ms, median {:.4} ms",
+            f.display(),
+            largest(&template) * 1e3,
+            med * 1e3
+        );
+        // Where the reference is already within the median floor, the two may differ by
+        // microseconds either way.
+        assert!(
+            largest(&template) <= largest(&threshold).max(0.03e-3),
+            "{}",
+            f.display()
+        );
+        reference_misses += threshold.iter().filter(|e| e.abs() > 0.1e-3).count();
+    }
+    // The reference misses the floor on the bright clicks: the comparison shows something.
+    assert!(reference_misses >= 3, "{reference_misses}");
+}
+
+#[test]
+fn on_the_real_recording_the_template_changes_nothing_it_does_not_fit() {
+    // The real ping-pong clicks differ from one another (correlation with their template
+    // 0.26–0.81): where the template does not fit, the threshold onset stands, so the bounce
+    // times and the acoustic r are those of the reference.
+    use ricochet::audio::impacts::OnsetMethod;
+    let track = decode(&fixture("real/pingpong_bounces_erickson.wav")).unwrap();
+    let times = |method| -> Vec<f64> {
+        let cfg = DetectorConfig {
+            onset: method,
+            ..DetectorConfig::default()
+        };
+        let det = detect(&track.samples, 44100.0, &cfg);
+        rhythm(&det.impacts).iter().map(|i| i.time_s).collect()
+    };
+    let (template, threshold) = (times(OnsetMethod::Template), times(OnsetMethod::Threshold));
+    assert_eq!(template.len(), threshold.len());
+    let moved = template
+        .iter()
+        .zip(&threshold)
+        .filter(|(a, b)| (*a - *b).abs() > 1e-6)
+        .count();
+    assert!(moved <= 3, "{moved} onsets moved");
+    let (a, b) = (
+        acoustic_restitution(&template).unwrap().r,
+        acoustic_restitution(&threshold).unwrap().r,
+    );
+    assert!((a - b).abs() < 1e-3, "{a} vs {b}");
+}
+
 #[test]
 fn weaker_candidates_are_kept_with_low_scores() {
     let s = bouncing_ball(44100, 0.9, 12, 20.0, true, 3);
