@@ -54,6 +54,9 @@ pub struct DetectorConfig {
     pub max_ratio: f64,
     /// How each candidate's onset is read off the samples.
     pub onset: OnsetMethod,
+    /// Whether a loud candidate that sounds unlike the rhythm's impacts is ruled out (the second
+    /// vote, [`super::spectrum`]); off, the rhythm alone decides.
+    pub spectral_vote: bool,
 }
 
 /// How an impact's onset is read off the samples around its click (`--onset`).
@@ -98,6 +101,7 @@ impl Default for DetectorConfig {
             min_ratio: 0.5,
             max_ratio: 1.05,
             onset: OnsetMethod::default(),
+            spectral_vote: true,
         }
     }
 }
@@ -115,6 +119,11 @@ pub struct Impact {
     pub in_rhythm: bool,
     /// Time of the envelope's maximum (s).
     pub peak_time_s: f64,
+    /// The correlation of its band levels with the recording's impacts' (−1 to 1), and the time
+    /// it takes to die away by 20 dB (ms); None where there is no template (under three impacts
+    /// in the rhythm) or the sound runs past the end.
+    pub spectral_similarity: Option<f64>,
+    pub decay_ms: Option<f64>,
 }
 
 /// The detection function alongside the impacts, for figures.
@@ -263,12 +272,17 @@ pub fn detect(x: &[f32], sr: f64, cfg: &DetectorConfig) -> Detection {
                     score: level_score(strength_db),
                     in_rhythm: false,
                     peak_time_s: peak as f64 / sr,
+                    spectral_similarity: None,
+                    decay_ms: None,
                 }
             })
             .collect();
     mark_rhythm(&mut impacts, cfg);
     if cfg.onset == OnsetMethod::Template {
         refine_on_template(&y, sr, quiet, &mut impacts);
+    }
+    if cfg.spectral_vote {
+        vote_by_spectrum(x, sr, cfg, &mut impacts);
     }
 
     // The detection function at 1 kHz for figures.
@@ -346,6 +360,68 @@ fn refine_on_template(y: &[f64], sr: f64, quiet: usize, impacts: &mut [Impact]) 
                 imp.time_s = onset / sr;
             }
         }
+    }
+}
+
+/// Candidates at least this far above the floor (dB) are loud enough for their spectrum to be
+/// judged; quieter ones keep the rhythm's verdict alone.
+pub const SPECTRUM_RELIABLE_DB: f64 = 15.0;
+
+/// The second vote: each candidate's spectral signature against the rhythm's strongest impacts'
+/// ([`super::spectrum`]); a loud candidate that sounds unlike them is no impact, and the rhythm
+/// is found again without it.
+fn vote_by_spectrum(x: &[f32], sr: f64, cfg: &DetectorConfig, impacts: &mut [Impact]) {
+    use super::spectrum;
+    let mut planner = rustfft::FftPlanner::new();
+    let at = |t: f64| (t * sr).round().max(0.0) as usize;
+    let signatures: Vec<Option<spectrum::Signature>> = (0..impacts.len())
+        .map(|k| {
+            let next = impacts.get(k + 1).map_or(x.len(), |n| at(n.time_s));
+            spectrum::signature(x, sr, at(impacts[k].time_s), next, &mut planner)
+        })
+        .collect();
+    let mut members: Vec<usize> = (0..impacts.len())
+        .filter(|&k| impacts[k].in_rhythm && signatures[k].is_some())
+        .collect();
+    members.sort_by(|&a, &b| impacts[b].strength_db.total_cmp(&impacts[a].strength_db));
+    members.truncate(8);
+    if members.len() < 3 {
+        return;
+    }
+    let chosen: Vec<spectrum::Signature> = members
+        .iter()
+        .filter_map(|&k| signatures[k].clone())
+        .collect();
+    let Some(template) = spectrum::template(&chosen) else {
+        return;
+    };
+    let mut vetoed = vec![false; impacts.len()];
+    for (k, (imp, sig)) in impacts.iter_mut().zip(&signatures).enumerate() {
+        let Some(sig) = sig else { continue };
+        imp.spectral_similarity = Some(spectrum::similarity(sig, &template));
+        imp.decay_ms = sig.decay_ms;
+        vetoed[k] = imp.strength_db >= SPECTRUM_RELIABLE_DB && spectrum::unlike(sig, &template);
+    }
+    if !vetoed.iter().any(|v| *v) {
+        return;
+    }
+    // The rhythm again, among the candidates that sound like impacts.
+    let kept: Vec<usize> = (0..impacts.len()).filter(|&k| !vetoed[k]).collect();
+    let mut rest: Vec<Impact> = kept
+        .iter()
+        .map(|&k| Impact {
+            score: level_score(impacts[k].strength_db),
+            in_rhythm: false,
+            ..impacts[k].clone()
+        })
+        .collect();
+    mark_rhythm(&mut rest, cfg);
+    for (imp, &k) in rest.into_iter().zip(&kept) {
+        impacts[k] = imp;
+    }
+    for (imp, _) in impacts.iter_mut().zip(&vetoed).filter(|(_, v)| **v) {
+        imp.in_rhythm = false;
+        imp.score = 0.25 * level_score(imp.strength_db);
     }
 }
 

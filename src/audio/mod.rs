@@ -9,6 +9,7 @@ pub mod decode;
 pub mod impacts;
 pub mod onset;
 pub mod restitution;
+pub mod spectrum;
 pub mod synth;
 
 /// Peak level (full scale = 1) below which a track counts as silent (−80 dBFS).

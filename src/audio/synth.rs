@@ -82,26 +82,101 @@ pub fn add_shaped_click(x: &mut [f32], sr: f64, t0_s: f64, amplitude: f64, shape
 /// Adds a hand clap at `t0_s`: a noise burst band-limited to about 0.5–3 kHz, 1 ms attack and
 /// 15 ms decay (longer and lower than a ball click).
 pub fn add_clap(x: &mut [f32], sr: f64, t0_s: f64, amplitude: f64, seed: u64) {
+    let clap = NoiseBurst {
+        band_hz: (500.0, 3000.0),
+        attack_s: 0.001,
+        decay_s: 0.015,
+        length_s: 0.08,
+    };
+    add_noise_burst(x, sr, t0_s, amplitude, &clap, seed);
+}
+
+/// A burst of band-limited noise: a clap, a door, a gust.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct NoiseBurst {
+    pub band_hz: (f64, f64),
+    pub attack_s: f64,
+    pub decay_s: f64,
+    pub length_s: f64,
+}
+
+/// A door slammed shut: low, broadband, long.
+pub const DOOR: NoiseBurst = NoiseBurst {
+    band_hz: (50.0, 800.0),
+    attack_s: 0.002,
+    decay_s: 0.12,
+    length_s: 0.6,
+};
+
+/// A footstep on a hard floor: a low thud of a heel.
+pub const FOOTSTEP: ClickShape = ClickShape {
+    name: "footstep",
+    modes: &[(90.0, 0.025, 1.0), (240.0, 0.012, 0.6)],
+    rise_s: 0.002,
+};
+
+/// Adds a noise burst at `t0_s` (peak `amplitude`): white noise through two one-pole filters
+/// (a crude band-pass) under a linear attack and an exponential decay.
+pub fn add_noise_burst(
+    x: &mut [f32],
+    sr: f64,
+    t0_s: f64,
+    amplitude: f64,
+    burst: &NoiseBurst,
+    seed: u64,
+) {
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let start = (t0_s * sr).ceil().max(0.0) as usize;
-    let len = (0.08 * sr) as usize;
-    // Two one-pole filters make a crude band-pass.
-    let a_lo = (-2.0 * PI * 500.0 / sr).exp();
-    let a_hi = (-2.0 * PI * 3000.0 / sr).exp();
+    let len = (burst.length_s * sr) as usize;
+    let a_lo = (-2.0 * PI * burst.band_hz.0 / sr).exp();
+    let a_hi = (-2.0 * PI * burst.band_hz.1 / sr).exp();
     let (mut lp_hi, mut lp_lo) = (0.0f64, 0.0f64);
-    let mut burst = Vec::with_capacity(len);
+    let mut samples = Vec::with_capacity(len);
     for i in 0..len {
         let t = i as f64 / sr;
-        let env = (t / 0.001).min(1.0) * (-(t - 0.001).max(0.0) / 0.015).exp();
+        let env =
+            (t / burst.attack_s).min(1.0) * (-(t - burst.attack_s).max(0.0) / burst.decay_s).exp();
         let w: f64 = rng.gen_range(-1.0..1.0);
         lp_hi = a_hi * lp_hi + (1.0 - a_hi) * w;
         lp_lo = a_lo * lp_lo + (1.0 - a_lo) * lp_hi;
-        burst.push(env * (lp_hi - lp_lo));
+        samples.push(env * (lp_hi - lp_lo));
     }
-    let peak = burst.iter().fold(0.0f64, |m, v| m.max(v.abs())).max(1e-12);
-    for (k, v) in burst.into_iter().enumerate() {
+    let peak = samples
+        .iter()
+        .fold(0.0f64, |m, v| m.max(v.abs()))
+        .max(1e-12);
+    for (k, v) in samples.into_iter().enumerate() {
         if let Some(s) = x.get_mut(start + k) {
             *s += (amplitude * v / peak) as f32;
+        }
+    }
+}
+
+/// Adds a voiced syllable at `t0_s`, `duration_s` long: harmonics of a fundamental `f0_hz`
+/// (each 1/k as loud, the first formants' bands at 500 and 1500 Hz stressed) under a 20 ms rise
+/// and fall, peak about `amplitude`.
+pub fn add_voice(x: &mut [f32], sr: f64, t0_s: f64, duration_s: f64, f0_hz: f64, amplitude: f64) {
+    let start = (t0_s * sr).ceil().max(0.0) as usize;
+    let len = (duration_s * sr) as usize;
+    let formant = |f: f64| {
+        1.0 + 2.0 * (-((f - 500.0) / 150.0).powi(2)).exp()
+            + 1.5 * (-((f - 1500.0) / 300.0).powi(2)).exp()
+    };
+    let harmonics: Vec<(f64, f64)> = (1..=20)
+        .map(|k| k as f64 * f0_hz)
+        .filter(|f| *f < 0.45 * sr)
+        .map(|f| (f, formant(f) * f0_hz / f))
+        .collect();
+    let norm: f64 = harmonics.iter().map(|h| h.1).sum::<f64>().max(1e-12);
+    for i in 0..len {
+        let t = i as f64 / sr;
+        let env = (t / 0.02).min(1.0) * ((duration_s - t) / 0.02).clamp(0.0, 1.0);
+        let v: f64 = harmonics
+            .iter()
+            .map(|&(f, a)| a * (2.0 * PI * f * t).sin())
+            .sum();
+        if let Some(s) = x.get_mut(start + i) {
+            *s += (amplitude * env * v / norm) as f32;
         }
     }
 }

@@ -27,7 +27,8 @@ pub enum Command {
     ///
     /// FILE is a video with an audio track (.mp4, .mov, .mkv) or a sound file (.wav, .flac,
     /// .mp3, .ogg). Writes impacts.csv (time_s, strength in dB above the noise floor, score 0–1,
-    /// in_rhythm, peak_time_s), flights.csv and audio.png|svg into the output directory.
+    /// in_rhythm, peak_time_s, spectral_similarity, decay_ms), flights.csv and audio.png|svg
+    /// into the output directory.
     Impacts(ImpactsArgs),
     /// Track the ball through a video (needs the `video` feature, on by default).
     ///

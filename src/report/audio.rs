@@ -16,7 +16,17 @@ use std::path::Path;
 pub fn write_impacts_csv(track: &AudioTrack, det: &Detection, path: &Path) -> Result<()> {
     write_atomic(path, |w| {
         let mut out = csv::Writer::from_writer(w);
-        out.write_record(["time_s", "strength", "score", "in_rhythm", "peak_time_s"])?;
+        out.write_record([
+            "time_s",
+            "strength",
+            "score",
+            "in_rhythm",
+            "peak_time_s",
+            "spectral_similarity",
+            "decay_ms",
+        ])?;
+        let opt =
+            |v: Option<f64>, digits: usize| v.map_or(String::new(), |x| format!("{x:.digits$}"));
         for i in &det.impacts {
             out.write_record([
                 format!("{:.6}", i.time_s + track.t0_s),
@@ -24,6 +34,8 @@ pub fn write_impacts_csv(track: &AudioTrack, det: &Detection, path: &Path) -> Re
                 format!("{:.3}", i.score),
                 i.in_rhythm.to_string(),
                 format!("{:.6}", i.peak_time_s + track.t0_s),
+                opt(i.spectral_similarity, 3),
+                opt(i.decay_ms, 1),
             ])?;
         }
         out.flush()

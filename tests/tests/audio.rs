@@ -220,6 +220,67 @@ fn on_the_real_recording_the_template_changes_nothing_it_does_not_fit() {
 }
 
 #[test]
+fn sounds_unlike_the_ball_are_no_impacts_even_in_its_rhythm() {
+    // Issue 14's distractors, placed where the bounce rhythm alone would take them: a door
+    // slammed one flight before the first bounce, a footstep and a clap where the next two
+    // bounces would fall after the last, a voice mid-flight, all as loud as the loudest bounce;
+    // outdoor noise 20 dB below the weakest bounce. The spectral vote rules every one out and
+    // keeps every bounce; the rhythm alone takes some of them.
+    use ricochet::audio::synth::{
+        add_clap, add_click, add_noise_burst, add_shaped_click, add_voice, bounce_times,
+        click_rms_5ms, room_noise, DOOR, FOOTSTEP,
+    };
+    let sr = 48_000.0;
+    let times = bounce_times(0.8, 0.4, 0.9, 10);
+    let last_gap = times[9] - times[8];
+    let door = times[0] - 0.4 / 0.9;
+    let footstep = times[9] + 0.9 * last_gap;
+    let clap = footstep + 0.81 * last_gap;
+    let voice = times[2] + 0.4 * (times[3] - times[2]);
+    let amplitudes: Vec<f64> = (0..10).map(|k| 0.6 * 0.9f64.powi(k)).collect();
+    let noise_rms = amplitudes[9] * click_rms_5ms(sr) / 10.0;
+    let mut x = room_noise(((clap + 0.5) * sr) as usize, sr, noise_rms, 21);
+    for (t, a) in times.iter().zip(&amplitudes) {
+        add_click(&mut x, sr, *t, *a);
+    }
+    add_noise_burst(&mut x, sr, door, 0.6, &DOOR, 22);
+    add_shaped_click(&mut x, sr, footstep, 0.6, &FOOTSTEP);
+    add_clap(&mut x, sr, clap, 0.6, 23);
+    add_voice(&mut x, sr, voice, 0.1, 140.0, 0.3);
+    let distractors = [
+        ("door", door),
+        ("footstep", footstep),
+        ("clap", clap),
+        ("voice", voice),
+    ];
+    let taken = |vote: bool| -> (Vec<f64>, Vec<&str>) {
+        let cfg = DetectorConfig {
+            spectral_vote: vote,
+            ..DetectorConfig::default()
+        };
+        let det = detect(&x, sr, &cfg);
+        let found: Vec<f64> = rhythm(&det.impacts).iter().map(|i| i.time_s).collect();
+        let wrong = distractors
+            .iter()
+            .filter(|(_, t)| found.iter().any(|f| (f - t).abs() < 0.01))
+            .map(|(n, _)| *n)
+            .collect();
+        (found, wrong)
+    };
+    let (found, wrong) = taken(true);
+    assert!(wrong.is_empty(), "taken for impacts: {wrong:?}");
+    assert_eq!(found.len(), times.len(), "{found:?}");
+    for (f, t) in found.iter().zip(&times) {
+        assert!((f - t).abs() < 0.1e-3, "{f} vs {t}");
+    }
+    let (_, wrong_by_rhythm) = taken(false);
+    assert!(
+        !wrong_by_rhythm.is_empty(),
+        "the rhythm alone rules them all out too"
+    );
+}
+
+#[test]
 fn weaker_candidates_are_kept_with_low_scores() {
     let s = bouncing_ball(44100, 0.9, 12, 20.0, true, 3);
     let det = detect(&s.samples, 44100.0, &DetectorConfig::default());

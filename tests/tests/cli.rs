@@ -203,7 +203,23 @@ fn impacts_writes_the_table_the_flights_and_the_figure() {
         .success()
         .stderr(predicate::str::contains("acoustic restitution r = 0.94"));
     let csv = read(&out.join("impacts.csv"));
-    assert!(csv.starts_with("time_s,strength,score,in_rhythm,peak_time_s\n"));
+    assert!(csv
+        .starts_with("time_s,strength,score,in_rhythm,peak_time_s,spectral_similarity,decay_ms\n"));
+    // The rhythm's impacts sound like one another (the second vote's score).
+    let similar = csv
+        .lines()
+        .filter(|l| l.contains(",true,"))
+        .filter(|l| {
+            l.split(',')
+                .nth(5)
+                .and_then(|v| v.parse::<f64>().ok())
+                .is_some_and(|s| s > 0.5)
+        })
+        .count();
+    assert!(
+        similar >= 30,
+        "{similar} in rhythm with a spectral similarity over 0.5"
+    );
     let in_rhythm = csv.lines().filter(|l| l.contains(",true,")).count();
     assert!(in_rhythm >= 30, "{in_rhythm} impacts in rhythm");
     let flights = read(&out.join("flights.csv"));
