@@ -84,6 +84,74 @@ pub fn acoustic_restitution_with_drag(
     robust_rate(&points, flights, per_bounce)
 }
 
+/// How the per-bounce r varies with the speed of the impact (air drag and the ball's own speed
+/// dependence make it vary): the least-squares line r = r̄ + s·(v − v̄) over the bounces, with
+/// the points beyond 3 robust sds of a first fit left out.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SpeedDependence {
+    /// v̄, the mean impact speed (m/s), and r at it.
+    pub mean_speed_mps: f64,
+    pub r_at_mean: f64,
+    /// s (per m/s) and its standard error (from the scatter of the per-bounce r: the onsets'
+    /// jitter and what the line misses).
+    pub slope_per_mps: f64,
+    pub slope_sd_per_mps: f64,
+    /// Each bounce's impact speed (m/s), in the order of `per_bounce`.
+    pub speeds_mps: Vec<f64>,
+    /// The bounces the line rests on.
+    pub used: usize,
+}
+
+/// The per-bounce r of `a` against each impact's speed: the landing speed of the flight before
+/// it, gT/2 without drag, or with the drag of `terminal_speed_mps` the landing speed of the
+/// launch speed that flight time implies. None under four bounces.
+pub fn speed_dependence(
+    a: &AcousticRestitution,
+    terminal_speed_mps: Option<f64>,
+) -> Option<SpeedDependence> {
+    let g = crate::scale::GRAVITY_MPS2;
+    let speeds: Vec<f64> = a.flight_times_s[..a.per_bounce.len()]
+        .iter()
+        .map(|&t| match terminal_speed_mps {
+            Some(vt) if vt.is_finite() => {
+                let f = VerticalFlight {
+                    terminal_speed_mps: vt,
+                };
+                f.launch_speed(t).map(|u| f.landing_speed(u))
+            }
+            _ => Some(0.5 * g * t),
+        })
+        .collect::<Option<_>>()?;
+    let points: Vec<(f64, f64)> = speeds
+        .iter()
+        .copied()
+        .zip(a.per_bounce.iter().copied())
+        .collect();
+    if points.len() < 4 {
+        return None;
+    }
+    let (a0, b0, _) = fit(&points)?;
+    let mut resid: Vec<f64> = points.iter().map(|p| (p.1 - a0 - b0 * p.0).abs()).collect();
+    resid.sort_by(f64::total_cmp);
+    let mad = resid[resid.len() / 2] * 1.4826;
+    let keep: Vec<(f64, f64)> = points
+        .iter()
+        .copied()
+        .filter(|p| (p.1 - a0 - b0 * p.0).abs() <= (3.0 * mad).max(1e-6))
+        .collect();
+    let kept = if keep.len() >= 4 { keep } else { points };
+    let (intercept, slope, se) = fit(&kept)?;
+    let mean = kept.iter().map(|p| p.0).sum::<f64>() / kept.len() as f64;
+    Some(SpeedDependence {
+        mean_speed_mps: mean,
+        r_at_mean: intercept + slope * mean,
+        slope_per_mps: slope,
+        slope_sd_per_mps: se,
+        speeds_mps: speeds,
+        used: kept.len(),
+    })
+}
+
 fn flight_times(times_s: &[f64]) -> Vec<f64> {
     times_s
         .windows(2)
@@ -135,6 +203,16 @@ mod tests {
         assert!(0.85 - plain.r > 0.01, "{}", plain.r);
         assert!((corrected.r - 0.85).abs() < 1e-6, "{}", corrected.r);
         assert!(corrected.per_bounce.iter().all(|r| (r - 0.85).abs() < 1e-6));
+        // With the drag, r does not depend on the impact's speed; without it, it seems to rise
+        // as the bounces slow (drag costs the fast ones more).
+        let with = speed_dependence(&corrected, Some(8.5)).unwrap();
+        assert!(with.slope_per_mps.abs() < 1e-6, "{with:?}");
+        let without = speed_dependence(&plain, None).unwrap();
+        assert!(
+            without.slope_per_mps < -3.0 * without.slope_sd_per_mps,
+            "{without:?}"
+        );
+        assert_eq!(without.speeds_mps.len(), plain.per_bounce.len());
         // An infinite terminal speed is the plain estimate.
         let inf = acoustic_restitution_with_drag(&times, f64::INFINITY).unwrap();
         assert!((inf.r - plain.r).abs() < 1e-12 && (inf.r_std - plain.r_std).abs() < 1e-12);

@@ -2,7 +2,9 @@
 
 use super::{ImpactsArgs, RenderArgs, SimulateArgs, TrackArgs};
 use crate::audio::impacts::{detect, DetectorConfig};
-use crate::audio::restitution::{acoustic_restitution, acoustic_restitution_with_drag};
+use crate::audio::restitution::{
+    acoustic_restitution, acoustic_restitution_with_drag, speed_dependence,
+};
 use crate::error::{Error, Result};
 use crate::report::{audio as audio_report, ensure_dir, figures, tables};
 use std::io::Write;
@@ -75,8 +77,12 @@ pub fn impacts(args: &ImpactsArgs) -> Result<()> {
         .collect();
     let acoustic = acoustic_restitution(&rhythm);
     let with_drag = terminal_speed.and_then(|vt| acoustic_restitution_with_drag(&rhythm, vt));
+    let speed = acoustic
+        .as_ref()
+        .and_then(|a| speed_dependence(with_drag.as_ref().unwrap_or(a), terminal_speed));
     if let Some(a) = &acoustic {
-        audio_report::write_flights_csv(a, with_drag.as_ref(), &dir.join("flights.csv"))?;
+        let speeds = speed.as_ref().map(|s| s.speeds_mps.as_slice());
+        audio_report::write_flights_csv(a, with_drag.as_ref(), speeds, &dir.join("flights.csv"))?;
     }
     let figs = audio_report::write_audio_figure(
         &track,
@@ -122,6 +128,9 @@ pub fn impacts(args: &ImpactsArgs) -> Result<()> {
                     d.r, d.r_std
                 );
             }
+            if let Some(s) = &speed {
+                let _ = writeln!(err, "{}", speed_line(s, with_drag.is_some()));
+            }
         }
         None => {
             let _ = writeln!(
@@ -146,6 +155,25 @@ pub fn impacts(args: &ImpactsArgs) -> Result<()> {
     Ok(())
 }
 
+/// How the per-bounce r varies with the impact speed, for the terminal.
+fn speed_line(s: &crate::audio::restitution::SpeedDependence, with_drag: bool) -> String {
+    let (lo, hi) = s
+        .speeds_mps
+        .iter()
+        .fold((f64::INFINITY, 0.0f64), |(lo, hi), v| {
+            (lo.min(*v), hi.max(*v))
+        });
+    format!(
+        "per bounce{}, r = {:.4} at an impact speed of {:.2} m/s and changes by {:+.4} ± {:.4} per m/s (over {} bounces, {lo:.2}–{hi:.2} m/s; flights.csv has each)",
+        if with_drag { " with the drag undone" } else { "" },
+        s.r_at_mean,
+        s.mean_speed_mps,
+        s.slope_per_mps,
+        s.slope_sd_per_mps,
+        s.used
+    )
+}
+
 /// `ricochet impacts --phyphox EXPORT`: the bounce times phyphox's "(In)elastic collision"
 /// measured, through ricochet's acoustic r (a robust fit with its uncertainty, and with the drag's
 /// shorter flights undone), where phyphox gives ratios of single pairs without either.
@@ -168,7 +196,9 @@ fn phyphox_impacts(
     );
     match (&acoustic, &with_drag) {
         (Some(a), d) => {
-            audio_report::write_flights_csv(a, d.as_ref(), &dir.join("flights.csv"))?;
+            let speed = speed_dependence(d.as_ref().unwrap_or(a), terminal_speed);
+            let speeds = speed.as_ref().map(|s| s.speeds_mps.as_slice());
+            audio_report::write_flights_csv(a, d.as_ref(), speeds, &dir.join("flights.csv"))?;
             let _ = writeln!(
                 err,
                 "acoustic restitution r = {:.4} ± {:.4} (from {} of {} flight times, r = T(n+1)/T(n)){}",
@@ -183,6 +213,9 @@ fn phyphox_impacts(
                     d.r_std
                 ))
             );
+            if let Some(s) = &speed {
+                let _ = writeln!(err, "{}", speed_line(s, d.is_some()));
+            }
             let _ = writeln!(err, "wrote {}", dir.join("flights.csv").display());
             Ok(())
         }

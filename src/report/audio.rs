@@ -43,11 +43,13 @@ pub fn write_impacts_csv(track: &AudioTrack, det: &Detection, path: &Path) -> Re
 }
 
 /// Writes `flights.csv`: per flight of the bounce rhythm its time (s) and the ratio to the
-/// previous one (the per-bounce acoustic restitution), and with drag the per-bounce r with the
-/// drag's shorter flights undone (launch speed over the previous flight's landing speed).
+/// previous one (the per-bounce acoustic restitution), with drag the per-bounce r with the
+/// drag's shorter flights undone (launch speed over the previous flight's landing speed), and
+/// the speed of the impact that launched it (`speeds`, per bounce).
 pub fn write_flights_csv(
     acoustic: &AcousticRestitution,
     with_drag: Option<&AcousticRestitution>,
+    speeds: Option<&[f64]>,
     path: &Path,
 ) -> Result<()> {
     let cell = |a: &AcousticRestitution, k: usize| {
@@ -66,6 +68,7 @@ pub fn write_flights_csv(
             "flight_time_s",
             "ratio_to_previous",
             "r_with_drag",
+            "impact_speed_mps",
         ])?;
         for (k, t) in acoustic.flight_times_s.iter().enumerate() {
             out.write_record([
@@ -73,6 +76,9 @@ pub fn write_flights_csv(
                 format!("{t:.6}"),
                 cell(acoustic, k),
                 with_drag.map_or(String::new(), |d| cell(d, k)),
+                k.checked_sub(1)
+                    .and_then(|b| speeds?.get(b))
+                    .map_or(String::new(), |v| format!("{v:.4}")),
             ])?;
         }
         out.flush()

@@ -223,9 +223,12 @@ fn impacts_writes_the_table_the_flights_and_the_figure() {
     let in_rhythm = csv.lines().filter(|l| l.contains(",true,")).count();
     assert!(in_rhythm >= 30, "{in_rhythm} impacts in rhythm");
     let flights = read(&out.join("flights.csv"));
-    assert!(flights.starts_with("flight,flight_time_s,ratio_to_previous,r_with_drag\n"));
+    assert!(flights
+        .starts_with("flight,flight_time_s,ratio_to_previous,r_with_drag,impact_speed_mps\n"));
     // A table-tennis ball by default: each bounce's r with the drag's shorter flights undone is
-    // above the plain ratio (drag shortens the faster, earlier flight more).
+    // above the plain ratio (drag shortens the faster, earlier flight more), and the bounces
+    // slow down.
+    let mut last_speed = f64::INFINITY;
     for line in flights.lines().skip(2).take(10) {
         let cells: Vec<f64> = line
             .split(',')
@@ -233,6 +236,8 @@ fn impacts_writes_the_table_the_flights_and_the_figure() {
             .map(|c| c.parse().unwrap())
             .collect();
         assert!(cells[1] > cells[0], "{line}");
+        assert!(cells[2] > 0.0 && cells[2] < last_speed, "{line}");
+        last_speed = cells[2];
     }
     let svg = read(&out.join("audio.svg"));
     for label in [
@@ -270,7 +275,26 @@ fn impacts_says_the_acoustic_r_with_drag_unless_told_there_is_none() {
     let none = run(&["--drag", "none"]);
     assert!(!none.contains("with air drag"), "{none}");
     let flights = read(&dir.path().join("flights.csv"));
-    assert!(flights.lines().nth(2).unwrap().ends_with(','), "{flights}");
+    // No r with the drag undone; the impact speed is the drag-free gT/2.
+    let cells: Vec<&str> = flights.lines().nth(2).unwrap().split(',').collect();
+    assert_eq!(cells[3], "", "{flights}");
+    let (t1, v2): (f64, f64) = (
+        flights
+            .lines()
+            .nth(1)
+            .unwrap()
+            .split(',')
+            .nth(1)
+            .unwrap()
+            .parse()
+            .unwrap(),
+        cells[4].parse().unwrap(),
+    );
+    assert!(
+        (v2 - 0.5 * 9.81 * t1).abs() < 1e-3,
+        "{v2} for a flight of {t1} s"
+    );
+    assert!(none.contains("per bounce, r = "), "{none}");
     ricochet()
         .args(["impacts", "x.wav", "--ball", "cricket"])
         .assert()
