@@ -54,16 +54,22 @@ fn binary() -> PathBuf {
         .unwrap_or_else(|| PathBuf::from(env!("CARGO_BIN_EXE_ricochet")))
 }
 
-fn read_analysis(clip: &Path, args: &[String]) -> Reading {
+/// `ricochet COMMAND CLIP ARGS --out` a temporary folder.
+fn run(command: &str, clip: &Path, args: &[String]) -> (std::process::Output, tempfile::TempDir) {
     let out = tempfile::tempdir().unwrap();
     let o = Command::new(binary())
-        .arg("analyze")
+        .arg(command)
         .arg(clip)
         .args(args)
         .arg("--out")
         .arg(out.path())
         .output()
         .unwrap();
+    (o, out)
+}
+
+fn read_analysis(clip: &Path, args: &[String]) -> Reading {
+    let (o, out) = run("analyze", clip, args);
     let stderr = String::from_utf8_lossy(&o.stderr).into_owned();
     let message = stderr
         .lines()
@@ -94,15 +100,7 @@ fn read_analysis(clip: &Path, args: &[String]) -> Reading {
 }
 
 fn read_sound(clip: &Path, args: &[String]) -> Reading {
-    let out = tempfile::tempdir().unwrap();
-    let o = Command::new(binary())
-        .arg("impacts")
-        .arg(clip)
-        .args(args)
-        .arg("--out")
-        .arg(out.path())
-        .output()
-        .unwrap();
+    let (o, out) = run("impacts", clip, args);
     if !o.status.success() {
         return Reading {
             outcome: "error".into(),
