@@ -340,11 +340,9 @@ fn threshold_onset(
 /// template fits (correlation at least [`super::onset::MIN_CORRELATION`]); nothing without a
 /// template (under three clicks in the rhythm).
 fn refine_on_template(y: &[f64], sr: f64, quiet: usize, impacts: &mut [Impact]) {
-    let mut members: Vec<&Impact> = impacts.iter().filter(|i| i.in_rhythm).collect();
-    members.sort_by(|a, b| b.strength_db.total_cmp(&a.strength_db));
-    let onsets: Vec<usize> = members
-        .iter()
-        .map(|i| (i.time_s * sr).round() as usize)
+    let onsets: Vec<usize> = strongest_in_rhythm(impacts)
+        .into_iter()
+        .map(|k| (impacts[k].time_s * sr).round() as usize)
         .collect();
     let on_template = |t: &[f64]| -> Option<f64> {
         let p = (0..t.len()).max_by(|&a, &b| t[a].abs().total_cmp(&t[b].abs()))?;
@@ -361,6 +359,16 @@ fn refine_on_template(y: &[f64], sr: f64, quiet: usize, impacts: &mut [Impact]) 
             }
         }
     }
+}
+
+/// The impacts of the rhythm, the strongest first: the ones a recording's templates (its click's
+/// shape, its spectrum) are made of.
+fn strongest_in_rhythm(impacts: &[Impact]) -> Vec<usize> {
+    let mut members: Vec<usize> = (0..impacts.len())
+        .filter(|&k| impacts[k].in_rhythm)
+        .collect();
+    members.sort_by(|&a, &b| impacts[b].strength_db.total_cmp(&impacts[a].strength_db));
+    members
 }
 
 /// Candidates at least this far above the floor (dB) are loud enough for their spectrum to be
@@ -380,18 +388,14 @@ fn vote_by_spectrum(x: &[f32], sr: f64, cfg: &DetectorConfig, impacts: &mut [Imp
             spectrum::signature(x, sr, at(impacts[k].time_s), next, &mut planner)
         })
         .collect();
-    let mut members: Vec<usize> = (0..impacts.len())
-        .filter(|&k| impacts[k].in_rhythm && signatures[k].is_some())
+    let chosen: Vec<spectrum::Signature> = strongest_in_rhythm(impacts)
+        .into_iter()
+        .filter_map(|k| signatures[k].clone())
+        .take(super::onset::MAX_MEMBERS)
         .collect();
-    members.sort_by(|&a, &b| impacts[b].strength_db.total_cmp(&impacts[a].strength_db));
-    members.truncate(8);
-    if members.len() < 3 {
+    if chosen.len() < super::onset::MIN_MEMBERS {
         return;
     }
-    let chosen: Vec<spectrum::Signature> = members
-        .iter()
-        .filter_map(|&k| signatures[k].clone())
-        .collect();
     let Some(template) = spectrum::template(&chosen) else {
         return;
     };

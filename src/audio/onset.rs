@@ -13,8 +13,8 @@
 
 /// The template is made of at most this many of the strongest clicks in the rhythm, and needs
 /// at least [`MIN_MEMBERS`].
-const MAX_MEMBERS: usize = 8;
-const MIN_MEMBERS: usize = 3;
+pub const MAX_MEMBERS: usize = 8;
+pub const MIN_MEMBERS: usize = 3;
 
 /// A candidate's refined onset is used when its correlation with the template is at least this:
 /// below it the sound is not shaped like the recording's impacts (a clap, a knock elsewhere) and
@@ -31,6 +31,10 @@ pub struct Template {
     pub onset: f64,
     /// How many clicks it averages.
     pub members: usize,
+    /// The attack the clicks are fitted with: `samples[attack.0..attack.1]`, from 0.5 ms before
+    /// the onset to 1.5 ms after, and its energy envelope ([`envelope`]).
+    attack: (usize, usize),
+    attack_envelope: Vec<f64>,
 }
 
 /// Samples of the template before and after its members' threshold onsets, and the span (each
@@ -90,7 +94,11 @@ pub fn template(
         average = sum.iter().map(|v| v / peak).collect();
     }
     let onset = threshold_onset(&average)?;
+    let from = (onset - 0.0005 * sr).max(0.0) as usize;
+    let to = ((onset + 0.0015 * sr) as usize).min(average.len());
     Some(Template {
+        attack_envelope: envelope(&average[from..to], smoothing(sr)),
+        attack: (from, to),
         samples: average,
         onset,
         members: segments.len(),
@@ -106,17 +114,15 @@ pub fn template(
 /// give it to within a fraction of a period; the waveforms then fix it within ±0.15 ms of that.
 pub fn refine(y: &[f64], rough: usize, t: &Template, sr: f64) -> Option<(f64, f64)> {
     let s = Spans::at(sr);
-    let from = (t.onset - 0.0005 * sr).max(0.0) as usize;
-    let to = ((t.onset + 0.0015 * sr) as usize).min(t.samples.len());
+    let (from, to) = t.attack;
     let attack = &t.samples[from..to];
     // The click's samples the attack could fall on: its placement starts at rough − lead + from
     // ± search.
     let base = rough.checked_sub(s.lead + s.search)? + from;
     let window = y.get(base..base + attack.len() + 2 * s.search)?;
-    let smooth = ((0.00025 * sr).round() as usize).max(1);
     let (coarse, _) = best_shift(
-        &envelope(attack, smooth),
-        &envelope(window, smooth),
+        &t.attack_envelope,
+        &envelope(window, smoothing(sr)),
         s.search,
     );
     let fine = ((0.00015 * sr).round() as i64).max(1);
@@ -126,6 +132,11 @@ pub fn refine(y: &[f64], rough: usize, t: &Template, sr: f64) -> Option<(f64, f6
         .max_by(|a, b| a.1.total_cmp(&b.1))?;
     let placement = base as f64 + lag as f64 + parabolic_peak(window, attack, lag);
     Some((placement - from as f64 + t.onset, corr))
+}
+
+/// The width of the energy envelopes (samples): 0.25 ms.
+fn smoothing(sr: f64) -> usize {
+    ((0.00025 * sr).round() as usize).max(1)
 }
 
 /// The moving average of y² over `width` samples, centred.

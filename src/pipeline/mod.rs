@@ -438,7 +438,7 @@ pub fn analyze_with_camera(
         plain.timing = chosen;
         plain
     };
-    let max_s = frame_interval(rows).unwrap_or(1.0 / 30.0).min(0.04);
+    let max_s = timing::max_readout_s(frame_interval(rows).unwrap_or(1.0 / 30.0));
     for probe in readout_probes(&analysis.timing, opts.readout, max_s) {
         let probed = timing::Timing {
             readout_s: probe,
@@ -610,7 +610,7 @@ fn analyze_timed(
                     &times,
                     &search,
                     timing::drag_fit(&drag),
-                    frame_dt.min(0.04),
+                    timing::max_readout_s(frame_dt),
                 ),
                 ..timing.clone()
             }

@@ -265,6 +265,12 @@ pub struct DragFit {
     pub k_sd_per_m: f64,
 }
 
+/// The longest readout searched for or probed (s): the frame interval (a sensor reads a frame
+/// within it), at most 40 ms.
+pub fn max_readout_s(frame_dt: f64) -> f64 {
+    frame_dt.min(0.04)
+}
+
 /// The largest k the joint fit searches (1/m): a terminal speed of 2 m/s, a balloon's.
 const MAX_JOINT_K: f64 = crate::scale::GRAVITY_MPS2 / 4.0;
 
