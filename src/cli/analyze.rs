@@ -186,6 +186,10 @@ fn report(
                     ))
             );
         }
+        if let Some(s) = &analysis.acoustic_speed {
+            let line = super::commands::speed_line(s, analysis.acoustic_with_drag.is_some(), None);
+            let _ = writeln!(err, "acoustic r {line}");
+        }
         if let Some(o) = analysis.offset {
             let _ = writeln!(
                 err,
@@ -217,11 +221,7 @@ fn report(
                 e.v_minus_mps[1],
                 e.v_plus_mps[0],
                 e.v_plus_mps[1],
-                if e.converged {
-                    ""
-                } else {
-                    "  (short flight: not in r̂)"
-                }
+                impact_notes(e)
             );
         }
         for w in &analysis.warnings {
@@ -238,6 +238,24 @@ fn report(
         }
     }
     verdict_result(&analysis.verdict)
+}
+
+/// What the impacts table says beside an impact: whether the track checked it and whether its
+/// flight is long enough for its r̂ to count.
+#[cfg(feature = "video")]
+fn impact_notes(e: &crate::pipeline::ImpactEstimate) -> String {
+    let notes: Vec<&str> = [
+        (!e.impact.checked).then_some("unchecked by the track"),
+        (!e.converged).then_some("short flight: not in r̂"),
+    ]
+    .into_iter()
+    .flatten()
+    .collect();
+    if notes.is_empty() {
+        String::new()
+    } else {
+        format!("  ({})", notes.join("; "))
+    }
 }
 
 /// Ok for an `ok` verdict; the doubtful or failed one as an error value (exit code 3), after

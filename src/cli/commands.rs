@@ -129,7 +129,11 @@ pub fn impacts(args: &ImpactsArgs) -> Result<()> {
                 );
             }
             if let Some(s) = &speed {
-                let _ = writeln!(err, "{}", speed_line(s, with_drag.is_some()));
+                let _ = writeln!(
+                    err,
+                    "{}",
+                    speed_line(s, with_drag.is_some(), Some("flights.csv"))
+                );
             }
         }
         None => {
@@ -156,7 +160,12 @@ pub fn impacts(args: &ImpactsArgs) -> Result<()> {
 }
 
 /// How the per-bounce r varies with the impact speed, for the terminal.
-fn speed_line(s: &crate::audio::restitution::SpeedDependence, with_drag: bool) -> String {
+/// The line r(v) in words; `each_in` names the file that lists every bounce, if one is written.
+pub(super) fn speed_line(
+    s: &crate::audio::restitution::SpeedDependence,
+    with_drag: bool,
+    each_in: Option<&str>,
+) -> String {
     let (lo, hi) = s
         .speeds_mps
         .iter()
@@ -164,13 +173,14 @@ fn speed_line(s: &crate::audio::restitution::SpeedDependence, with_drag: bool) -
             (lo.min(*v), hi.max(*v))
         });
     format!(
-        "per bounce{}, r = {:.4} at an impact speed of {:.2} m/s and changes by {:+.4} ± {:.4} per m/s (over {} bounces, {lo:.2}–{hi:.2} m/s; flights.csv has each)",
+        "per bounce{}, r = {:.4} at an impact speed of {:.2} m/s and changes by {:+.4} ± {:.4} per m/s (over {} bounces, {lo:.2}–{hi:.2} m/s{})",
         if with_drag { " with the drag undone" } else { "" },
         s.r_at_mean,
         s.mean_speed_mps,
         s.slope_per_mps,
         s.slope_sd_per_mps,
-        s.used
+        s.used,
+        each_in.map_or(String::new(), |f| format!("; {f} has each"))
     )
 }
 
@@ -214,7 +224,7 @@ fn phyphox_impacts(
                 ))
             );
             if let Some(s) = &speed {
-                let _ = writeln!(err, "{}", speed_line(s, d.is_some()));
+                let _ = writeln!(err, "{}", speed_line(s, d.is_some(), Some("flights.csv")));
             }
             let _ = writeln!(err, "wrote {}", dir.join("flights.csv").display());
             Ok(())

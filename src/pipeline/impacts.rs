@@ -97,6 +97,10 @@ pub(super) struct Fused {
     pub track_impacts: Vec<f64>,
     pub offset: Option<OffsetEstimate>,
     pub offset_applied_s: f64,
+    /// Where the track stops checking each impact (s on the video's timeline): from here on the
+    /// flights are too short for arcs either side of an impact, and the rhythm's sounds are
+    /// taken unchecked. The fits of the whole track (drag, readout, gravity) end here.
+    pub t_checked_end: Option<f64>,
     /// Where the resolvable bounce sequence ends (s on the video's timeline): the observer uses
     /// the track up to here.
     pub t_stop: Option<f64>,
@@ -105,7 +109,12 @@ pub(super) struct Fused {
 /// A bounce rhythm whose flights get shorter than this many frame intervals has left what the
 /// track can check: a flight loses about a frame to each impact's guard, and the arcs either
 /// side of an impact need four frames each for a meeting time good to a fraction of a frame.
-pub const MIN_FLIGHT_FRAMES: f64 = 10.0;
+pub const CHECKABLE_FLIGHT_FRAMES: f64 = 10.0;
+
+/// Flights shorter than this many frame intervals end the analysis: a flight of two frames or
+/// less is a ball at rest to the camera (its few positions cannot be told from the bounce's own
+/// contact), while three frames still update the observer's velocity.
+pub const MIN_FLIGHT_FRAMES: f64 = 3.0;
 
 /// A sound off the bounce rhythm closer than this (s) to a stronger one is its ringing.
 const MERGE_S: f64 = 0.03;
@@ -119,6 +128,8 @@ struct Candidate {
     t: f64,
     score: f64,
     in_rhythm: bool,
+    /// Its spectrum's likeness to the rhythm's strongest impacts', when measured.
+    similarity: Option<f64>,
 }
 
 fn candidates(track: &AudioTrack, det: &AudioDetection) -> Vec<Candidate> {
@@ -129,6 +140,7 @@ fn candidates(track: &AudioTrack, det: &AudioDetection) -> Vec<Candidate> {
             t: i.time_s + track.t0_s,
             score: i.score,
             in_rhythm: i.in_rhythm,
+            similarity: i.spectral_similarity,
         })
         .collect();
     c.sort_by(|a, b| a.t.total_cmp(&b.t));
@@ -201,15 +213,7 @@ fn judge(
     tol: f64,
 ) -> Verdict {
     let Some(e) = e else {
-        return if c.in_rhythm && c.score >= UNCHECKED_MIN_SCORE {
-            Verdict::Accept(None)
-        } else {
-            Verdict::Reject(if c.in_rhythm {
-                format!("too few tracked frames around it to check, and too weak (score {:.2}) to take unchecked", c.score)
-            } else {
-                "too few tracked frames around it to check, and off the bounce rhythm".into()
-            })
-        };
+        return judge_unchecked(c, "too few tracked frames around it");
     };
     let dv = e.dv_norm();
     if e.z < search.min_z || dv < search.min_dv {
@@ -232,6 +236,26 @@ fn judge(
         ));
     }
     Verdict::Accept(Some(Box::new(e)))
+}
+
+/// A sound the track cannot check (`why`): an impact when the sound is sure of it, in the bounce
+/// rhythm (which the spectrum's veto has cleared of loud sounds unlike the impacts) and either
+/// strong or sounding like the rhythm's strongest impacts. The last bounces of a rhythm are the
+/// quietest, too quiet for the veto but not for the likeness.
+fn judge_unchecked(c: &Candidate, why: &str) -> Verdict {
+    let alike = c
+        .similarity
+        .is_some_and(|s| s >= crate::audio::spectrum::MIN_SIMILARITY);
+    if c.in_rhythm && (c.score >= UNCHECKED_MIN_SCORE || alike) {
+        Verdict::Accept(None)
+    } else if c.in_rhythm {
+        Verdict::Reject(format!(
+            "{why} to check, too weak (score {:.2}) to take unchecked, and unlike the rhythm's strongest impacts",
+            c.score
+        ))
+    } else {
+        Verdict::Reject(format!("{why} to check, and off the bounce rhythm"))
+    }
 }
 
 pub(super) fn fuse(
@@ -294,35 +318,45 @@ pub(super) fn fuse(
             track_impacts,
             offset,
             offset_applied_s,
+            t_checked_end: t_stop,
             t_stop,
         };
     }
-    // The end of the resolvable sequence: the first sound of the rhythm whose flight from the
-    // one before is under MIN_FLIGHT_FRAMES frames. Sounds from there on are left out together.
+    // Where the rhythm's flights get too short for the track to check each sound, and where
+    // they get too short to use at all. Sounds from the end on are left out together.
     let rhythm: Vec<f64> = cands.iter().filter(|c| c.in_rhythm).map(|c| c.t).collect();
-    let t_stop_audio = rhythm
-        .windows(2)
-        .find(|w| w[1] - w[0] < MIN_FLIGHT_FRAMES * search.frame_dt)
-        .map(|w| w[1]);
-    let cands: Vec<Candidate> = match t_stop_audio {
+    let first_flight_under = |frames: f64| {
+        rhythm
+            .windows(2)
+            .find(|w| w[1] - w[0] < frames * search.frame_dt)
+            .map(|w| w[1])
+    };
+    let t_check_audio = first_flight_under(CHECKABLE_FLIGHT_FRAMES);
+    let t_stop_audio = first_flight_under(MIN_FLIGHT_FRAMES);
+    let (cands, short): (Vec<Candidate>, Vec<Candidate>) = match t_check_audio {
+        Some(tc) => cands.into_iter().partition(|c| c.t < tc),
+        None => (cands, Vec::new()),
+    };
+    let short: Vec<Candidate> = match t_stop_audio {
         Some(ts) => {
-            let later = cands.iter().filter(|c| c.t >= ts).count();
+            let later = short.iter().filter(|c| c.t >= ts).count();
             warnings.push(format!(
-                "{later} sound(s) from {ts:.4} s on are bounces with flights under {MIN_FLIGHT_FRAMES} frames ({:.0} ms): too short for the track to resolve, the analysis ends there",
+                "{later} sound(s) from {ts:.4} s on are bounces with flights under {MIN_FLIGHT_FRAMES} frames ({:.0} ms): the ball is as good as at rest to the camera, the analysis ends there",
                 1e3 * MIN_FLIGHT_FRAMES * search.frame_dt
             ));
-            cands.into_iter().filter(|c| c.t < ts).collect()
+            short.into_iter().filter(|c| c.t < ts).collect()
         }
-        None => cands,
+        None => short,
     };
     let t_stop = t_stop_audio.map(|t| t - offset_applied_s);
+    let t_checked_end = t_check_audio.map(|t| t - offset_applied_s);
     // Check each sound at its place on the video's timeline (shifted by the estimated offset, so
     // that a constant lag does not fail the test), with arcs bounded by its neighbours: first
     // every sound and track impact, then only the sounds accepted in that pass.
     let shift = offset.map_or(offset_applied_s, |o| o.offset_s);
     let tol = (1.5 * search.frame_dt).max(0.01);
-    // The first unresolvable bounce still ends the arc before it.
-    let stop_bound: Vec<f64> = t_stop_audio.map(|t| t - shift).into_iter().collect();
+    // The first bounce too short to check still ends the arc before it.
+    let stop_bound: Vec<f64> = t_check_audio.map(|t| t - shift).into_iter().collect();
     let mut bounds: Vec<f64> = cands.iter().map(|c| c.t - shift).collect();
     bounds.extend_from_slice(&track_impacts);
     bounds.extend_from_slice(&stop_bound);
@@ -362,6 +396,13 @@ pub(super) fn fuse(
             bounds.sort_by(|a, b| a.total_cmp(b));
         }
     }
+    // Past the checkable flights the rhythm (with the spectrum's veto) is the evidence.
+    verdicts.extend(
+        short
+            .iter()
+            .map(|c| judge_unchecked(c, "its flights too short")),
+    );
+    let cands: Vec<Candidate> = cands.into_iter().chain(short).collect();
     let mut accepted = Vec::new();
     let mut rejected = Vec::new();
     for (c, v) in cands.iter().zip(verdicts) {
@@ -405,13 +446,13 @@ pub(super) fn fuse(
     let unchecked = accepted.iter().filter(|a| !a.checked).count();
     if unchecked > 0 {
         warnings.push(format!(
-            "{unchecked} sound(s) in the bounce rhythm had too few tracked frames around them to check against the track; they are used as impacts"
+            "{unchecked} sound(s) in the bounce rhythm had too few tracked frames around them to check against the track (flights under {CHECKABLE_FLIGHT_FRAMES} frames, or the ball unseen); they are used as impacts, flagged unchecked"
         ));
     }
     if opts.impacts == ImpactSource::Auto {
         for e in &seen {
             let t = e.meeting.t;
-            if t_stop.is_some_and(|ts| t >= ts - search.guard_s) {
+            if t_checked_end.is_some_and(|ts| t >= ts - search.guard_s) {
                 continue;
             }
             if !accepted
@@ -435,6 +476,7 @@ pub(super) fn fuse(
         track_impacts,
         offset,
         offset_applied_s,
+        t_checked_end,
         t_stop,
     }
 }

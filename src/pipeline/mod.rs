@@ -221,6 +221,8 @@ pub struct Analysis {
     pub acoustic: Option<AcousticRestitution>,
     /// The acoustic r with the drag's shorter flights undone (None without drag).
     pub acoustic_with_drag: Option<AcousticRestitution>,
+    /// The acoustic r per bounce against its impact speed (with the drag undone when modelled).
+    pub acoustic_speed: Option<crate::audio::restitution::SpeedDependence>,
     pub drag: DragModel,
     /// The rolling shutter's readout the detections are timed with.
     pub timing: timing::Timing,
@@ -584,7 +586,7 @@ fn analyze_timed(
     let drag_estimate = (opts.drag == DragOption::Auto)
         .then(|| {
             let times: Vec<f64> = fused.accepted.iter().map(|i| i.time_s).collect();
-            drag::estimate(&until_stop(&points, &fused, &search), &times, &search)
+            drag::estimate(&checked_part(&points, &fused, &search), &times, &search)
         })
         .flatten();
     let mut drag = drag::choose(opts.drag, opts.ball, drag_estimate, &mut drag_warnings);
@@ -602,7 +604,7 @@ fn analyze_timed(
     let mut timing_out = match camera {
         Some(_) if timing.readout_s == 0.0 => {
             let times: Vec<f64> = accepted.iter().map(|i| i.time_s).collect();
-            let clean = until_stop(&points, &fused, &search);
+            let clean = checked_part(&points, &fused, &search);
             timing::Timing {
                 estimate: timing::estimate(
                     &clean,
@@ -620,24 +622,30 @@ fn analyze_timed(
     let impact_times: Vec<f64> = accepted.iter().map(|i| i.time_s).collect();
     timing_out.exposure = timing::exposure(&timing::streak_samples(&detections, &impact_times));
     let offset_applied = fused.offset_applied_s;
-    // The observer follows the track up to the end of the resolvable bounce sequence.
-    let points = until_stop(&points, &fused, &search);
-    if points.len() < 3 {
+    // The fall and ε from the flights the track checked; the observer follows the track up to
+    // the end of the resolvable bounce sequence, through the short flights too.
+    let checked = checked_part(&points, &fused, &search);
+    let checked_times: Vec<f64> = impact_times
+        .iter()
+        .copied()
+        .filter(|&t| fused.t_checked_end.is_none_or(|tc| t < tc))
+        .collect();
+    let points = until(&points, fused.t_stop, &search);
+    if checked.len() < 3 {
         return Err(Error::Analysis(
             "the ball was tracked in too few frames before its bounces became too short to resolve"
                 .into(),
         ));
     }
 
-    let times: Vec<f64> = accepted.iter().map(|i| i.time_s).collect();
-    let gravity = gravity_check(&points, &times, &frame, &search);
+    let gravity = gravity_check(&checked, &checked_times, &frame, &search);
     if let Some(g) = &gravity {
         warnings.extend(gravity_warnings(g, &scale, opts));
     }
     let accel = model_acceleration(gravity.as_ref(), opts);
 
     // ε.
-    let flights: Vec<f64> = times.windows(2).map(|w| w[1] - w[0]).collect();
+    let flights: Vec<f64> = checked_times.windows(2).map(|w| w[1] - w[0]).collect();
     let eps = match opts.eps {
         Eps::Fixed(e) => e,
         Eps::Auto => auto_eps(median(&flights), frame_dt),
@@ -670,7 +678,7 @@ fn analyze_timed(
         // The same impacts through the drag-free model: the size of the correction.
         let mut free = search;
         free.drag_k = 0.0;
-        let gravity_free = gravity_check(&points, &times, &frame, &free);
+        let gravity_free = gravity_check(&checked, &checked_times, &frame, &free);
         let accel_free = model_acceleration(gravity_free.as_ref(), opts);
         let run_free = Run {
             search: &free,
@@ -695,6 +703,12 @@ fn analyze_timed(
     let acoustic_with_drag = drag
         .terminal_speed_mps()
         .and_then(|vt| acoustic_restitution_with_drag(&audio_times, vt));
+    let acoustic_speed = acoustic.as_ref().and_then(|a| {
+        crate::audio::restitution::speed_dependence(
+            acoustic_with_drag.as_ref().unwrap_or(a),
+            drag.terminal_speed_mps(),
+        )
+    });
     if let (Some(_), Some(a)) = (&acoustic, alpha_rad) {
         if a.abs() > 2f64.to_radians() {
             warnings.push(format!(
@@ -754,6 +768,7 @@ fn analyze_timed(
         alpha_rad,
         acoustic,
         acoustic_with_drag,
+        acoustic_speed,
         drag,
         timing: timing_out,
         gravity,
@@ -763,9 +778,14 @@ fn analyze_timed(
     })
 }
 
-/// The points the observer uses: up to the end of the resolvable bounce sequence.
-fn until_stop(points: &[Point], fused: &impacts::Fused, search: &ImpactSearch) -> Vec<Point> {
-    match fused.t_stop {
+/// The points whose flights the track checked: the fits of the whole track use these.
+fn checked_part(points: &[Point], fused: &impacts::Fused, search: &ImpactSearch) -> Vec<Point> {
+    until(points, fused.t_checked_end, search)
+}
+
+/// The points before the impact at `t_end` (its guard excluded), or all.
+fn until(points: &[Point], t_end: Option<f64>, search: &ImpactSearch) -> Vec<Point> {
+    match t_end {
         Some(ts) => points
             .iter()
             .copied()

@@ -69,6 +69,14 @@ pub fn summary(a: &Analysis, input: Value) -> Value {
         "acoustic_restitution_sd": a.acoustic.as_ref().map(|x| x.r_std),
         "acoustic_restitution_with_drag": a.acoustic_with_drag.as_ref().map(|x| x.r),
         "acoustic_restitution_with_drag_sd": a.acoustic_with_drag.as_ref().map(|x| x.r_std),
+        "acoustic_speed_dependence": a.acoustic_speed.as_ref().map(|s| json!({
+            "mean_speed_mps": s.mean_speed_mps,
+            "r_at_mean_speed": s.r_at_mean,
+            "slope_per_mps": s.slope_per_mps,
+            "slope_sd_per_mps": s.slope_sd_per_mps,
+            "bounces": s.used,
+            "drag_undone": a.acoustic_with_drag.is_some(),
+        })),
         "drag": drag_summary(&a.drag),
         "timing": timing_summary(a),
         "audio_video_offset": {

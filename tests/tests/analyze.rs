@@ -13,7 +13,7 @@ fn fixture(name: &str) -> PathBuf {
 }
 
 /// The true impact times and the scene's r and α (from the renderer's truth files).
-fn truth(stem: &str) -> (Vec<f64>, f64, f64) {
+pub(crate) fn truth(stem: &str) -> (Vec<f64>, f64, f64) {
     let mut rdr = csv::Reader::from_path(fixture(&format!("{stem}.impacts.csv"))).unwrap();
     let mut times = Vec::new();
     let (mut r, mut alpha) = (0.0, 0.0);
@@ -105,6 +105,40 @@ fn assert_impacts_match(found: &[f64], truth: &[f64], tol: f64) {
     }
 }
 
+/// Flights from the one before shorter than this many frame intervals end the analysis (issue
+/// 14: flights of 3–9 frames are still used); under 10 the track cannot check the impact.
+const MIN_FLIGHT_FRAMES: f64 = 3.0;
+const CHECKABLE_FLIGHT_FRAMES: f64 = 10.0;
+
+/// Issue 14's "every impact used", on a recording with sound: [`assert_impacts_match`], and
+/// every true impact the camera resolves (its flight from the one before at least
+/// [`MIN_FLIGHT_FRAMES`] frame intervals, the first impact included) is among the analysis's.
+/// From the first flight the track cannot check on, the impacts are flagged unchecked.
+pub(crate) fn assert_every_heard_impact_used(s: &Value, truth: &[f64], tol: f64) {
+    let found = impact_times(s);
+    assert_impacts_match(&found, truth, tol);
+    let dt = num(s, "frame_interval_s");
+    let resolved = truth
+        .iter()
+        .enumerate()
+        .take_while(|&(k, t)| k == 0 || t - truth[k - 1] >= MIN_FLIGHT_FRAMES * dt)
+        .count();
+    assert!(
+        found.len() == resolved,
+        "{} of the {resolved} true impacts with flights of {MIN_FLIGHT_FRAMES} frames or more are used: {found:?} for {:?}",
+        found.len(),
+        &truth[..resolved]
+    );
+    let first_short = (1..truth.len())
+        .find(|&k| truth[k] - truth[k - 1] < CHECKABLE_FLIGHT_FRAMES * dt)
+        .map_or(f64::INFINITY, |k| truth[k] - tol);
+    for i in s["impacts"].as_array().unwrap() {
+        if num(i, "time_s") >= first_short {
+            assert_eq!(i["checked"], false, "{i}");
+        }
+    }
+}
+
 // The issue's floors (section 5): |r̂ − r| < 0.01, |α̂| < 0.5°, every impact within 1 ms.
 const LEVEL_R_TOL: f64 = 0.01;
 const ALPHA_TOL_DEG: f64 = 0.5;
@@ -123,8 +157,7 @@ fn level_floor_240fps_with_aac_sound() {
         "α̂ {}",
         s["alpha_deg"]
     );
-    let found = impact_times(s);
-    assert_impacts_match(&found, &times, LEVEL_IMPACT_TOL_S);
+    assert_every_heard_impact_used(s, &times, LEVEL_IMPACT_TOL_S);
     // Every sound here is a real bounce: none is rejected.
     assert_eq!(
         s["rejected_sounds"].as_array().unwrap().len(),
@@ -139,6 +172,19 @@ fn level_floor_240fps_with_aac_sound() {
         .iter()
         .all(|i| i["source"] == "audio"));
     assert!((num(s, "acoustic_restitution") - r).abs() < 0.01);
+    // The render's r does not depend on the speed: the acoustic line r(v) is flat.
+    let speed = &s["acoustic_speed_dependence"];
+    assert!(num(speed, "bounces") >= 10.0, "{speed}");
+    assert!(
+        (num(speed, "r_at_mean_speed") - r).abs() < 0.002
+            && num(speed, "slope_per_mps").abs() < 0.002,
+        "{speed}"
+    );
+    assert!(
+        run.stderr.contains("acoustic r per bounce"),
+        "{}",
+        run.stderr
+    );
     // The scale: the renderer's px/m within the diameter's bias (issue 3: < 3 %).
     let cam: Value = serde_json::from_str(
         &std::fs::read_to_string(fixture("level_240fps_720p.camera.json")).unwrap(),
@@ -165,7 +211,7 @@ fn level_floor_at_a_variable_frame_rate() {
         "α̂ {}",
         s["alpha_deg"]
     );
-    assert_impacts_match(&impact_times(s), &times, LEVEL_IMPACT_TOL_S);
+    assert_every_heard_impact_used(s, &times, LEVEL_IMPACT_TOL_S);
     // The effective rate is the frames over their span, from the container's uneven times.
     let frames = num(&s["input"]["track"], "frames") as usize;
     let k = frames - 1;
@@ -191,7 +237,7 @@ fn inclined_plate_60fps_1080p() {
         alpha.to_degrees()
     );
     // At 60 fps the sound still places every impact: 1 ms holds here too.
-    assert_impacts_match(&impact_times(s), &times, 1e-3);
+    assert_every_heard_impact_used(s, &times, 1e-3);
     // The acoustic r assumes a level floor: the summary says it does not apply.
     let w = s["warnings"].to_string();
     assert!(w.contains("acoustic r assumes"), "{w}");
@@ -226,7 +272,7 @@ fn blurred_30fps_with_a_hand_clap() {
     let found = impact_times(s);
     assert!(found.iter().all(|t| (t - clap).abs() > 0.05), "{found:?}");
     assert!(s["warnings"].to_string().contains("not an impact"));
-    assert_impacts_match(&found, &times, 1e-3);
+    assert_every_heard_impact_used(s, &times, 1e-3);
     // The audio figure shows the accepted and the rejected sounds.
     let svg = std::fs::read_to_string(run.dir.path().join("audio.svg")).unwrap();
     assert!(svg.contains("impact (confirmed by the track)") && svg.contains("sound rejected"));

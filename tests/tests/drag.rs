@@ -77,6 +77,8 @@ fn assert_read_with_drag(stem: &str) -> Value {
         "{stem}: drag-free r̂ {r_free} vs {r}"
     );
     assert!(stderr.contains("air drag: terminal speed"), "{stderr}");
+    let (times, _, _) = crate::analyze::truth(stem);
+    crate::analyze::assert_every_heard_impact_used(&s, &times, 1e-3);
     s
 }
 

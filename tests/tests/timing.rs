@@ -4,7 +4,7 @@
 //! control, and a file whose tag states the readout.
 #![cfg(feature = "video")]
 
-use crate::analyze::{analyze, Run};
+use crate::analyze::{analyze, assert_every_heard_impact_used, truth, Run};
 use serde_json::Value;
 
 const R: f64 = 0.8;
@@ -52,6 +52,8 @@ fn a_landscape_rolling_shutter_is_estimated_from_the_flights_and_corrected() {
         );
         let ci = &run.summary["restitution_ci95"];
         assert!(num(&ci[0]) <= R && R <= num(&ci[1]), "τ {tau}: {ci}");
+        let stem = landscape(tau).replace(".mp4", "");
+        assert_every_heard_impact_used(&run.summary, &truth(&stem).0, 1e-3);
         if tau > 0 {
             // Without the correction r̂ is low by about (1 + r)·r·|v|·τ/H; the summary says so.
             let r0 = num(&t["restitution_without_correction"]);
@@ -133,6 +135,8 @@ fn a_table_tennis_ball_through_a_rolling_shutter_is_read_right_whichever_way_up(
         let ci = &run.summary["restitution_ci95"];
         assert!(num(&ci[0]) <= R && R <= num(&ci[1]), "{f}: r̂ {r} {ci}");
         assert!((r - R).abs() <= 0.015, "{f}: r̂ {r}");
+        let stem = "rs_drag_plate5_60fps_1080p_12ms";
+        assert_every_heard_impact_used(&run.summary, &truth(stem).0, 1e-3);
         assert!(
             (num(&run.summary["alpha_deg"]) - ALPHA_DEG).abs() <= 0.3,
             "{f}: α̂ {}",
@@ -217,6 +221,7 @@ fn a_phone_held_upright_is_corrected_along_the_displayed_x_axis() {
     assert_eq!(run.summary["input"]["video"]["width"], 720);
     let r = r_hat(&run);
     assert!((r - R).abs() <= 0.005, "r̂ {r}: {}", run.stderr);
+    assert_every_heard_impact_used(&run.summary, &truth("rs_portrait_30fps_25ms").0, 1e-3);
     // Corrected along x, every impact agrees with the others and with its sound.
     let range = |run: &Run| {
         let rs: Vec<f64> = run.summary["restitution_per_impact"]
