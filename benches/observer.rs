@@ -169,8 +169,10 @@ fn bench_analysis(c: &mut Criterion) {
                     diameter_px: 24.0,
                     score: 1.0,
                     streak_px: 0.0,
+                    edge_cut: false,
                 }),
                 duplicate: false,
+                held: false,
             }
         })
         .collect();

@@ -66,8 +66,10 @@ fn main() {
                         diameter_px: 0.04 * px_per_m,
                         score: 1.0,
                         streak_px: 0.0,
+                        edge_cut: false,
                     }),
                     duplicate: false,
+                    held: false,
                 }
             })
             .collect();

@@ -103,6 +103,7 @@ fn parse_ricochet(text: &str, name: &str) -> Result<ImportedTrack> {
                 diameter_px: d,
                 score: field(5).unwrap_or(1.0),
                 streak_px: streak_col.and_then(field).unwrap_or(0.0),
+                edge_cut: false,
             }),
             _ => None,
         };
@@ -111,6 +112,7 @@ fn parse_ricochet(text: &str, name: &str) -> Result<ImportedTrack> {
             frame,
             detection,
             duplicate: false,
+            held: false,
         });
     }
     Ok(ImportedTrack {
@@ -217,6 +219,7 @@ fn parse_tracker(
                 diameter_px,
                 score: 1.0,
                 streak_px: 0.0,
+                edge_cut: false,
             }),
             _ => None,
         };
@@ -225,6 +228,7 @@ fn parse_tracker(
             frame: k,
             detection,
             duplicate: false,
+            held: false,
         });
     }
     if rows.is_empty() {

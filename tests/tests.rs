@@ -18,6 +18,8 @@ mod hybrid;
 mod media;
 #[path = "tests/observer_api.rs"]
 mod observer_api;
+#[path = "tests/phone.rs"]
+mod phone;
 #[path = "tests/pipeline.rs"]
 mod pipeline;
 #[path = "tests/properties.rs"]

@@ -366,6 +366,27 @@ pub struct RenderArgs {
         allow_hyphen_values = true
     )]
     pub readout_axis: String,
+    /// Phone footage: the ball held under a hand this long (s) before it is let go.
+    #[arg(long, value_name = "S", default_value_t = 0.0)]
+    pub hold: f64,
+    /// Phone footage: an arm reaches in from the right at this time (s).
+    #[arg(long, value_name = "S")]
+    pub arm_at: Option<f64>,
+    /// Phone footage: the floor at the frame's bottom edge, the ball cut by it at each bounce.
+    #[arg(long)]
+    pub floor_at_edge: bool,
+    /// Phone footage: a light wall behind the ball.
+    #[arg(long)]
+    pub light_wall: bool,
+    /// Phone footage: every frame shown twice (a 30 fps clip exported at 60 fps).
+    #[arg(long)]
+    pub doubled: bool,
+    /// Phone footage: the exposure and white balance drift.
+    #[arg(long)]
+    pub auto_exposure: bool,
+    /// Phone footage: outdoor sound (traffic, footsteps, voices) under the impacts.
+    #[arg(long)]
+    pub outdoor_sound: bool,
     /// The video to write (.mp4).
     #[arg(long, value_name = "FILE")]
     pub out: PathBuf,
@@ -411,7 +432,7 @@ impl RenderArgs {
                 vx_mps: self.vx,
             }),
             clap_at_s: self.clap_at,
-            write_audio: self.audio || self.clap_at.is_some(),
+            write_audio: self.audio || self.clap_at.is_some() || self.outdoor_sound,
             terminal_speed_mps: match self.drag.as_str() {
                 "none" => None,
                 v => Some(v.parse::<f64>().map_err(|_| {
@@ -420,6 +441,15 @@ impl RenderArgs {
             },
             readout_s: self.readout * 1e-3,
             readout_axis: self.readout_axis.parse()?,
+            phone: crate::render::phone::Phone {
+                hold_s: self.hold,
+                arm_at_s: self.arm_at,
+                floor_at_edge: self.floor_at_edge,
+                light_wall: self.light_wall,
+                doubled: self.doubled,
+                auto_exposure: self.auto_exposure,
+                outdoor_sound: self.outdoor_sound,
+            },
         })
     }
 }

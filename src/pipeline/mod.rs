@@ -547,6 +547,7 @@ fn analyze_timed(
     }
     let diameters: Vec<(f64, f64)> = detections
         .iter()
+        .filter(|(_, _, d)| !d.edge_cut)
         .map(|(t, _, d)| (*t, d.diameter_px))
         .collect();
     let scale = Scale::from_diameters(&diameters, opts.ball_diameter_m)?;
@@ -582,6 +583,11 @@ fn analyze_timed(
     // show, when it differs from the one they were first searched with.
     let mut fuse_warnings = Vec::new();
     let mut fused = impacts::fuse(&points, &search, audio, opts, &mut fuse_warnings);
+    // The exposure, from the blur streaks between those impacts: the flights end before the
+    // frames exposed across an impact.
+    let first_times: Vec<f64> = fused.accepted.iter().map(|i| i.time_s).collect();
+    search.half_exposure_s = timing::exposure(&timing::streak_samples(&detections, &first_times))
+        .map_or(0.0, |e| 0.5 * e.exposure_s);
     let mut drag_warnings = Vec::new();
     let drag_estimate = (opts.drag == DragOption::Auto)
         .then(|| {
@@ -671,6 +677,7 @@ fn analyze_timed(
         search: &search,
         cfg,
         opts,
+        half_exposure_s: search.half_exposure_s,
     };
     let (series, estimates) = run.observe(accel, drag.k_per_m)?;
     let (restitution, restitution_sd, alpha_rad) = final_estimates(&estimates, opts);
@@ -869,6 +876,9 @@ struct Run<'a> {
     search: &'a ImpactSearch,
     cfg: ObserverConfig,
     opts: &'a AnalyzeOptions,
+    /// Half the exposure (s): a frame exposed across an impact shows both arcs at once and is no
+    /// measurement of either.
+    half_exposure_s: f64,
 }
 
 impl Run<'_> {
@@ -932,7 +942,10 @@ impl Run<'_> {
                 }
                 next += 1;
             }
-            if p.t > obs.time() {
+            let across_impact = accepted
+                .iter()
+                .any(|a| (a.time_s - p.t).abs() < self.half_exposure_s);
+            if p.t > obs.time() && !across_impact {
                 records.extend(obs.measure(p.t, &p.q)?);
             }
             let e = obs.estimate();
@@ -1013,6 +1026,7 @@ mod tests {
                         diameter_px: 20.0,
                         score: 1.0,
                         streak_px: 0.0,
+                        edge_cut: false,
                     },
                 )
             })

@@ -507,7 +507,7 @@ pub fn streak_samples(
         .windows(3)
         .filter(|w| w[0].1 + 1 == w[1].1 && w[1].1 + 1 == w[2].1)
         .filter(|w| !impacts.iter().any(|&t| t > w[0].0 && t < w[2].0))
-        .filter(|w| w[1].2.streak_px > 0.0)
+        .filter(|w| w[1].2.streak_px > 0.0 && !w[1].2.edge_cut)
         .map(|w| {
             let (a, b) = (&w[0].2, &w[2].2);
             let v = (b.x_px - a.x_px).hypot(b.y_px - a.y_px) / (w[2].0 - w[0].0);

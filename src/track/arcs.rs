@@ -503,6 +503,9 @@ pub struct ImpactSearch {
     pub min_dv: f64,
     /// Frames nearer an impact than this (s) are left out of the arcs (blurred across it).
     pub guard_s: f64,
+    /// Half the camera's exposure (s; 0 when unknown or sharp): a frame closer than this before
+    /// an impact was exposed across it, and ends the clean flight before it.
+    pub half_exposure_s: f64,
     /// At most this many points per side in a fit.
     pub max_points: usize,
 }
@@ -517,6 +520,7 @@ impl ImpactSearch {
             min_z: 8.0,
             min_dv: 0.1,
             guard_s: 0.75 * frame_dt,
+            half_exposure_s: 0.0,
             // A quarter of a second per side: long enough to average the noise, short enough
             // that a gravity a percent off (a scale a percent off) leaves no visible residual.
             max_points: ((0.25 / frame_dt).round() as usize).clamp(6, 40),
@@ -583,13 +587,17 @@ impl ImpactSearch {
 
     /// Where the flight that starts after an impact at `t` ends (s): the last point before the
     /// track leaves the arc fitted to the flight so far (two points in a row more than
-    /// [`CLEAN_ARC_NOISE`] noise levels off it), or the last point before `t_next`. None when
-    /// the flight has fewer than three points.
+    /// [`CLEAN_ARC_NOISE`] noise levels off it), or the last point before `t_next` whose
+    /// exposure ended before it. None when the flight has fewer than three points.
+    ///
+    /// A frame exposed across the next impact shows the mean of both arcs, and can be a pixel
+    /// off yet within the noise test: at 30 fps with a full exposure such frames read as an air
+    /// drag of k = 0.24 /m on exact positions.
     pub fn flight_end(&self, pts: &[Point], t: f64, t_next: f64) -> Option<f64> {
         let flight: Vec<Point> = pts
             .iter()
             .copied()
-            .filter(|p| p.t > t + self.guard_s && p.t < t_next)
+            .filter(|p| p.t > t + self.guard_s && p.t < t_next - self.half_exposure_s)
             .collect();
         if flight.len() < 3 {
             return None;

@@ -10,6 +10,8 @@ pub struct TrackRow {
     /// None for a gap (no confident detection, or a duplicated frame).
     pub detection: Option<Detection>,
     pub duplicate: bool,
+    /// The ball was still in the hand (before it was first found; see the tracker).
+    pub held: bool,
 }
 
 /// RMS residual (px) of a least-squares parabola x(t), y(t) (each quadratic in t) through the

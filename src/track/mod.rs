@@ -3,6 +3,7 @@
 //! - [`background`]: the per-pixel median of frames sampled over the start of the clip;
 //! - [`blobs`]: foreground blobs, and sub-pixel moments of a blob's coverage;
 //! - [`tracker`]: acquisition of the moving round object, its colour, and windowed tracking;
+//! - [`edge`]: a ball cut by the frame's edge, centred from the area seen;
 //! - [`clean`]: what a track looks like to a user (gaps, rows).
 //!
 //! No OpenCV type appears here: frames are BGR byte slices, so the tracking is tested on images
@@ -12,6 +13,7 @@ pub mod arcs;
 pub mod background;
 pub mod blobs;
 pub mod clean;
+pub mod edge;
 pub mod synth;
 pub mod tracker;
 
@@ -71,6 +73,9 @@ pub struct Detection {
     /// Length of the motion-blur streak along the motion (px; 0 when not measured): how far the
     /// ball moved during the exposure.
     pub streak_px: f64,
+    /// The ball is cut by the frame's edge: its centre is found from the area seen and its
+    /// diameter is the whole ball's ([`edge`]); it says nothing of the scale.
+    pub edge_cut: bool,
 }
 
 /// Named ball colours for `--ball-color`, as HSV ranges on OpenCV's scale (H 0–180, S and V

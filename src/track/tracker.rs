@@ -60,6 +60,8 @@ struct Point {
     x: f64,
     y: f64,
     d: f64,
+    /// The coverage seen (px²): the whole ball's where it is whole.
+    area: f64,
 }
 
 /// The tracker's state across frames.
@@ -77,6 +79,12 @@ pub struct Tracker {
     step: usize,
     /// Where and when the ball last moved by a quarter diameter.
     moved_at: (f64, f64),
+    /// Until the ball is first found: each searched frame's foreground boxes, to tell afterwards
+    /// whether something was in front of the background where the ball first moved (its hand).
+    before_found: Option<Vec<(usize, Vec<Rect>)>>,
+    /// The frames the ball was held in, once it is found: the run of frames before its first
+    /// detection with foreground where it first appeared.
+    held: Vec<usize>,
     /// Length of the last measured blur streak (px).
     last_streak: f64,
     /// The index of the last frame processed.
@@ -84,7 +92,21 @@ pub struct Tracker {
     moved_t: f64,
     /// When the background was last brought up to date (s).
     bg_updated_t: Option<f64>,
+    /// Detections in a row, and the path they run (px), since the last miss or acquisition.
+    run_len: usize,
+    run_path_px: f64,
+    /// The track has flown: a run of [`CONFIRMING_RUN`] detections over [`CONFIRMING_PATH`]
+    /// diameters.
+    confirmed: bool,
 }
+
+/// A track is the ball's once it has flown: this many detections in a row, along a path of at
+/// least this many diameters. A part of a hand swaying with the ball it holds moves a fraction
+/// of a diameter; a free ball, two diameters within a quarter of a second at any frame rate.
+/// Until then a loss of the track is given up soon and its learnt colour forgotten: a fragment
+/// of the hand would blind the tracker to the ball with its colour.
+const CONFIRMING_RUN: usize = 15;
+const CONFIRMING_PATH: f64 = 2.0;
 
 /// The background follows slow changes of the scene (a camera's auto-exposure, daylight) every
 /// this many seconds: each pixel that is not foreground, and not near the ball's recent path,
@@ -135,9 +157,44 @@ impl Tracker {
             moved_at: (f64::NAN, f64::NAN),
             last_streak: 0.0,
             last_index: None,
+            run_len: 0,
+            run_path_px: 0.0,
+            confirmed: false,
             moved_t: 0.0,
             bg_updated_t: None,
+            before_found: Some(Vec::new()),
+            held: Vec::new(),
         }
+    }
+
+    /// The frames before the ball was first found in which it was held: where it first
+    /// appeared, something stood in front of the background (the hand) in each of them.
+    pub fn held_frames(&self) -> &[usize] {
+        &self.held
+    }
+
+    /// The frames up to `first` (the ball's first detection, at `at` with diameter `d`) from
+    /// the earliest of the run of searched frames before it in which a foreground box reaches
+    /// within a diameter of where it appeared (frames between them were spent following
+    /// something else there, a part of the hand). Until a track confirms the ball, a later
+    /// acquisition says again.
+    fn mark_held(&mut self, first: usize, at: (f64, f64), d: f64) {
+        let Some(seen) = self.before_found.as_ref() else {
+            return;
+        };
+        let near = |r: &Rect| {
+            let dx = (r.x0 as f64 - at.0).max(at.0 - r.x1 as f64).max(0.0);
+            let dy = (r.y0 as f64 - at.1).max(at.1 - r.y1 as f64).max(0.0);
+            dx.hypot(dy) <= d
+        };
+        let start = seen
+            .iter()
+            .rev()
+            .filter(|(index, _)| *index < first)
+            .take_while(|(_, boxes)| boxes.iter().any(near))
+            .last()
+            .map(|(index, _)| *index);
+        self.held = start.map_or_else(Vec::new, |s| (s..first).collect());
     }
 
     /// The learnt (or given) colour of the ball, BGR.
@@ -147,6 +204,16 @@ impl Tracker {
 
     pub fn background(&self) -> &Background {
         &self.bg
+    }
+
+    /// The median coverage of the recent detections (px²).
+    fn typical_area(&self) -> Option<f64> {
+        let mut a: Vec<f64> = self.recent.iter().map(|p| p.area).collect();
+        if a.is_empty() {
+            return None;
+        }
+        a.sort_by(|x, y| x.total_cmp(y));
+        Some(a[a.len() / 2])
     }
 
     fn typical_diameter(&self) -> Option<f64> {
@@ -413,6 +480,9 @@ impl Tracker {
     }
 
     fn accept(&mut self, t: f64, m: &Moments) {
+        if let Some(last) = self.recent.back() {
+            self.run_path_px += (m.cx - last.x).hypot(m.cy - last.y);
+        }
         self.last_streak = m.streak;
         let d = self.typical_diameter().unwrap_or(m.diameter).max(2.0);
         if (m.cx - self.moved_at.0).hypot(m.cy - self.moved_at.1) > 0.25 * d
@@ -426,11 +496,65 @@ impl Tracker {
             x: m.cx,
             y: m.cy,
             d: m.diameter,
+            area: m.area,
         });
         if self.recent.len() > 8 {
             self.recent.pop_front();
         }
         self.misses = 0;
+        self.run_len += 1;
+        let d = self.typical_diameter().unwrap_or(m.diameter).max(2.0);
+        if !self.confirmed
+            && self.run_len >= CONFIRMING_RUN
+            && self.run_path_px >= CONFIRMING_PATH * d
+        {
+            // The ball has flown: what held it is settled.
+            self.confirmed = true;
+            self.before_found = None;
+        }
+    }
+
+    /// A fresh track: nothing of the last one's run counts.
+    fn start_run(&mut self) {
+        self.run_len = 0;
+        self.run_path_px = 0.0;
+        self.confirmed = false;
+    }
+
+    /// `m` with its centre from the area seen when the ball is cut by the frame's edge (its
+    /// diameter the track's typical one), and whether it is.
+    fn recentred(&self, m: Moments, (w, h): (usize, usize)) -> (Moments, bool) {
+        let (Some(d), Some(whole)) = (self.typical_diameter(), self.typical_area()) else {
+            return (m, false);
+        };
+        let seen = super::edge::Seen {
+            moments: m,
+            whole_area: whole,
+        };
+        match super::edge::recentre(&seen, d, self.last_streak, w, h) {
+            Some(((cx, cy), _)) => (
+                Moments {
+                    cx,
+                    cy,
+                    diameter: d,
+                    mass_diameter: d,
+                    streak: self.last_streak,
+                    area: whole,
+                },
+                true,
+            ),
+            None => (m, false),
+        }
+    }
+
+    /// The track is lost: search afresh, and forget a learnt colour no flight confirmed.
+    fn lose_track(&mut self) {
+        self.recent.clear();
+        self.chains.clear();
+        if !self.confirmed && self.cfg.color_bgr.is_none() {
+            self.color = None;
+        }
+        self.start_run();
     }
 
     fn track(
@@ -459,21 +583,35 @@ impl Tracker {
             });
         match found {
             Some((m, score)) => {
+                let (m, cut) = self.recentred(m, (w, h));
                 self.accept(t, &m);
                 if self.stalled() {
                     // Followed something that has stopped for eight frames: a static object, or
                     // the ball come to rest; either way no flight to measure. Search afresh.
-                    self.recent.clear();
-                    self.chains.clear();
+                    self.lose_track();
                     return Vec::new();
                 }
-                vec![(index, detection(&m, score))]
+                vec![(
+                    index,
+                    Detection {
+                        edge_cut: cut,
+                        ..detection(&m, score)
+                    },
+                )]
             }
             None => {
                 self.misses += 1;
-                if self.misses > 30 {
-                    self.recent.clear();
-                    self.chains.clear();
+                self.run_len = 0;
+                self.run_path_px = 0.0;
+                // A confirmed ball is waited for through a long occlusion; an unconfirmed track
+                // is given up soon, so that a ball that has just left the hand is searched for.
+                let patience = if self.confirmed {
+                    30
+                } else {
+                    self.cfg.window_misses + 3
+                };
+                if self.misses > patience {
+                    self.lose_track();
                 }
                 Vec::new()
             }
@@ -504,6 +642,13 @@ impl Tracker {
 
     fn search(&mut self, index: usize, t: f64, img: &Image<'_>) -> Vec<(usize, Detection)> {
         let blobs = foreground_blobs(img, &self.bg, self.step, self.threshold);
+        if let Some(seen) = self.before_found.as_mut() {
+            // A minute at 240 fps at most: a clip longer than that before the ball moves is no
+            // hand-held start.
+            if seen.len() < 14_400 {
+                seen.push((index, blobs.iter().map(|c| c.rect).collect()));
+            }
+        }
         let mut cands: Vec<Candidate> = Vec::new();
         // A blob cut by the frame's edge (a hand coming in, a ball half out) is no candidate yet.
         let edge = self.step + 1;
@@ -598,7 +743,10 @@ impl Tracker {
         let c = ch[CHAIN - 1];
         let color = self.color.unwrap_or(c.color);
         self.color = Some(color);
+        let first = ch[0];
+        self.mark_held(first.index, (first.m.cx, first.m.cy), first.m.diameter);
         self.recent.clear();
+        self.start_run();
         let mut out = Vec::new();
         for cand in &ch {
             self.accept(cand.t, &cand.m);
@@ -621,6 +769,7 @@ impl Tracker {
                         x: m.cx,
                         y: m.cy,
                         d: m.diameter,
+                        area: m.area,
                     };
                 }
                 if let Some(last) = out.last_mut() {
@@ -642,5 +791,6 @@ fn detection(m: &Moments, score: f64) -> Detection {
         diameter_px: m.diameter.min(m.mass_diameter),
         score: score.clamp(0.0, 1.0),
         streak_px: m.streak,
+        edge_cut: false,
     }
 }

@@ -44,12 +44,22 @@ pub fn write_recording(
     commit(&tmp, out)?;
     let truth_path = dir.join(format!("{stem}.truth.csv"));
     write_atomic(&truth_path, |f| {
-        writeln!(f, "t_s,frame,x_px,y_px,diameter_px,t_exposed_s")?;
+        writeln!(
+            f,
+            "t_s,frame,x_px,y_px,diameter_px,t_exposed_s,held,visible"
+        )?;
         for t in &truth {
             writeln!(
                 f,
-                "{:.9},{},{:.4},{:.4},{:.4},{:.9}",
-                t.t_s, t.frame, t.x_px, t.y_px, t.diameter_px, t.t_exposed_s
+                "{:.9},{},{:.4},{:.4},{:.4},{:.9},{},{:.2}",
+                t.t_s,
+                t.frame,
+                t.x_px,
+                t.y_px,
+                t.diameter_px,
+                t.t_exposed_s,
+                u8::from(t.held),
+                t.visible
             )?;
         }
         Ok(())
@@ -57,12 +67,12 @@ pub fn write_recording(
     let impacts_path = dir.join(format!("{stem}.impacts.csv"));
     write_atomic(&impacts_path, |f| {
         writeln!(f, "time_s,r,alpha_rad")?;
-        for j in scene.motion.jumps() {
+        for (j, t) in scene.motion.jumps().iter().zip(scene.impact_times()) {
             let c = &scene.example.plant.constraints[j.constraint];
             writeln!(
                 f,
                 "{:.9},{},{}",
-                j.t,
+                t,
                 c.restitution,
                 c.alpha_rad.unwrap_or(0.0)
             )?;
@@ -106,6 +116,15 @@ pub fn write_recording(
         "drop": scene.opts.drop.map(|d| serde_json::json!({"alpha_rad": d.alpha_rad, "restitution": d.restitution, "height_m": d.height_m, "vx_mps": d.vx_mps})),
         "clap_at_s": scene.opts.clap_at_s,
         "terminal_speed_mps": scene.opts.terminal_speed_mps,
+        "phone": {
+            "hold_s": scene.opts.phone.hold_s,
+            "arm_at_s": scene.opts.phone.arm_at_s,
+            "floor_at_edge": scene.opts.phone.floor_at_edge,
+            "light_wall": scene.opts.phone.light_wall,
+            "doubled": scene.opts.phone.doubled,
+            "auto_exposure": scene.opts.phone.auto_exposure,
+            "outdoor_sound": scene.opts.phone.outdoor_sound,
+        },
     });
     write_atomic(&camera_path, |f| {
         writeln!(

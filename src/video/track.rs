@@ -116,6 +116,7 @@ pub fn track_recording(
             frame: f.index,
             detection: None,
             duplicate: f.duplicate,
+            held: false,
         };
         if f.duplicate {
             duplicates += 1;
@@ -133,6 +134,13 @@ pub fn track_recording(
         progress.advance(1);
     }
     progress.finish();
+    // Whatever was followed while the ball was held (a part of the hand) is no flight.
+    for r in rows.iter_mut() {
+        r.held = tracker.held_frames().binary_search(&r.frame).is_ok();
+        if r.held {
+            r.detection = None;
+        }
+    }
     let frames = rows.len();
     if frames == 0 {
         return Err(no_frames(path, reader.listed_frames()));
@@ -411,6 +419,8 @@ fn write_rows(rows: &[TrackRow], path: &Path, exposed: Option<ExposedTime>) -> R
         if exposed.is_some() {
             header.push("t_exposed_s");
         }
+        header.push("held");
+        header.push("edge_cut");
         out.write_record(&header)?;
         for r in rows {
             let (x, y, d, s, streak) = match r.detection {
@@ -435,6 +445,11 @@ fn write_rows(rows: &[TrackRow], path: &Path, exposed: Option<ExposedTime>) -> R
             if let Some(f) = exposed {
                 record.push(f(r).map_or_else(String::new, |t| format!("{t:.6}")));
             }
+            record.push(u8::from(r.held).to_string());
+            record.push(match r.detection {
+                Some(d) => u8::from(d.edge_cut).to_string(),
+                None => String::new(),
+            });
             out.write_record(&record)?;
         }
         out.flush()

@@ -360,7 +360,7 @@ fn outputs_have_units_and_labelled_figures() {
     let track = std::fs::read_to_string(d.join("track.csv")).unwrap();
     assert_eq!(
         track.lines().next().unwrap(),
-        "t_s,frame,x_px,y_px,diameter_px,score,streak_px,t_exposed_s"
+        "t_s,frame,x_px,y_px,diameter_px,score,streak_px,t_exposed_s,held,edge_cut"
     );
     assert_eq!(s["timing"]["readout_axis"], "+y");
     let est = std::fs::read_to_string(d.join("estimates.svg")).unwrap();

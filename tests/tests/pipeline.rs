@@ -106,8 +106,10 @@ fn camera(
                     diameter_px: ball_m * PX_PER_M * (1.0 + 0.02 * gauss()),
                     score: 1.0,
                     streak_px: 0.0,
+                    edge_cut: false,
                 }),
                 duplicate: false,
+                held: false,
             }
         })
         .collect();

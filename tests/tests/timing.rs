@@ -67,7 +67,10 @@ fn a_landscape_rolling_shutter_is_estimated_from_the_flights_and_corrected() {
         // The track's exposure times are its frames' plus the readout's delay at the ball's row.
         let track = std::fs::read_to_string(run.dir.path().join("track.csv")).unwrap();
         let mut lines = track.lines();
-        assert!(lines.next().unwrap().ends_with(",t_exposed_s"));
+        assert!(lines
+            .next()
+            .unwrap()
+            .ends_with(",t_exposed_s,held,edge_cut"));
         for l in lines.take(40) {
             let f: Vec<&str> = l.split(',').collect();
             if f[2].is_empty() {
@@ -312,7 +315,9 @@ fn the_blur_streaks_give_the_exposure() {
         );
     }
     let track = std::fs::read_to_string(blur.dir.path().join("track.csv")).unwrap();
-    assert!(track.starts_with("t_s,frame,x_px,y_px,diameter_px,score,streak_px,t_exposed_s\n"));
+    assert!(track.starts_with(
+        "t_s,frame,x_px,y_px,diameter_px,score,streak_px,t_exposed_s,held,edge_cut\n"
+    ));
 }
 
 #[test]

@@ -1,8 +1,12 @@
 //! Synthetic recordings with exact truth (pure part): a paper example simulated exactly and
 //! filmed by a virtual camera: pixels per metre, frame rate, resolution, exposure (motion blur
 //! from sub-frame samples of the exact trajectory, impacts within the exposure included), sensor
-//! noise, clutter (a static box the colour of the ball) and a moving distractor.
-//! `ricochet render` encodes the frames (H.264 through OpenCV) and writes the truth beside them.
+//! noise, clutter (a static box the colour of the ball), a rolling shutter, and what phone
+//! footage holds ([`phone`]: a hand, an arm, the frame's edge, a light wall, doubled frames,
+//! auto exposure, outdoor sound). `ricochet render` encodes the frames (H.264 through OpenCV) and
+//! writes the truth beside them.
+
+pub mod phone;
 
 use crate::drag::{drag_constant, DragArc, Motion};
 use crate::error::{Error, Result};
@@ -50,6 +54,8 @@ pub struct RenderOptions {
     /// fraction f of it, is exposed around t_frame + f·τ.
     pub readout_s: f64,
     pub readout_axis: crate::timing::ReadoutAxis,
+    /// Phone-footage conditions (none by default).
+    pub phone: phone::Phone,
 }
 
 /// A ball dropped onto a straight surface ([`drop_onto_line`]).
@@ -82,6 +88,7 @@ impl Default for RenderOptions {
             terminal_speed_mps: None,
             readout_s: 0.0,
             readout_axis: crate::timing::ReadoutAxis::Down,
+            phone: phone::Phone::default(),
         }
     }
 }
@@ -98,6 +105,10 @@ pub struct FrameTruth {
     pub x_px: f64,
     pub y_px: f64,
     pub diameter_px: f64,
+    /// The ball is still in the hand.
+    pub held: bool,
+    /// The fraction of the ball's disc in the frame and not hidden by a hand or an arm.
+    pub visible: f64,
 }
 
 /// A prepared scene: the camera, the exact trajectory and the static background.
@@ -109,6 +120,8 @@ pub struct Scene {
     /// Image coordinates of world (0, 0) (px).
     pub origin_px: (f64, f64),
     background: Vec<u8>,
+    /// The arm's row and where its hand stops (px), when one reaches in.
+    arm: Option<(f64, f64)>,
 }
 
 impl Scene {
@@ -139,6 +152,15 @@ impl Scene {
         }
         if opts.duration_s.is_nan() || opts.duration_s <= 0.0 || opts.duration_s > 60.0 {
             return Err(Error::invalid("duration", opts.duration_s, "0 to 60 s"));
+        }
+        let ph = opts.phone;
+        let within = |t: f64| t >= 0.0 && t < opts.duration_s;
+        if !within(ph.hold_s) || !ph.arm_at_s.is_none_or(within) {
+            return Err(Error::invalid(
+                "hold or arm",
+                format!("{} s, {:?} s", ph.hold_s, ph.arm_at_s),
+                "times from 0 to under the duration",
+            ));
         }
         let positive = opts.ball_diameter_m.is_finite() && opts.ball_diameter_m > 0.0;
         if !positive || opts.noise.is_nan() || opts.noise < 0.0 {
@@ -215,11 +237,21 @@ impl Scene {
         });
         let cx = (x0 + x1) / 2.0;
         let cy = (y0 + y1) / 2.0;
-        let origin_px = (
+        let mut origin_px = (
             opts.width as f64 / 2.0 - cx * px_per_m,
             opts.height as f64 / 2.0 + cy * px_per_m,
         );
-        let mut background = wall(opts.width, opts.height);
+        let d_px = opts.ball_diameter_m * px_per_m;
+        if ph.floor_at_edge {
+            // The lowest centre a quarter diameter above the bottom edge: a quarter of the ball
+            // below the frame at each bounce.
+            origin_px.1 += opts.height as f64 - 0.25 * d_px - (origin_px.1 - y0 * px_per_m);
+        }
+        let mut background = if ph.light_wall {
+            phone::light_wall(opts.width, opts.height)
+        } else {
+            wall(opts.width, opts.height)
+        };
         // The surface (Section V-A's floor, a dropped ball's plate): everything more than a ball's
         // radius beyond the line the centre touches, in a dark grey.
         if opts.example == ExampleName::Va || opts.drop.is_some() {
@@ -255,6 +287,14 @@ impl Scene {
                 opts.ball_color,
             );
         }
+        // The arm reaches along a row 3.5 diameters above the lowest centre and stops 3 diameters
+        // short of where the ball ends.
+        let (q_end, _) = motion.position_velocity(&ex.plant, ph.motion_time(opts.duration_s));
+        let arm = ph.arm_at_s.map(|_| {
+            let lowest = origin_px.1 - y0 * px_per_m;
+            let end_x = origin_px.0 + q_end[0] * px_per_m;
+            (lowest - 3.5 * d_px, end_x + 3.0 * d_px)
+        });
         Ok(Scene {
             opts,
             example: ex,
@@ -262,6 +302,7 @@ impl Scene {
             px_per_m,
             origin_px,
             background,
+            arm,
         })
     }
 
@@ -281,6 +322,16 @@ impl Scene {
         self.opts.ball_diameter_m * self.px_per_m
     }
 
+    /// The impacts on the scene's clock (s): the motion's, after the hold.
+    pub fn impact_times(&self) -> Vec<f64> {
+        self.motion
+            .jumps()
+            .iter()
+            .map(|j| j.t + self.opts.phone.hold_s)
+            .take_while(|&t| t < self.opts.duration_s)
+            .collect()
+    }
+
     /// The sound of the scene at `sample_rate`: room noise (−54 dBFS RMS), a ball click at each
     /// impact (amplitude ∝ the normal speed, the hardest at 0.8 of full scale, none under
     /// 0.05 m/s) and the optional hand clap.
@@ -296,11 +347,14 @@ impl Scene {
                 .abs()
         };
         let hardest = self.motion.jumps().iter().map(speed).fold(1e-9, f64::max);
-        for j in self.motion.jumps() {
+        for (j, t) in self.motion.jumps().iter().zip(self.impact_times()) {
             let v = speed(j);
             if v >= 0.05 {
-                crate::audio::synth::add_click(&mut x, sr, j.t, 0.8 * v / hardest);
+                crate::audio::synth::add_click(&mut x, sr, t, 0.8 * v / hardest);
             }
+        }
+        if self.opts.phone.outdoor_sound {
+            phone::add_outdoor_sound(&mut x, sr, 0.4, self.opts.seed ^ 0x0d00);
         }
         if let Some(t) = self.opts.clap_at_s {
             crate::audio::synth::add_clap(&mut x, sr, t, 0.5, self.opts.seed ^ 0xc1a9);
@@ -328,13 +382,25 @@ impl Scene {
     pub fn render(&self, k: usize, buf: &mut Vec<u8>) -> FrameTruth {
         buf.clear();
         buf.extend_from_slice(&self.background);
-        let t = k as f64 / self.opts.fps;
+        let ph = self.opts.phone;
+        // A doubled frame is its first's picture again, noise included.
+        let shown = ph.content_frame(k);
+        let t = shown as f64 / self.opts.fps;
         let open = self.opts.exposure / self.opts.fps;
         let d = self.diameter_px();
         // Sub-frame samples: enough that consecutive ones are under half a pixel apart.
-        let (_, v) = self.motion.position_velocity(&self.example.plant, t);
+        let (_, v) = self
+            .motion
+            .position_velocity(&self.example.plant, ph.motion_time(t));
         let blur_px = v[0].hypot(v[1]) * open * self.px_per_m;
-        let n = ((blur_px * 2.0).ceil() as usize).clamp(1, 512);
+        // At least 16 whenever the shutter is open: the speed at the frame's middle says nothing
+        // of the path's bend (at an apex it is nought, yet the ball falls back over the exposure;
+        // one sample there put the centre 0.6 px off the exposure's mean at 30 fps).
+        let n = if open > 0.0 {
+            ((blur_px * 2.0).ceil() as usize).clamp(16, 512)
+        } else {
+            1
+        };
         let shutter = self.shutter();
         let (x, y, t_exposed) = if shutter.readout_s == 0.0 {
             let (x, y) = draw_ball_path(
@@ -348,6 +414,11 @@ impl Scene {
         } else {
             self.draw_rolling(buf, t, n, d)
         };
+        let people = self.people(t, (x, y), d);
+        phone::paint_all(buf, self.opts.width, &people);
+        let visible =
+            phone::visible_fraction((x, y), d, self.opts.width, self.opts.height, &people);
+        phone::apply_gains(buf, ph.gains(t));
         if self.opts.noise > 0.0 {
             add_noise(
                 buf,
@@ -355,17 +426,49 @@ impl Scene {
                 self.opts
                     .seed
                     .wrapping_mul(1_000_003)
-                    .wrapping_add(k as u64),
+                    .wrapping_add(shown as u64),
             );
         }
         FrameTruth {
             frame: k,
-            t_s: t,
+            t_s: k as f64 / self.opts.fps,
             t_exposed_s: t_exposed,
             x_px: x,
             y_px: y,
             diameter_px: d,
+            held: ph.held(t),
+            visible,
         }
+    }
+
+    /// The hand that holds the ball (until it has risen out of view after the release) and the
+    /// arm that reaches in, at `t`, the ball's picture centred at `ball`.
+    fn people(&self, t: f64, ball: (f64, f64), d: f64) -> Vec<phone::Capsule> {
+        let ph = self.opts.phone;
+        let w = self.opts.width;
+        let mut shapes = Vec::new();
+        if ph.hold_s > 0.0 && t < ph.hold_s + 0.5 {
+            let at_release = self.to_px_at(ph.hold_s);
+            let grip = if ph.held(t) { ball } else { at_release };
+            shapes.extend(phone::hand(grip, d, t - ph.hold_s));
+        }
+        if let (Some(t_arm), Some((row, stop_x))) = (ph.arm_at_s, self.arm) {
+            if t >= t_arm {
+                // In from beyond the right edge at 0.8 m/s, to its stop.
+                let start = w as f64 + 0.5 * d;
+                let tip = (start - 0.8 * self.px_per_m * (t - t_arm)).max(stop_x);
+                shapes.extend(phone::arm(w, row, tip, d));
+            }
+        }
+        shapes
+    }
+
+    /// The ball's image centre at scene time `t` (px), without blur.
+    fn to_px_at(&self, t: f64) -> (f64, f64) {
+        let (q, _) = self
+            .motion
+            .position_velocity(&self.example.plant, self.opts.phone.motion_time(t));
+        self.to_px(q[0], q[1])
     }
 
     /// The ball through a rolling shutter: each line of the readout drawn from the ball's
@@ -417,19 +520,17 @@ impl Scene {
         (mean.0, mean.1, t_line)
     }
 
-    /// `n` positions of the ball's image centre evenly over [a, b] (one: at its middle).
+    /// `n` positions of the ball's image centre over [a, b], at the middles of `n` equal parts:
+    /// their mean is the path's mean over [a, b] to O(1/n²) (the ends and the midpoints of n − 1
+    /// parts would overweight the ends by 2/(n − 1)).
     fn path_between(&self, a: f64, b: f64, n: usize) -> Vec<(f64, f64)> {
         (0..n)
             .map(|i| {
-                let s = if n == 1 {
-                    0.5 * (a + b)
-                } else {
-                    a + (b - a) * i as f64 / (n - 1) as f64
-                };
-                let (q, _) = self
-                    .motion
-                    .position_velocity(&self.example.plant, s.max(0.0));
-                self.to_px(q[0], q[1])
+                let s = a + (b - a) * (i as f64 + 0.5) / n as f64;
+                let s = s.max(0.0);
+                let (x, y) = self.to_px_at(s);
+                let (dx, dy) = self.opts.phone.tremor_px(s, self.diameter_px());
+                (x + dx, y + dy)
             })
             .collect()
     }

@@ -1,0 +1,236 @@
+//! Phone footage (issue 12), one condition per render with exact truth (fixtures/phone/, made by
+//! scripts/make-phone-fixtures): a ball held under a swaying hand for 1.5 s then let go, an arm
+//! reaching in after the bounces, the floor at the frame's bottom edge, a white 91 px ball blurred
+//! over the whole frame on a light wall, every frame doubled, auto exposure and white balance
+//! drifting, HEVC, and outdoor sound. The issue's floors on each: the ball tracked on at least
+//! 95 % of the frames where it is free and visible, r̂ within 0.01 and α̂ within 0.5°, every
+//! impact the camera resolves used and no other, and the verdict `ok`.
+#![cfg(feature = "video")]
+
+use serde_json::Value;
+use std::path::{Path, PathBuf};
+
+fn fixture(name: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("fixtures/phone")
+        .join(name)
+}
+
+fn num(v: &Value) -> f64 {
+    v.as_f64().unwrap_or_else(|| panic!("not a number: {v}"))
+}
+
+/// One frame of the renderer's truth.
+struct Truth {
+    frame: usize,
+    t_s: f64,
+    x: f64,
+    y: f64,
+    d: f64,
+    held: bool,
+    visible: f64,
+}
+
+fn truth(stem: &str) -> (Vec<Truth>, Vec<f64>, Value) {
+    let mut rdr = csv::Reader::from_path(fixture(&format!("{stem}.truth.csv"))).unwrap();
+    let frames = rdr
+        .records()
+        .map(|r| {
+            let r = r.unwrap();
+            let f = |i: usize| r[i].parse::<f64>().unwrap();
+            Truth {
+                t_s: f(0),
+                frame: r[1].parse().unwrap(),
+                x: f(2),
+                y: f(3),
+                d: f(4),
+                held: &r[6] == "1",
+                visible: f(7),
+            }
+        })
+        .collect();
+    let mut rdr = csv::Reader::from_path(fixture(&format!("{stem}.impacts.csv"))).unwrap();
+    let impacts = rdr
+        .records()
+        .map(|r| r.unwrap()[0].parse::<f64>().unwrap())
+        .collect();
+    let camera = serde_json::from_str(
+        &std::fs::read_to_string(fixture(&format!("{stem}.camera.json"))).unwrap(),
+    )
+    .unwrap();
+    (frames, impacts, camera)
+}
+
+/// One row of track.csv: frame, position (px) if any, held, cut by the frame's edge.
+type TrackRow = (usize, Option<(f64, f64)>, bool, bool);
+
+fn track(dir: &Path) -> Vec<TrackRow> {
+    let mut rdr = csv::Reader::from_path(dir.join("track.csv")).unwrap();
+    let headers = rdr.headers().unwrap().clone();
+    let column = |name: &str| headers.iter().position(|h| h == name).unwrap();
+    let (held, cut) = (column("held"), column("edge_cut"));
+    rdr.records()
+        .map(|r| {
+            let r = r.unwrap();
+            let xy = r[2].parse::<f64>().ok().zip(r[3].parse::<f64>().ok());
+            (r[1].parse().unwrap(), xy, &r[held] == "1", &r[cut] == "1")
+        })
+        .collect()
+}
+
+/// The issue's floors on the fixture `stem`; returns the run for the condition's own checks.
+fn assert_floors(stem: &str) -> crate::analyze::Run {
+    let (frames, impacts, camera) = truth(stem);
+    let diameter = camera["ball_diameter_m"].to_string();
+    let path = fixture(&format!("{stem}.mp4"));
+    let run = crate::analyze::run_analyze(&[
+        path.as_os_str(),
+        "--ball-diameter".as_ref(),
+        diameter.as_ref(),
+    ]);
+    let s = &run.summary;
+    let fps = num(&camera["fps"]);
+    // The ball is at rest to the camera from the first flight under three frames on.
+    let rest = (1..impacts.len())
+        .find(|&k| impacts[k] - impacts[k - 1] < 3.0 / fps)
+        .map_or(f64::INFINITY, |k| impacts[k]);
+    let doubled = camera["phone"]["doubled"] == true;
+    let rows = track(run.dir.path());
+    let (mut free, mut tracked, mut wrong) = (0, 0, Vec::new());
+    for t in &frames {
+        let own_picture = !(doubled && t.frame % 2 == 1);
+        if t.held || t.visible < 0.5 || t.t_s >= rest || !own_picture {
+            continue;
+        }
+        free += 1;
+        match rows.iter().find(|r| r.0 == t.frame).and_then(|r| r.1) {
+            Some((x, y)) if (x - t.x).hypot(y - t.y) < 0.25 * t.d => tracked += 1,
+            Some(xy) => wrong.push((t.frame, xy)),
+            None => {}
+        }
+    }
+    assert!(
+        tracked as f64 >= 0.95 * free as f64,
+        "{stem}: tracked on {tracked} of {free} free frames"
+    );
+    assert!(
+        wrong.is_empty(),
+        "{stem}: detections off the ball: {wrong:?}"
+    );
+    let r = num(&camera["restitution"]);
+    let alpha = num(&camera["surface_alpha_rad"]).to_degrees();
+    let (r_hat, a_hat) = (num(&s["restitution"]), num(&s["alpha_deg"]));
+    assert!((r_hat - r).abs() <= 0.01, "{stem}: r̂ {r_hat} vs {r}");
+    assert!((a_hat - alpha).abs() <= 0.5, "{stem}: α̂ {a_hat} vs {alpha}");
+    crate::analyze::assert_every_heard_impact_used(s, &impacts, 1e-3);
+    assert_eq!(s["verdict"]["status"], "ok", "{stem}: {}", s["verdict"]);
+    run
+}
+
+#[test]
+fn a_ball_held_under_a_swaying_hand_is_found_when_it_is_let_go() {
+    // The hand sways the ball by a quarter diameter at about 1 Hz for 1.5 s: the tracker once
+    // locked on to pieces of it, kept their colour and never saw the ball fall (r̂ 1.04,
+    // doubtful).
+    let stem = "hold_60fps_720p";
+    let run = assert_floors(stem);
+    let (frames, _, _) = truth(stem);
+    let rows = track(run.dir.path());
+    // Every frame the ball is in the hand is reported held, with no position; the held run
+    // ends where the ball is first seen falling.
+    for t in frames.iter().filter(|t| t.held) {
+        let row = rows.iter().find(|r| r.0 == t.frame).unwrap();
+        assert!(row.2 && row.1.is_none(), "frame {}: {row:?}", t.frame);
+    }
+    let first_seen = rows.iter().find(|r| r.1.is_some()).unwrap().0;
+    assert!(rows.iter().all(|r| !r.2 || r.0 < first_seen));
+    let release = frames.iter().filter(|t| t.held).count();
+    assert!(
+        first_seen - release <= 6,
+        "first seen {first_seen}, released {release}"
+    );
+}
+
+#[test]
+fn an_arm_reaching_in_after_the_bounces_is_never_the_ball() {
+    assert_floors("arm_60fps_720p");
+}
+
+#[test]
+fn a_ball_cut_by_the_frames_edge_at_each_bounce() {
+    // Up to a fifth of the ball below the frame: its centroid was 2–5 px inside; centred from
+    // the area seen, within half a pixel, and flagged.
+    let stem = "edge_60fps_720p";
+    let run = assert_floors(stem);
+    let (frames, _, _) = truth(stem);
+    let rows = track(run.dir.path());
+    let mut cut = 0;
+    for t in frames.iter().filter(|t| t.visible < 0.95) {
+        let row = rows.iter().find(|r| r.0 == t.frame).unwrap();
+        let Some((x, y)) = row.1 else { continue };
+        cut += 1;
+        assert!(row.3, "frame {} is cut but not flagged", t.frame);
+        assert!(
+            (x - t.x).hypot(y - t.y) < 1.0,
+            "frame {}: ({x}, {y}) for ({}, {})",
+            t.frame,
+            t.x,
+            t.y
+        );
+    }
+    assert!(cut >= 10, "{cut} cut frames tracked");
+    // Only a ball cut is flagged.
+    for r in rows.iter().filter(|r| r.3) {
+        let t = frames.iter().find(|t| t.frame == r.0).unwrap();
+        assert!(t.visible < 0.999, "frame {} flagged, whole", r.0);
+    }
+}
+
+#[test]
+fn a_white_ball_blurred_on_a_light_wall() {
+    // 91 px, exposed over the whole frame interval at 30 fps: frames exposed across a bounce
+    // show both arcs at once and are measurements of neither (once read as an air drag of
+    // k = 0.24 /m from exact positions, and r̂ 1.20 with the drag and readout fitted to it).
+    let run = assert_floors("white_light_wall_30fps_1080p");
+    assert!(run.summary["timing"]["exposure_ms"].as_f64().unwrap() > 20.0);
+}
+
+#[test]
+fn every_frame_doubled() {
+    let stem = "doubled_60fps_720p";
+    let run = assert_floors(stem);
+    // The repeats are found: at most the 90 there are, and at least 90 % of those whose
+    // picture moved since the last new one (a repeat of a still ball changes nothing).
+    let (frames, _, _) = truth(stem);
+    let moved = (3..frames.len())
+        .step_by(2)
+        .filter(|&k| {
+            let (a, b) = (&frames[k - 1], &frames[k - 3]);
+            (a.x - b.x).hypot(a.y - b.y) > 1.0
+        })
+        .count();
+    let found = num(&run.summary["input"]["track"]["duplicates"]) as usize;
+    assert!(
+        found <= frames.len() / 2 && found as f64 >= 0.9 * moved as f64,
+        "{found} repeats found, {moved} moving ones"
+    );
+}
+
+#[test]
+fn auto_exposure_and_white_balance_drift() {
+    assert_floors("auto_exposure_60fps_720p");
+}
+
+#[test]
+fn hevc_as_a_phone_writes_it() {
+    assert_floors("hevc_60fps_720p");
+}
+
+#[test]
+fn outdoor_sound_with_traffic_footsteps_and_voices() {
+    // No footstep, voice or car is taken for a bounce (assert_floors: no impact off the truth),
+    // and the bounces' own rhythm gives the acoustic r as in a quiet room.
+    let run = assert_floors("outdoor_60fps_720p");
+    let acoustic = num(&run.summary["acoustic_restitution"]);
+    assert!((acoustic - 0.8).abs() <= 0.001, "acoustic r {acoustic}");
+}
