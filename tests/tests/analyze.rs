@@ -185,6 +185,18 @@ fn level_floor_240fps_with_aac_sound() {
         "{}",
         run.stderr
     );
+    // Each bounce's acoustic r and impact speed are in flights.csv.
+    let flights = std::fs::read_to_string(run.dir.path().join("flights.csv")).unwrap();
+    let per_bounce: Vec<f64> = flights
+        .lines()
+        .skip(2)
+        .filter_map(|l| l.split(',').nth(2)?.parse().ok())
+        .collect();
+    assert!(per_bounce.len() >= 10, "{flights}");
+    assert!(
+        per_bounce[..10].iter().all(|x| (x - r).abs() < 0.002),
+        "{flights}"
+    );
     // The scale: the renderer's px/m within the diameter's bias (issue 3: < 3 %).
     let cam: Value = serde_json::from_str(
         &std::fs::read_to_string(fixture("level_240fps_720p.camera.json")).unwrap(),
