@@ -92,21 +92,21 @@ pub struct Tracker {
     moved_t: f64,
     /// When the background was last brought up to date (s).
     bg_updated_t: Option<f64>,
-    /// Detections in a row, and the path they run (px), since the last miss or acquisition.
+    /// Detections in a row since the last miss or acquisition, and where the run started (px).
     run_len: usize,
-    run_path_px: f64,
-    /// The track has flown: a run of [`CONFIRMING_RUN`] detections over [`CONFIRMING_PATH`]
-    /// diameters.
+    run_start: Option<(f64, f64)>,
+    /// The track has flown: a run of [`CONFIRMING_RUN`] detections that ends
+    /// [`CONFIRMING_TRAVEL`] diameters from where it started.
     confirmed: bool,
 }
 
-/// A track is the ball's once it has flown: this many detections in a row, along a path of at
-/// least this many diameters. A part of a hand swaying with the ball it holds moves a fraction
-/// of a diameter; a free ball, two diameters within a quarter of a second at any frame rate.
-/// Until then a loss of the track is given up soon and its learnt colour forgotten: a fragment
-/// of the hand would blind the tracker to the ball with its colour.
+/// A track is the ball's once it has flown: this many detections in a row, the last at least
+/// this many diameters from the first. A part of a hand swaying with the ball it holds goes to
+/// and fro about where it was; a free ball goes somewhere. Until then a loss of the track is
+/// given up soon and its learnt colour forgotten: a fragment of the hand would blind the tracker
+/// to the ball with its colour.
 const CONFIRMING_RUN: usize = 15;
-const CONFIRMING_PATH: f64 = 2.0;
+const CONFIRMING_TRAVEL: f64 = 2.0;
 
 /// The background follows slow changes of the scene (a camera's auto-exposure, daylight) every
 /// this many seconds: each pixel that is not foreground, and not near the ball's recent path,
@@ -158,7 +158,7 @@ impl Tracker {
             last_streak: 0.0,
             last_index: None,
             run_len: 0,
-            run_path_px: 0.0,
+            run_start: None,
             confirmed: false,
             moved_t: 0.0,
             bg_updated_t: None,
@@ -480,9 +480,7 @@ impl Tracker {
     }
 
     fn accept(&mut self, t: f64, m: &Moments) {
-        if let Some(last) = self.recent.back() {
-            self.run_path_px += (m.cx - last.x).hypot(m.cy - last.y);
-        }
+        let start = *self.run_start.get_or_insert((m.cx, m.cy));
         self.last_streak = m.streak;
         let d = self.typical_diameter().unwrap_or(m.diameter).max(2.0);
         if (m.cx - self.moved_at.0).hypot(m.cy - self.moved_at.1) > 0.25 * d
@@ -506,7 +504,7 @@ impl Tracker {
         let d = self.typical_diameter().unwrap_or(m.diameter).max(2.0);
         if !self.confirmed
             && self.run_len >= CONFIRMING_RUN
-            && self.run_path_px >= CONFIRMING_PATH * d
+            && (m.cx - start.0).hypot(m.cy - start.1) >= CONFIRMING_TRAVEL * d
         {
             // The ball has flown: what held it is settled.
             self.confirmed = true;
@@ -517,7 +515,7 @@ impl Tracker {
     /// A fresh track: nothing of the last one's run counts.
     fn start_run(&mut self) {
         self.run_len = 0;
-        self.run_path_px = 0.0;
+        self.run_start = None;
         self.confirmed = false;
     }
 
@@ -602,7 +600,7 @@ impl Tracker {
             None => {
                 self.misses += 1;
                 self.run_len = 0;
-                self.run_path_px = 0.0;
+                self.run_start = None;
                 // A confirmed ball is waited for through a long occlusion; an unconfirmed track
                 // is given up soon, so that a ball that has just left the hand is searched for.
                 let patience = if self.confirmed {
