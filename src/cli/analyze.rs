@@ -97,6 +97,10 @@ pub fn analyze(args: &AnalyzeArgs) -> Result<()> {
         s.px_per_m,
         opts.ball_diameter_m
     );
+    let first = match tr.held_line() {
+        Some(held) => format!("{first}\n{held}"),
+        None => first,
+    };
     report(args, &first, analysis, &outcome.summary, &outcome.written)
 }
 

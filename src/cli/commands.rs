@@ -295,6 +295,9 @@ pub fn track(args: &TrackArgs) -> Result<()> {
             c[0], c[1], c[2]
         ))
     );
+    if let Some(held) = result.held_line() {
+        let _ = writeln!(err, "{held}");
+    }
     for w in &result.warnings {
         let _ = writeln!(err, "warning: {w}");
     }

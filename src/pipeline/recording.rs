@@ -317,6 +317,8 @@ pub fn analyze_to_dir(
             "tracked": tr.rows.iter().filter(|r| r.detection.is_some()).count(),
             "effective_fps": tr.effective_fps,
             "repaired_timestamps": tr.repaired_timestamps,
+            "held_frames": tr.held().map_or(0, |h| h.0),
+            "held_until_s": tr.held().map(|h| h.1),
             "ball_color_bgr": tr.color_bgr,
         },
         "audio": rec.audio.as_ref().map(audio_json),

@@ -28,6 +28,22 @@ pub struct TrackResult {
     pub warnings: Vec<String>,
 }
 
+impl TrackResult {
+    /// The frames the ball was held in before it was let go, and the time of the last of them
+    /// (s); None when it was not seen held.
+    pub fn held(&self) -> Option<(usize, f64)> {
+        let held: Vec<&TrackRow> = self.rows.iter().filter(|r| r.held).collect();
+        held.last().map(|last| (held.len(), last.t_s))
+    }
+
+    /// The terminal's line about a held start, if there was one.
+    pub fn held_line(&self) -> Option<String> {
+        self.held().map(|(n, t)| {
+            format!("the ball was held until {t:.3} s ({n} frames, marked held in track.csv): the track starts where it was let go")
+        })
+    }
+}
+
 /// Something to tell about progress (the library never sees indicatif).
 pub trait Progress {
     fn start(&mut self, _total_frames: usize) {}

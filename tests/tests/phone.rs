@@ -149,6 +149,14 @@ fn a_ball_held_under_a_swaying_hand_is_found_when_it_is_let_go() {
         first_seen - release <= 6,
         "first seen {first_seen}, released {release}"
     );
+    // The summary and the terminal say so.
+    let track = &run.summary["input"]["track"];
+    assert_eq!(num(&track["held_frames"]) as usize, first_seen, "{track}");
+    assert!(
+        run.stderr.contains("the ball was held until"),
+        "{}",
+        run.stderr
+    );
 }
 
 #[test]
