@@ -387,9 +387,27 @@ pub struct RenderArgs {
     /// Phone footage: outdoor sound (traffic, footsteps, voices) under the impacts.
     #[arg(long)]
     pub outdoor_sound: bool,
+    /// Phone footage: frame K exposed for fraction F of the frame interval (K:F), its exposure
+    /// ending with the others' (as auto exposure steps, or a clip's last frame).
+    #[arg(long, value_name = "K:F")]
+    pub odd_exposure: Option<String>,
     /// The video to write (.mp4).
     #[arg(long, value_name = "FILE")]
     pub out: PathBuf,
+}
+
+/// `K:F`: a frame index and an exposure fraction in [0, 1].
+fn parse_odd_exposure(v: &str) -> Result<(usize, f64)> {
+    v.split_once(':')
+        .and_then(|(k, f)| Some((k.parse::<usize>().ok()?, f.parse::<f64>().ok()?)))
+        .filter(|(_, f)| (0.0..=1.0).contains(f))
+        .ok_or_else(|| {
+            Error::invalid(
+                "odd-exposure",
+                v,
+                "FRAME:FRACTION, e.g. 120:1 (the frame's exposure over the frame interval, 0 to 1)",
+            )
+        })
 }
 
 impl RenderArgs {
@@ -449,6 +467,11 @@ impl RenderArgs {
                 doubled: self.doubled,
                 auto_exposure: self.auto_exposure,
                 outdoor_sound: self.outdoor_sound,
+                odd_exposure: self
+                    .odd_exposure
+                    .as_deref()
+                    .map(parse_odd_exposure)
+                    .transpose()?,
             },
         })
     }

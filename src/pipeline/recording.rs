@@ -147,7 +147,10 @@ pub(crate) fn write_analysis_outputs(
     written.extend(out::write_figures(analysis, title, dir).map_err(&w)?);
     if let Some(a) = &analysis.acoustic {
         // The acoustic r of each bounce, with its impact speed (the line r(v) rests on them).
-        let speeds = analysis.acoustic_speed.as_ref().map(|s| s.speeds_mps.as_slice());
+        let speeds = analysis
+            .acoustic_speed
+            .as_ref()
+            .map(|s| s.speeds_mps.as_slice());
         let path = dir.join("flights.csv");
         audio_report::write_flights_csv(a, analysis.acoustic_with_drag.as_ref(), speeds, &path)
             .map_err(&w)?;

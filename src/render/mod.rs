@@ -154,6 +154,16 @@ impl Scene {
             return Err(Error::invalid("duration", opts.duration_s, "0 to 60 s"));
         }
         let ph = opts.phone;
+        if ph
+            .odd_exposure
+            .is_some_and(|(_, f)| !(0.0..=1.0).contains(&f))
+        {
+            return Err(Error::invalid(
+                "odd exposure",
+                format!("{:?}", ph.odd_exposure),
+                "a fraction of the frame interval, 0 to 1",
+            ));
+        }
         let within = |t: f64| t >= 0.0 && t < opts.duration_s;
         if !within(ph.hold_s) || !ph.arm_at_s.is_none_or(within) {
             return Err(Error::invalid(
@@ -362,10 +372,21 @@ impl Scene {
         x
     }
 
-    /// The ball's image centre (px) over an exposure centred on `t`: `n` evenly spaced samples.
-    fn exposure_path(&self, t: f64, n: usize) -> Vec<(f64, f64)> {
-        let open = self.opts.exposure / self.opts.fps;
+    /// The ball's image centre (px) over an exposure of `open` s centred on `t`: `n` samples.
+    fn exposure_path(&self, t: f64, n: usize, open: f64) -> Vec<(f64, f64)> {
         self.path_between(t - open / 2.0, t + open / 2.0, n)
+    }
+
+    /// Frame `k`'s exposure (s) and its middle's offset from the frame's time (s). Exposures end
+    /// where the nominal one ends (a sensor's rows stop collecting light when they are read):
+    /// one as long as the nominal is centred on the frame's time, a longer one earlier.
+    fn exposure_of(&self, k: usize) -> (f64, f64) {
+        let nominal = self.opts.exposure / self.opts.fps;
+        let open = match self.opts.phone.odd_exposure {
+            Some((frame, fraction)) if frame == k => fraction / self.opts.fps,
+            _ => nominal,
+        };
+        (open, 0.5 * (nominal - open))
     }
 
     /// The rolling shutter of this camera.
@@ -385,8 +406,8 @@ impl Scene {
         let ph = self.opts.phone;
         // A doubled frame is its first's picture again, noise included.
         let shown = ph.content_frame(k);
-        let t = shown as f64 / self.opts.fps;
-        let open = self.opts.exposure / self.opts.fps;
+        let (open, offset) = self.exposure_of(shown);
+        let t = shown as f64 / self.opts.fps + offset;
         let d = self.diameter_px();
         // Sub-frame samples: enough that consecutive ones are under half a pixel apart.
         let (_, v) = self
@@ -406,13 +427,13 @@ impl Scene {
             let (x, y) = draw_ball_path(
                 buf,
                 self.opts.width,
-                &self.exposure_path(t, n),
+                &self.exposure_path(t, n, open),
                 d,
                 self.opts.ball_color,
             );
             (x, y, t)
         } else {
-            self.draw_rolling(buf, t, n, d)
+            self.draw_rolling(buf, t, n, d, open)
         };
         let people = self.people(t, (x, y), d);
         phone::paint_all(buf, self.opts.width, &people);
@@ -474,17 +495,13 @@ impl Scene {
     /// The ball through a rolling shutter: each line of the readout drawn from the ball's
     /// positions over that line's own exposure. Returns the centre and the time of the line
     /// through it (the fixed point c = mean position over the exposure at t + τ·f(c)).
-    fn draw_rolling(&self, buf: &mut [u8], t: f64, n: usize, d: f64) -> (f64, f64, f64) {
+    fn draw_rolling(&self, buf: &mut [u8], t: f64, n: usize, d: f64, open: f64) -> (f64, f64, f64) {
         let shutter = self.shutter();
         let (w, h) = (self.opts.width, self.opts.height);
         // Every position the ball takes while the frame is read, for the lines to draw.
         let span_samples = ((n as f64) + 64.0) as usize;
         let tau = shutter.readout_s;
-        let span = self.path_between(
-            t - self.opts.exposure / self.opts.fps,
-            t + tau + self.opts.exposure / self.opts.fps,
-            span_samples,
-        );
+        let span = self.path_between(t - open, t + tau + open, span_samples);
         let line_of = |p: &(f64, f64)| if shutter.axis.along_x() { p.0 } else { p.1 };
         let lo = span.iter().map(line_of).fold(f64::MAX, f64::min) - d / 2.0 - 1.0;
         let hi = span.iter().map(line_of).fold(f64::MIN, f64::max) + d / 2.0 + 2.0;
@@ -498,7 +515,7 @@ impl Scene {
             } else {
                 shutter.delay_s(0.0, centre)
             };
-            let path = self.exposure_path(t + delay, n);
+            let path = self.exposure_path(t + delay, n, open);
             draw_ball_line(
                 buf,
                 w,
@@ -509,12 +526,12 @@ impl Scene {
                 self.opts.ball_color,
             );
         }
-        let mut c = self.exposure_path(t, n);
+        let mut c = self.exposure_path(t, n, open);
         let mut t_line = t;
         for _ in 0..30 {
             let mean = mean_of(&c);
             t_line = t + shutter.delay_s(mean.0, mean.1);
-            c = self.exposure_path(t_line, n);
+            c = self.exposure_path(t_line, n, open);
         }
         let mean = mean_of(&c);
         (mean.0, mean.1, t_line)
@@ -542,4 +559,57 @@ fn mean_of(path: &[(f64, f64)]) -> (f64, f64) {
         path.iter().map(|p| p.0).sum::<f64>() / n,
         path.iter().map(|p| p.1).sum::<f64>() / n,
     )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_frame_exposed_longer_ends_with_the_others_and_is_centred_earlier() {
+        let scene = Scene::new(RenderOptions {
+            fps: 60.0,
+            width: 320,
+            height: 240,
+            duration_s: 0.5,
+            exposure: 0.5,
+            phone: phone::Phone {
+                odd_exposure: Some((10, 1.0)),
+                ..phone::Phone::default()
+            },
+            ..RenderOptions::default()
+        })
+        .unwrap();
+        let mut buf = Vec::new();
+        let changed = |buf: &[u8]| {
+            buf.iter()
+                .zip(&scene.background)
+                .filter(|(a, b)| a.abs_diff(**b) > 8)
+                .count()
+        };
+        let mut blur = Vec::new();
+        for k in 9..12 {
+            let truth = scene.render(k, &mut buf);
+            let shift = if k == 10 {
+                0.5 * (0.5 - 1.0) / 60.0
+            } else {
+                0.0
+            };
+            assert!(
+                (truth.t_exposed_s - (k as f64 / 60.0 + shift)).abs() < 1e-12,
+                "{truth:?}"
+            );
+            blur.push(changed(&buf));
+        }
+        // Twice the exposure, a longer streak than either neighbour's.
+        assert!(blur[1] > blur[0] && blur[1] > blur[2], "{blur:?}");
+        assert!(Scene::new(RenderOptions {
+            phone: phone::Phone {
+                odd_exposure: Some((3, 1.5)),
+                ..phone::Phone::default()
+            },
+            ..RenderOptions::default()
+        })
+        .is_err());
+    }
 }

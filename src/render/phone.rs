@@ -25,6 +25,9 @@ pub struct Phone {
     pub auto_exposure: bool,
     /// Outdoor sound: traffic noise 20 dB under the bounces, footsteps and voices.
     pub outdoor_sound: bool,
+    /// One frame exposed for another fraction of the frame interval (frame, fraction), as auto
+    /// exposure steps or a clip's last frame is: its exposure ends with the others'.
+    pub odd_exposure: Option<(usize, f64)>,
 }
 
 impl Phone {

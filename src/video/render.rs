@@ -124,6 +124,7 @@ pub fn write_recording(
             "doubled": scene.opts.phone.doubled,
             "auto_exposure": scene.opts.phone.auto_exposure,
             "outdoor_sound": scene.opts.phone.outdoor_sound,
+            "odd_exposure": scene.opts.phone.odd_exposure.map(|(k, f)| serde_json::json!({"frame": k, "fraction": f})),
         },
     });
     write_atomic(&camera_path, |f| {
