@@ -426,6 +426,7 @@ pub fn analyze_with_camera(
     };
     let chosen = timing::Timing {
         exposure: plain.timing.exposure,
+        odd_frames: plain.timing.odd_frames.clone(),
         ..chosen
     };
     timing::cross_check(&chosen, &mut warnings);
@@ -567,7 +568,7 @@ fn analyze_timed(
             100.0 * drift
         ));
     }
-    let points: Vec<Point> = detections
+    let mut points: Vec<Point> = detections
         .iter()
         .map(|(t, _, d)| Point {
             t: *t,
@@ -586,8 +587,34 @@ fn analyze_timed(
     // The exposure, from the blur streaks between those impacts: the flights end before the
     // frames exposed across an impact.
     let first_times: Vec<f64> = fused.accepted.iter().map(|i| i.time_s).collect();
-    search.half_exposure_s = timing::exposure(&timing::streak_samples(&detections, &first_times))
-        .map_or(0.0, |e| 0.5 * e.exposure_s);
+    let exposure = timing::exposure(&timing::streak_samples(&detections, &first_times));
+    search.half_exposure_s = exposure.map_or(0.0, |e| 0.5 * e.exposure_s);
+    // A frame exposed for its own time is timed at its own middle, and the sounds checked again
+    // against the track so timed.
+    let odd = exposure.map_or_else(Vec::new, |e| {
+        timing::odd_exposures(&detections, &first_times, &e, frame_dt)
+    });
+    for &(j, shift) in &odd {
+        let (t, frame_index, d) = &mut detections[j];
+        *t += shift;
+        points[j] = Point {
+            t: *t,
+            q: frame.to_world(*t, d.x_px, d.y_px),
+        };
+        let e = exposure.map_or(0.0, |e| e.exposure_s);
+        warnings.push(format!(
+            "frame {frame_index} was exposed {:.1} ms where the others were {:.1} ms (its blur streak, and its place off its neighbours' arc): its detection is timed at its own middle, {:.1} ms {}",
+            1e3 * (e - 2.0 * shift),
+            1e3 * e,
+            1e3 * shift.abs(),
+            if shift < 0.0 { "earlier" } else { "later" }
+        ));
+    }
+    if !odd.is_empty() {
+        fuse_warnings.clear();
+        fused = impacts::fuse(&points, &search, audio, opts, &mut fuse_warnings);
+    }
+    let odd_frames: Vec<(usize, f64)> = odd.iter().map(|&(j, s)| (detections[j].1, s)).collect();
     let mut drag_warnings = Vec::new();
     let drag_estimate = (opts.drag == DragOption::Auto)
         .then(|| {
@@ -627,6 +654,7 @@ fn analyze_timed(
     };
     let impact_times: Vec<f64> = accepted.iter().map(|i| i.time_s).collect();
     timing_out.exposure = timing::exposure(&timing::streak_samples(&detections, &impact_times));
+    timing_out.odd_frames = odd_frames;
     let offset_applied = fused.offset_applied_s;
     // The fall and ε from the flights the track checked; the observer follows the track up to
     // the end of the resolvable bounce sequence, through the short flights too.

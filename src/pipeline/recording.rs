@@ -291,8 +291,15 @@ pub fn analyze_to_dir(
     }
     // The track again, with when each detection was exposed.
     let exposed = |r: &crate::track::clean::TrackRow| {
-        r.detection
-            .map(|d| super::timing::retime(r.t_s, d.x_px, d.y_px, &analysis.timing, Some(&camera)))
+        let own = analysis
+            .timing
+            .odd_frames
+            .iter()
+            .find(|(f, _)| *f == r.frame);
+        r.detection.map(|d| {
+            super::timing::retime(r.t_s, d.x_px, d.y_px, &analysis.timing, Some(&camera))
+                + own.map_or(0.0, |o| o.1)
+        })
     };
     crate::video::track::write_rows_csv_exposed(&rec.track.rows, &dir.join("track.csv"), &exposed)
         .map_err(Failure::at("write"))?;

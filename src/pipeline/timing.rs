@@ -120,6 +120,9 @@ pub struct Timing {
     pub restitution_without_correction: Option<f64>,
     /// The exposure the blur streaks show (s), and its sd; None where they cannot tell.
     pub exposure: Option<Exposure>,
+    /// Frames exposed for another time than the others, and how far each one's middle lies from
+    /// where the others' would (frame, s): the detections in them are timed at their own.
+    pub odd_frames: Vec<(usize, f64)>,
 }
 
 /// The exposure time the blur streaks show.
@@ -129,6 +132,11 @@ pub struct Exposure {
     pub sd_s: f64,
     /// The detections it rests on.
     pub detections: usize,
+    /// The fit's streak at rest, s₀² (px²), and the sd of one streak about the fit (px).
+    #[serde(skip)]
+    pub rest_streak_sq_px2: f64,
+    #[serde(skip)]
+    pub streak_sd_px: f64,
 }
 
 impl Timing {
@@ -142,6 +150,7 @@ impl Timing {
             estimate: None,
             restitution_without_correction: None,
             exposure: None,
+            odd_frames: Vec::new(),
         }
     }
 }
@@ -484,17 +493,152 @@ pub fn exposure(samples: &[(f64, f64)]) -> Option<Exposure> {
             return None;
         }
     }
-    let (_, b, sd_b, _) = fit(&kept)?;
+    let (a, b, sd_b, res) = fit(&kept)?;
     if b <= 0.0 {
         return None;
     }
     let t = b.sqrt();
     let sd = (sd_b / (2.0 * t)).hypot(EXPOSURE_SYSTEMATIC_SD_S);
+    let mut abs: Vec<f64> = res.iter().map(|r| r.abs()).collect();
+    abs.sort_by(f64::total_cmp);
     (t > SIGNIFICANT_SD * sd).then_some(Exposure {
         exposure_s: t,
         sd_s: sd,
         detections: kept.len(),
+        rest_streak_sq_px2: a,
+        streak_sd_px: 1.4826 * abs[abs.len() / 2],
     })
+}
+
+/// A frame is an outlier of its flight from this many robust sds of the track's position, and
+/// its streak's exposure from the clip's by this many of its own sds.
+const ODD_FRAME_OUTLIER_SD: f64 = 5.0;
+const ODD_STREAK_SD: f64 = 3.0;
+
+/// The frames exposed for another time than the clip's `e` (auto exposure stepping, a clip's
+/// last frame): (index into `detections`, how far its middle lies from the frame's time, s).
+/// The exposures end together (a sensor's rows stop collecting light when they are read), so a
+/// longer one's middle comes earlier by half the difference. A single streak is a noisy
+/// measure of a frame's exposure (about 2 px), so three things must hold: the frame lies off
+/// the parabola through its neighbours along the motion by [`ODD_FRAME_OUTLIER_SD`] of the
+/// track's scatter, its streak's exposure √(s² − s₀²)/|v| differs from the clip's by
+/// [`ODD_STREAK_SD`] of its own sd, and the shift of its middle that exposure implies explains
+/// the offset (within two sds), by more than the clip's exposure's sd. The most outlying frame is taken first and its neighbours
+/// looked at again with it retimed: an odd frame throws its neighbours' arcs off too.
+pub fn odd_exposures(
+    detections: &[(f64, usize, crate::track::Detection)],
+    impacts: &[f64],
+    e: &Exposure,
+    frame_dt: f64,
+) -> Vec<(usize, f64)> {
+    let mut timed = detections.to_vec();
+    let mut found: Vec<(usize, f64)> = Vec::new();
+    for _ in 0..detections.len() {
+        let offsets: Vec<(usize, f64, f64)> = (0..timed.len())
+            .filter(|j| !found.iter().any(|f| f.0 == *j))
+            .filter_map(|j| along_track_offset(&timed, impacts, j).map(|(o, v)| (j, o, v)))
+            .collect();
+        let mut abs: Vec<f64> = offsets.iter().map(|o| o.1.abs()).collect();
+        if abs.len() < 10 {
+            break;
+        }
+        abs.sort_by(f64::total_cmp);
+        let sigma = (1.4826 * abs[abs.len() / 2]).max(0.05);
+        let explained = |&(j, off, speed): &(usize, f64, f64)| -> Option<(usize, f64, f64)> {
+            if off.abs() <= ODD_FRAME_OUTLIER_SD * sigma {
+                return None;
+            }
+            let det = &detections[j].2;
+            if det.streak_px <= 0.0 || det.edge_cut {
+                return None;
+            }
+            let s = det.streak_px;
+            let own = (s * s - e.rest_streak_sq_px2).max(0.0).sqrt() / speed;
+            let own_sd = e.streak_sd_px.max(0.3) / speed;
+            let shift = 0.5 * (e.exposure_s - own);
+            // The offset's sd: the track's scatter, the streak's, and the clip's exposure's.
+            let sd = (0.5 * e.streak_sd_px.max(0.3))
+                .hypot(sigma)
+                .hypot(0.5 * speed * e.sd_s);
+            // A shift within the clip's exposure's own uncertainty is not worth making.
+            let holds = (own - e.exposure_s).abs() > ODD_STREAK_SD * own_sd
+                && shift.abs() > e.sd_s
+                && (off - speed * shift).abs() < 2.0 * sd
+                && own <= frame_dt;
+            holds.then_some((j, shift, off.abs() / sigma))
+        };
+        let Some((j, shift, _)) = offsets
+            .iter()
+            .filter_map(explained)
+            .max_by(|a, b| a.2.total_cmp(&b.2))
+        else {
+            break;
+        };
+        timed[j].0 += shift;
+        found.push((j, shift));
+    }
+    found.sort_by_key(|f| f.0);
+    found
+}
+
+/// Detection `j`'s offset along the motion (px) from the parabola through the six detections
+/// nearest it in its flight (three either side, or all on one side at the clip's ends: a last
+/// frame is a common odd one), and the speed there (px/s); None without six in consecutive
+/// frames and no impact between.
+fn along_track_offset(
+    detections: &[(f64, usize, crate::track::Detection)],
+    impacts: &[f64],
+    j: usize,
+) -> Option<(f64, f64)> {
+    let (tj, fj, d) = &detections[j];
+    // A frame exposed across an impact shows both arcs at once.
+    let frame_dt = detections
+        .get(j + 1)
+        .or(detections.get(j.wrapping_sub(1)))
+        .map_or(0.0, |n| (n.0 - tj).abs() / n.1.abs_diff(*fj).max(1) as f64);
+    if impacts.iter().any(|&t| (t - tj).abs() < 0.75 * frame_dt) {
+        return None;
+    }
+    let same_flight = |k: usize| {
+        let (tk, fk, _) = &detections[k];
+        let (lo, hi) = if tk < tj { (*tk, *tj) } else { (*tj, *tk) };
+        fk.abs_diff(*fj) == k.abs_diff(j) && !impacts.iter().any(|&t| t > lo && t < hi)
+    };
+    let mut near: Vec<usize> = (j.saturating_sub(6)..(j + 7).min(detections.len()))
+        .filter(|&k| k != j && same_flight(k))
+        .collect();
+    near.sort_by_key(|&k| (k.abs_diff(j), k));
+    near.truncate(6);
+    if near.len() < 6 {
+        return None;
+    }
+    let others: Vec<(f64, f64, f64)> = near
+        .iter()
+        .map(|&k| {
+            let (t, _, o) = &detections[k];
+            (t - tj, o.x_px, o.y_px)
+        })
+        .collect();
+    let (x0, vx) = quadratic_at_zero(others.iter().map(|p| (p.0, p.1)))?;
+    let (y0, vy) = quadratic_at_zero(others.iter().map(|p| (p.0, p.2)))?;
+    let speed = vx.hypot(vy);
+    if speed <= 0.0 {
+        return None;
+    }
+    Some((((d.x_px - x0) * vx + (d.y_px - y0) * vy) / speed, speed))
+}
+
+/// The least-squares parabola through (t, y) points: its value and slope at t = 0.
+fn quadratic_at_zero(points: impl Iterator<Item = (f64, f64)>) -> Option<(f64, f64)> {
+    let mut m = nalgebra::Matrix3::<f64>::zeros();
+    let mut r = nalgebra::Vector3::<f64>::zeros();
+    for (t, y) in points {
+        let b = nalgebra::Vector3::new(1.0, t, t * t);
+        m += b * b.transpose();
+        r += b * y;
+    }
+    let c = m.lu().solve(&r)?;
+    Some((c[0], c[1]))
 }
 
 /// (speed in px/s, streak in px) of each detection whose neighbours are the frames just before
@@ -503,15 +647,27 @@ pub fn streak_samples(
     detections: &[(f64, usize, crate::track::Detection)],
     impacts: &[f64],
 ) -> Vec<(f64, f64)> {
+    indexed_streaks(detections, impacts)
+        .into_iter()
+        .map(|(_, v, s)| (v, s))
+        .collect()
+}
+
+/// [`streak_samples`] with the index of each middle detection.
+fn indexed_streaks(
+    detections: &[(f64, usize, crate::track::Detection)],
+    impacts: &[f64],
+) -> Vec<(usize, f64, f64)> {
     detections
         .windows(3)
-        .filter(|w| w[0].1 + 1 == w[1].1 && w[1].1 + 1 == w[2].1)
-        .filter(|w| !impacts.iter().any(|&t| t > w[0].0 && t < w[2].0))
-        .filter(|w| w[1].2.streak_px > 0.0 && !w[1].2.edge_cut)
-        .map(|w| {
+        .enumerate()
+        .filter(|(_, w)| w[0].1 + 1 == w[1].1 && w[1].1 + 1 == w[2].1)
+        .filter(|(_, w)| !impacts.iter().any(|&t| t > w[0].0 && t < w[2].0))
+        .filter(|(_, w)| w[1].2.streak_px > 0.0 && !w[1].2.edge_cut)
+        .filter_map(|(k, w)| {
             let (a, b) = (&w[0].2, &w[2].2);
             let v = (b.x_px - a.x_px).hypot(b.y_px - a.y_px) / (w[2].0 - w[0].0);
-            (v, w[1].2.streak_px)
+            (v > 0.0).then_some((k + 1, v, w[1].2.streak_px))
         })
         .collect()
 }
@@ -767,5 +923,78 @@ mod tests {
             w[0].contains("cannot tell") && w[0].contains("across the fall"),
             "{w:?}"
         );
+    }
+
+    /// Detections of a ball thrown at 60 fps (px, y down), each with the streak an exposure of
+    /// `exposure` s leaves, and frame `odd` exposed `odd_exposure` s instead: its streak that
+    /// long and its centre where the ball was at its own middle (the exposures ending together).
+    fn thrown(
+        exposure: f64,
+        odd: usize,
+        odd_exposure: f64,
+    ) -> Vec<(f64, usize, crate::track::Detection)> {
+        let at = |t: f64| (100.0 + 400.0 * t, 600.0 - 900.0 * t + 0.5 * 9000.0 * t * t);
+        (0..40)
+            .map(|k| {
+                let t = k as f64 / 60.0;
+                let e = if k == odd { odd_exposure } else { exposure };
+                let middle = t + 0.5 * (exposure - e);
+                let (x, y) = at(middle);
+                let (vx, vy) = (400.0, -900.0 + 9000.0 * middle);
+                let jitter = 0.05 * ((k * 7919 % 13) as f64 / 6.0 - 1.0);
+                (
+                    t,
+                    k,
+                    crate::track::Detection {
+                        x_px: x + jitter,
+                        y_px: y - jitter,
+                        diameter_px: 30.0,
+                        score: 1.0,
+                        streak_px: (vx * e).hypot(vy * e).hypot(2.0) + jitter,
+                        edge_cut: false,
+                    },
+                )
+            })
+            .collect()
+    }
+
+    fn clip_exposure(dets: &[(f64, usize, crate::track::Detection)]) -> Exposure {
+        exposure(&streak_samples(dets, &[])).expect("an exposure")
+    }
+
+    #[test]
+    fn a_frame_exposed_for_its_own_time_is_found_and_timed_at_its_middle() {
+        for (odd, e_odd) in [(20, 0.004), (12, 0.016), (39, 0.003)] {
+            let dets = thrown(0.012, odd, e_odd);
+            let e = clip_exposure(&dets);
+            let found = odd_exposures(&dets, &[], &e, 1.0 / 60.0);
+            assert_eq!(found.len(), 1, "frame {odd}: {found:?}");
+            let (j, shift) = found[0];
+            assert_eq!(j, odd);
+            let truth = 0.5 * (0.012 - e_odd);
+            assert!(
+                (shift - truth).abs() < 0.7e-3,
+                "frame {odd}: {shift} for {truth}"
+            );
+        }
+        // Every frame alike: none is odd.
+        let dets = thrown(0.012, 99, 0.0);
+        assert!(odd_exposures(&dets, &[], &clip_exposure(&dets), 1.0 / 60.0).is_empty());
+    }
+
+    #[test]
+    fn an_outlier_its_streak_does_not_explain_keeps_its_frame_time() {
+        // Frame 20 off its arc by 5 px along the motion, its streak the others'.
+        let mut dets = thrown(0.012, 99, 0.0);
+        let (vx, vy) = (400.0, -900.0 + 9000.0 * 20.0 / 60.0);
+        let v = f64::hypot(vx, vy);
+        dets[20].2.x_px += 5.0 * vx / v;
+        dets[20].2.y_px += 5.0 * vy / v;
+        assert!(odd_exposures(&dets, &[], &clip_exposure(&dets), 1.0 / 60.0).is_empty());
+        // Nor is a frame next to an impact looked at.
+        let dets = thrown(0.012, 20, 0.004);
+        let e = clip_exposure(&dets);
+        let near = odd_exposures(&dets, &[20.2 / 60.0], &e, 1.0 / 60.0);
+        assert!(near.is_empty(), "{near:?}");
     }
 }

@@ -194,7 +194,10 @@ impl Tracker {
             .take_while(|(_, boxes)| boxes.iter().any(near))
             .last()
             .map(|(index, _)| *index);
-        self.held = start.map_or_else(Vec::new, |s| (s..first).collect());
+        // A frame or two before the ball moved is no hand's hold (a clip started at the release).
+        self.held = start
+            .filter(|&s| first - s >= 3)
+            .map_or_else(Vec::new, |s| (s..first).collect());
     }
 
     /// The learnt (or given) colour of the ball, BGR.

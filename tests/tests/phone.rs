@@ -230,6 +230,39 @@ fn auto_exposure_and_white_balance_drift() {
 }
 
 #[test]
+fn a_frame_exposed_for_its_own_time_is_timed_at_its_own_middle() {
+    // Frame 70 exposed for 0.3 of the frame interval where the others are exposed for all of
+    // it, the exposures ending together: its middle 5.8 ms after its frame time. Its short
+    // streak and its place off its neighbours' arc say so together, and it alone is retimed.
+    let stem = "odd_exposure_60fps_720p";
+    let run = assert_floors(stem);
+    let (frames, _, _) = truth(stem);
+    let warnings = run.summary["warnings"].to_string();
+    assert_eq!(warnings.matches("was exposed").count(), 1, "{warnings}");
+    assert!(warnings.contains("frame 70 was exposed"), "{warnings}");
+    let mut rdr = csv::Reader::from_path(run.dir.path().join("track.csv")).unwrap();
+    let headers = rdr.headers().unwrap().clone();
+    let exposed = headers.iter().position(|h| h == "t_exposed_s").unwrap();
+    let row = rdr
+        .records()
+        .map(|r| r.unwrap())
+        .find(|r| &r[1] == "70")
+        .unwrap();
+    let t_frame: f64 = row[0].parse().unwrap();
+    let t: f64 = row[exposed].parse().unwrap();
+    let truth_t = {
+        let mut rdr = csv::Reader::from_path(fixture(&format!("{stem}.truth.csv"))).unwrap();
+        let r = rdr.records().nth(70).unwrap().unwrap();
+        r[5].parse::<f64>().unwrap()
+    };
+    assert!(frames[70].frame == 70 && (truth_t - t_frame) > 5e-3);
+    assert!(
+        (t - truth_t).abs() < 2e-3,
+        "frame 70 timed {t} s, exposed at {truth_t} s"
+    );
+}
+
+#[test]
 fn hevc_as_a_phone_writes_it() {
     assert_floors("hevc_60fps_720p");
 }
