@@ -209,23 +209,23 @@ impl Tracker {
         &self.bg
     }
 
-    /// The median coverage of the recent detections (px²).
-    fn typical_area(&self) -> Option<f64> {
-        let mut a: Vec<f64> = self.recent.iter().map(|p| p.area).collect();
-        if a.is_empty() {
+    /// The median of `of` over the recent detections.
+    fn recent_median(&self, of: impl Fn(&Point) -> f64) -> Option<f64> {
+        let mut v: Vec<f64> = self.recent.iter().map(of).collect();
+        if v.is_empty() {
             return None;
         }
-        a.sort_by(|x, y| x.total_cmp(y));
-        Some(a[a.len() / 2])
+        v.sort_by(|a, b| a.total_cmp(b));
+        Some(v[v.len() / 2])
+    }
+
+    /// The median coverage of the recent detections (px²).
+    fn typical_area(&self) -> Option<f64> {
+        self.recent_median(|p| p.area)
     }
 
     fn typical_diameter(&self) -> Option<f64> {
-        let mut d: Vec<f64> = self.recent.iter().map(|p| p.d).collect();
-        if d.is_empty() {
-            return None;
-        }
-        d.sort_by(|a, b| a.total_cmp(b));
-        Some(d[d.len() / 2])
+        self.recent_median(|p| p.d)
     }
 
     fn predict(&self, t: f64) -> Option<(f64, f64, f64)> {

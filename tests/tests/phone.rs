@@ -27,6 +27,8 @@ struct Truth {
     x: f64,
     y: f64,
     d: f64,
+    /// When the ball's line was exposed (s): the middle of the frame's own exposure.
+    t_exposed: f64,
     held: bool,
     visible: f64,
 }
@@ -44,6 +46,7 @@ fn truth(stem: &str) -> (Vec<Truth>, Vec<f64>, Value) {
                 x: f(2),
                 y: f(3),
                 d: f(4),
+                t_exposed: f(5),
                 held: &r[6] == "1",
                 visible: f(7),
             }
@@ -250,12 +253,8 @@ fn a_frame_exposed_for_its_own_time_is_timed_at_its_own_middle() {
         .unwrap();
     let t_frame: f64 = row[0].parse().unwrap();
     let t: f64 = row[exposed].parse().unwrap();
-    let truth_t = {
-        let mut rdr = csv::Reader::from_path(fixture(&format!("{stem}.truth.csv"))).unwrap();
-        let r = rdr.records().nth(70).unwrap().unwrap();
-        r[5].parse::<f64>().unwrap()
-    };
-    assert!(frames[70].frame == 70 && (truth_t - t_frame) > 5e-3);
+    let truth_t = frames.iter().find(|t| t.frame == 70).unwrap().t_exposed;
+    assert!(truth_t - t_frame > 5e-3);
     assert!(
         (t - truth_t).abs() < 2e-3,
         "frame 70 timed {t} s, exposed at {truth_t} s"
