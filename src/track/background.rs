@@ -17,28 +17,20 @@ pub struct Background {
 impl Background {
     /// The median of `frames` (each BGR of `width`×`height`). At least one frame.
     pub fn median(frames: &[&[u8]], width: usize, height: usize) -> Option<Self> {
-        let n = frames.len();
-        let len = width * height * 3;
-        if n == 0 || frames.iter().any(|f| f.len() != len) {
+        if frames.iter().any(|f| f.len() != width * height * 3) {
             return None;
         }
-        let mut bgr = vec![0u8; len];
-        // The per-byte medians are independent: split the frame over the machine's cores (this
-        // pass runs before tracking starts, so it is all waiting time).
-        let threads = std::thread::available_parallelism()
-            .map_or(1, |t| t.get())
-            .clamp(1, 8);
-        let chunk = len.div_ceil(threads).max(1);
-        std::thread::scope(|scope| {
-            for (c, out) in bgr.chunks_mut(chunk).enumerate() {
-                scope.spawn(move || median_into(frames, c * chunk, out));
-            }
-        });
-        // Noise: median absolute deviation of a sparse sample of bytes.
+        let bgr = median_bytes(frames)?;
+        Some(Background::with_noise(bgr, width, height, frames))
+    }
+
+    /// The background `bgr` (BGR of `width`×`height`), its noise measured against `frames`
+    /// (the median absolute deviation of a sparse sample of their bytes; 0 without frames).
+    pub fn with_noise(bgr: Vec<u8>, width: usize, height: usize, frames: &[&[u8]]) -> Self {
         let mut dev: Vec<u8> = Vec::new();
         for f in frames {
-            for i in (0..len).step_by(97) {
-                dev.push(f[i].abs_diff(bgr[i]));
+            for (a, b) in f.iter().zip(&bgr).step_by(97) {
+                dev.push(a.abs_diff(*b));
             }
         }
         let noise = if dev.is_empty() {
@@ -47,12 +39,12 @@ impl Background {
             let k = dev.len() / 2;
             *dev.select_nth_unstable(k).1 as f64
         };
-        Some(Background {
+        Background {
             bgr,
             width,
             height,
             noise,
-        })
+        }
     }
 
     pub fn image(&self) -> Image<'_> {
@@ -62,6 +54,28 @@ impl Background {
             height: self.height,
         }
     }
+}
+
+/// The median of every byte position over `frames` (the upper median for an even count); None
+/// without frames or when their lengths differ. The medians are independent: the bytes are
+/// split over the machine's cores (the background is made before tracking starts, so it is all
+/// waiting time).
+pub fn median_bytes(frames: &[&[u8]]) -> Option<Vec<u8>> {
+    let len = frames.first()?.len();
+    if frames.iter().any(|f| f.len() != len) {
+        return None;
+    }
+    let mut out = vec![0u8; len];
+    let threads = std::thread::available_parallelism()
+        .map_or(1, |t| t.get())
+        .clamp(1, 8);
+    let chunk = len.div_ceil(threads).max(1);
+    std::thread::scope(|scope| {
+        for (c, part) in out.chunks_mut(chunk).enumerate() {
+            scope.spawn(move || median_into(frames, c * chunk, part));
+        }
+    });
+    Some(out)
 }
 
 /// Bytes sorted side by side: the sort below runs on all of them at once (element-wise min and

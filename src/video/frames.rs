@@ -5,7 +5,7 @@ use super::bgr::ToBgr;
 use super::{fail, Recording, VideoInfo};
 use crate::error::Result;
 use crate::orientation::Orientation;
-use crate::track::{FrameRows, Image};
+use crate::track::{background, FrameRows, Image};
 use ffmpeg_next as ff;
 use std::path::{Path, PathBuf};
 
@@ -26,25 +26,57 @@ pub struct Frame<'a> {
 /// The decoded frame and what its BGR rows are made into.
 struct Pixels<'a> {
     decoded: &'a ff::frame::Video,
-    to_bgr: &'a mut ToBgr,
-    stored: &'a mut Vec<u8>,
-    made: &'a mut Vec<bool>,
-    turned: &'a mut Vec<u8>,
+    into: &'a mut Converter,
+}
+
+/// What a decoded frame's BGR rows are made into, kept from frame to frame.
+struct Converter {
+    to_bgr: ToBgr,
+    /// The stored frame's BGR rows, and which bands of them are made.
+    stored: Vec<u8>,
+    made: Vec<bool>,
+    /// The displayed frame, when it is turned.
+    turned: Vec<u8>,
     orientation: Orientation,
+}
+
+impl Converter {
+    /// Ready to make `decoded`'s rows (none made yet).
+    fn start<'a>(&'a mut self, decoded: &'a ff::frame::Video, path: &str) -> Result<Pixels<'a>> {
+        if !unsafe { self.to_bgr.prepare(decoded.as_ptr()) } {
+            return Err(fail(
+                Path::new(path),
+                format!(
+                    "frames of pixel format {:?} cannot be converted to BGR",
+                    decoded.format()
+                ),
+            ));
+        }
+        let (sw, sh) = (decoded.width() as usize, decoded.height() as usize);
+        self.stored.resize(sw * sh * 3, 0);
+        self.made.clear();
+        self.made.resize(self.to_bgr.bands(sh), false);
+        self.turned.clear();
+        Ok(Pixels {
+            decoded,
+            into: self,
+        })
+    }
 }
 
 impl Pixels<'_> {
     /// Makes the stored rows `y0..y1` (stored frame), band by band.
     fn make(&mut self, y0: usize, y1: usize) {
-        let rows = self.to_bgr.band_rows();
-        let last = self.made.len();
+        let c = &mut *self.into;
+        let rows = c.to_bgr.band_rows();
+        let last = c.made.len();
         for k in y0 / rows..y1.div_ceil(rows).min(last) {
-            if !self.made[k] {
+            if !c.made[k] {
                 unsafe {
-                    self.to_bgr
-                        .convert_band(self.decoded.as_ptr(), k, self.stored)
+                    c.to_bgr
+                        .convert_band(self.decoded.as_ptr(), k, &mut c.stored)
                 };
-                self.made[k] = true;
+                c.made[k] = true;
             }
         }
     }
@@ -52,20 +84,21 @@ impl Pixels<'_> {
     /// The displayed frame with rows `y0..y1` made (all rows when the frame is turned: a
     /// displayed row is then a stored column).
     fn rows(&mut self, y0: usize, y1: usize) -> &[u8] {
-        if self.orientation == Orientation::IDENTITY {
+        if self.into.orientation == Orientation::IDENTITY {
             self.make(y0, y1);
-            return self.stored;
+            return &self.into.stored;
         }
-        if self.made.iter().all(|m| *m) && !self.turned.is_empty() {
-            return self.turned;
+        if self.into.made.iter().all(|m| *m) && !self.into.turned.is_empty() {
+            return &self.into.turned;
         }
         let (w, h) = (
             self.decoded.width() as usize,
             self.decoded.height() as usize,
         );
         self.make(0, h);
-        self.orientation.apply(self.stored, w, h, 3, self.turned);
-        self.turned
+        let c = &mut *self.into;
+        c.orientation.apply(&c.stored, w, h, 3, &mut c.turned);
+        &c.turned
     }
 }
 
@@ -92,24 +125,20 @@ impl FrameRows for Frame<'_> {
     }
 }
 
-/// A streaming reader of one video stream.
+/// A streaming reader of one video stream. The demuxing and decoding run on a thread of their
+/// own, a few frames ahead: libav's frame threads are only given work while packets are sent,
+/// so a decoder driven from the tracking thread would idle while each frame is tracked.
 pub struct VideoReader {
-    input: ff::format::context::Input,
-    decoder: ff::decoder::Video,
-    stream: usize,
+    decoding: Option<Decoding>,
     time_base_s: f64,
     origin_s: f64,
     /// For a container without presentation times (AVI): the first frame is at 0.
     first_frame_is_zero: bool,
-    orientation: Orientation,
     info: VideoInfo,
     decoded: ff::frame::Video,
-    packet: ff::Packet,
-    to_bgr: ToBgr,
-    stored: Vec<u8>,
-    made: Vec<bool>,
-    turned: Vec<u8>,
-    flushing: bool,
+    /// Frames decoded by [`VideoReader::sample_ahead`], to be read again in order.
+    ahead: std::collections::VecDeque<ff::frame::Video>,
+    into: Converter,
     finished: bool,
     /// The previous frame's sampled rows and the last four frames' changes, for the duplicate
     /// test.
@@ -127,94 +156,146 @@ pub struct VideoReader {
     pub read_error: Option<String>,
 }
 
-impl VideoReader {
-    /// Opens a video file for one pass over its frames.
-    pub fn open(path: &Path) -> Result<Self> {
-        Recording::open(path)?.frames()
-    }
+/// Frames decoded ahead of the one being read: enough to keep the decoder's threads busy while
+/// a frame is tracked, few enough to hold little memory (8 frames of 4K YUV 4:2:0: 100 MB).
+const FRAMES_AHEAD: usize = 8;
 
-    pub(super) fn new(rec: &Recording, mut input: ff::format::context::Input) -> Result<Self> {
-        let path = rec.path();
-        let stream = rec.video_stream;
-        let st = input
-            .stream(stream)
-            .ok_or_else(|| fail(&path, "the video stream is gone"))?;
-        let time_base_s = super::rational(st.time_base());
-        let mut ctx = ff::codec::context::Context::from_parameters(st.parameters())
-            .map_err(|e| fail(&path, format!("the video stream cannot be decoded ({e})")))?;
-        unsafe { (*ctx.as_mut_ptr()).pkt_timebase = st.time_base().into() };
-        ctx.set_threading(ff::codec::threading::Config {
-            kind: ff::codec::threading::Type::Frame,
-            count: 0,
-            ..Default::default()
-        });
-        let decoder = ctx.decoder().video().map_err(|e| {
-            fail(
-                &path,
-                format!(
-                    "no decoder for the video codec {} ({e}): convert the file to H.264 (e.g. ffmpeg -i FILE -c:v libx264 out.mp4)",
-                    rec.info.codec
-                ),
-            )
-        })?;
-        // Only the video stream's packets are needed in this pass.
-        unsafe {
-            let fmt = input.as_mut_ptr();
-            for i in 0..(*fmt).nb_streams as usize {
-                if i != stream {
-                    (**(*fmt).streams.add(i)).discard = ff::ffi::AVDiscard::AVDISCARD_ALL;
-                }
-            }
+/// Most memory the frames read ahead for the background may hold: half a second of 1080p at
+/// 240 fps (113 frames of 3.1 MB), or of 4K at 60 fps.
+const AHEAD_BYTES: usize = 400 << 20;
+
+/// The bytes a decoded frame's pictures hold.
+fn frame_bytes(f: &ff::frame::Video) -> usize {
+    let size = unsafe {
+        ff::ffi::av_image_get_buffer_size(
+            f.format().into(),
+            f.width() as i32,
+            f.height() as i32,
+            1,
+        )
+    };
+    size.max(0) as usize
+}
+
+/// The per-byte median of frames read ahead, and some of them (all in displayed BGR).
+pub struct MedianFrame {
+    pub width: usize,
+    pub height: usize,
+    pub bgr: Vec<u8>,
+    pub samples_bgr: Vec<Vec<u8>>,
+}
+
+/// A frame whose every plane is the per-byte median of the planes of `frames` (8-bit YUV, the
+/// chroma planes 2^`shift_h` times shorter); None when their layouts differ.
+fn median_of_planes(frames: &[&ff::frame::Video], shift_h: u8) -> Option<ff::frame::Video> {
+    let f0 = frames.first()?;
+    let (w, h) = (f0.width(), f0.height());
+    let same = |f: &&ff::frame::Video| {
+        f.format() == f0.format()
+            && (f.width(), f.height()) == (w, h)
+            && (0..f0.planes()).all(|p| f.stride(p) == f0.stride(p))
+    };
+    if !frames.iter().all(same) {
+        return None;
+    }
+    let mut m = ff::frame::Video::new(f0.format(), w, h);
+    unsafe {
+        let (src, dst) = (f0.as_ptr(), m.as_mut_ptr());
+        (*dst).color_range = (*src).color_range;
+        (*dst).colorspace = (*src).colorspace;
+    }
+    for p in 0..f0.planes().min(m.planes()) {
+        let rows = match p {
+            1 | 2 => (h as usize).div_ceil(1 << shift_h),
+            _ => h as usize,
+        };
+        let stride = f0.stride(p);
+        let planes: Vec<&[u8]> = frames
+            .iter()
+            .map(|f| f.data(p).get(..stride * rows))
+            .collect::<Option<_>>()?;
+        let median = background::median_bytes(&planes)?;
+        let out_stride = m.stride(p);
+        let bytes = stride.min(out_stride);
+        let out = m.data_mut(p);
+        for r in 0..rows {
+            out.get_mut(r * out_stride..r * out_stride + bytes)?
+                .copy_from_slice(&median[r * stride..r * stride + bytes]);
         }
-        Ok(VideoReader {
-            input,
-            decoder,
-            stream,
-            time_base_s,
-            origin_s: rec.origin_s,
-            first_frame_is_zero: rec.info.container == "avi",
-            orientation: rec.orientation,
-            info: rec.info.clone(),
-            decoded: ff::frame::Video::empty(),
-            packet: ff::Packet::empty(),
-            to_bgr: ToBgr::new(),
-            stored: Vec::new(),
-            made: Vec::new(),
-            turned: Vec::new(),
-            flushing: false,
-            finished: false,
-            prev_rows: Vec::new(),
-            sample: Vec::new(),
-            changes: [None; 4],
-            index: 0,
-            last_t: None,
-            recent_dt: Vec::new(),
-            repaired: 0,
-            damaged_packets: 0,
-            read_error: None,
-        })
+    }
+    Some(m)
+}
+
+/// What the decoding thread sends: a frame, or how the stream ended.
+enum Decoded {
+    Frame(ff::frame::Video),
+    End {
+        damaged_packets: usize,
+        read_error: Option<String>,
+    },
+}
+
+/// The decoding thread and the frames it sends.
+struct Decoding {
+    frames: std::sync::mpsc::Receiver<Decoded>,
+    thread: std::thread::JoinHandle<()>,
+}
+
+impl Decoding {
+    fn start(mut decoder: Decoder) -> Self {
+        let (send, frames) = std::sync::mpsc::sync_channel(FRAMES_AHEAD);
+        let thread = std::thread::spawn(move || loop {
+            let mut frame = ff::frame::Video::empty();
+            if !decoder.decode_next(&mut frame) {
+                let _ = send.send(Decoded::End {
+                    damaged_packets: decoder.damaged_packets,
+                    read_error: decoder.read_error.take(),
+                });
+                return;
+            }
+            if send.send(Decoded::Frame(frame)).is_err() {
+                // The reader was dropped before the end.
+                return;
+            }
+        });
+        Decoding { frames, thread }
     }
 
-    pub fn info(&self) -> &VideoInfo {
-        &self.info
+    /// Stops the thread (it ends at its next frame, the receiver gone) and waits for it.
+    fn stop(self) {
+        drop(self.frames);
+        let _ = self.thread.join();
     }
+}
 
-    /// The number of frames the container lists (None when it does not say).
-    pub fn listed_frames(&self) -> Option<usize> {
-        (self.info.frame_count > 0).then_some(self.info.frame_count)
+impl Drop for VideoReader {
+    fn drop(&mut self) {
+        if let Some(d) = self.decoding.take() {
+            d.stop();
+        }
     }
+}
 
-    pub fn path(&self) -> PathBuf {
-        PathBuf::from(&self.info.path)
-    }
+/// The demuxer and decoder of one video stream.
+struct Decoder {
+    input: ff::format::context::Input,
+    decoder: ff::decoder::Video,
+    stream: usize,
+    packet: ff::Packet,
+    flushing: bool,
+    finished: bool,
+    damaged_packets: usize,
+    read_error: Option<String>,
+}
 
-    /// Decodes the next frame into `self.decoded`; false at the end.
-    fn decode_next(&mut self) -> bool {
+impl Decoder {
+    /// Decodes the next frame into `frame`; false at the end.
+    fn decode_next(&mut self, frame: &mut ff::frame::Video) -> bool {
         if self.finished {
             return false;
         }
         loop {
-            match self.decoder.receive_frame(&mut self.decoded) {
+            match self.decoder.receive_frame(frame) {
                 Ok(()) => return true,
                 Err(ff::Error::Eof) => {
                     self.finished = true;
@@ -257,6 +338,218 @@ impl VideoReader {
                 }
             }
         }
+    }
+}
+
+impl VideoReader {
+    /// Opens a video file for one pass over its frames.
+    pub fn open(path: &Path) -> Result<Self> {
+        Recording::open(path)?.frames()
+    }
+
+    pub(super) fn new(rec: &Recording, mut input: ff::format::context::Input) -> Result<Self> {
+        let path = rec.path();
+        let stream = rec.video_stream;
+        let st = input
+            .stream(stream)
+            .ok_or_else(|| fail(&path, "the video stream is gone"))?;
+        let time_base_s = super::rational(st.time_base());
+        let mut ctx = ff::codec::context::Context::from_parameters(st.parameters())
+            .map_err(|e| fail(&path, format!("the video stream cannot be decoded ({e})")))?;
+        unsafe { (*ctx.as_mut_ptr()).pkt_timebase = st.time_base().into() };
+        ctx.set_threading(ff::codec::threading::Config {
+            kind: ff::codec::threading::Type::Frame,
+            count: 0,
+            ..Default::default()
+        });
+        let decoder = ctx.decoder().video().map_err(|e| {
+            fail(
+                &path,
+                format!(
+                    "no decoder for the video codec {} ({e}): convert the file to H.264 (e.g. ffmpeg -i FILE -c:v libx264 out.mp4)",
+                    rec.info.codec
+                ),
+            )
+        })?;
+        // Only the video stream's packets are needed in this pass.
+        unsafe {
+            let fmt = input.as_mut_ptr();
+            for i in 0..(*fmt).nb_streams as usize {
+                if i != stream {
+                    (**(*fmt).streams.add(i)).discard = ff::ffi::AVDiscard::AVDISCARD_ALL;
+                }
+            }
+        }
+        let decoding = Decoding::start(Decoder {
+            input,
+            decoder,
+            stream,
+            packet: ff::Packet::empty(),
+            flushing: false,
+            finished: false,
+            damaged_packets: 0,
+            read_error: None,
+        });
+        Ok(VideoReader {
+            decoding: Some(decoding),
+            time_base_s,
+            origin_s: rec.origin_s,
+            first_frame_is_zero: rec.info.container == "avi",
+            info: rec.info.clone(),
+            decoded: ff::frame::Video::empty(),
+            ahead: Default::default(),
+            into: Converter {
+                to_bgr: ToBgr::new(),
+                stored: Vec::new(),
+                made: Vec::new(),
+                turned: Vec::new(),
+                orientation: rec.orientation,
+            },
+            finished: false,
+            prev_rows: Vec::new(),
+            sample: Vec::new(),
+            changes: [None; 4],
+            index: 0,
+            last_t: None,
+            recent_dt: Vec::new(),
+            repaired: 0,
+            damaged_packets: 0,
+            read_error: None,
+        })
+    }
+
+    pub fn info(&self) -> &VideoInfo {
+        &self.info
+    }
+
+    /// The number of frames the container lists (None when it does not say).
+    pub fn listed_frames(&self) -> Option<usize> {
+        (self.info.frame_count > 0).then_some(self.info.frame_count)
+    }
+
+    /// The size of the frames as displayed (px): the first frame read ahead's, else the
+    /// stream's.
+    pub fn displayed_size(&self) -> (usize, usize) {
+        match self.ahead.front() {
+            Some(f) => self
+                .into
+                .orientation
+                .displayed_size(f.width() as usize, f.height() as usize),
+            None => (self.info.width, self.info.height),
+        }
+    }
+
+    pub fn path(&self) -> PathBuf {
+        PathBuf::from(&self.info.path)
+    }
+
+    /// Takes the next frame into `self.decoded` (a frame read ahead first); false at the end.
+    fn decode_next(&mut self) -> bool {
+        match self.ahead.pop_front().or_else(|| self.receive()) {
+            Some(f) => {
+                self.decoded = f;
+                true
+            }
+            None => false,
+        }
+    }
+
+    /// The next frame from the decoding thread; None at the end.
+    fn receive(&mut self) -> Option<ff::frame::Video> {
+        if self.finished {
+            return None;
+        }
+        match self.decoding.as_ref().and_then(|d| d.frames.recv().ok()) {
+            Some(Decoded::Frame(f)) => return Some(f),
+            Some(Decoded::End {
+                damaged_packets,
+                read_error,
+            }) => {
+                self.damaged_packets = damaged_packets;
+                self.read_error = read_error;
+            }
+            // The thread is gone without saying how the stream ended.
+            None => self.read_error = Some("the decoder stopped".into()),
+        }
+        self.finished = true;
+        None
+    }
+
+    /// Reads frames ahead, to be read again by [`Self::next_frame`], and returns the per-byte
+    /// median of `count` of them in displayed BGR (fewer if the clip is shorter), one every
+    /// `stride` frames, or closer together if that many frames would hold more than
+    /// [`AHEAD_BYTES`]; with `noise_samples` of them, spread over the span, in displayed BGR. For
+    /// the background model, which the tracking of the first frames needs, without a second
+    /// decoding pass. Call it before reading any frame; None for a clip without frames.
+    ///
+    /// The median of 8-bit YUV frames is taken in their planes and converted once: it is the
+    /// background's YUV wherever a moving ball is there in fewer than half the samples, and so
+    /// the same background as the median of their BGR, for a fifteenth of the conversions.
+    pub fn median_ahead(
+        &mut self,
+        count: usize,
+        stride: usize,
+        noise_samples: usize,
+    ) -> Result<Option<MedianFrame>> {
+        let picked = self.read_ahead(count, stride);
+        if picked.is_empty() {
+            return Ok(None);
+        }
+        let path = self.info.path.clone();
+        let (w, h) = self.displayed_size();
+        let frames: Vec<&ff::frame::Video> = picked.iter().map(|&k| &self.ahead[k]).collect();
+        drop(self.into.start(frames[0], &path)?);
+        let in_planes = self
+            .into
+            .to_bgr
+            .yuv8_subsampling()
+            .and_then(|(_, shift_h)| median_of_planes(&frames, shift_h));
+        let bgr = match in_planes {
+            Some(m) => self.into.start(&m, &path)?.rows(0, usize::MAX).to_vec(),
+            None => {
+                let mut all = Vec::new();
+                for f in &frames {
+                    all.push(self.into.start(f, &path)?.rows(0, usize::MAX).to_vec());
+                }
+                let refs: Vec<&[u8]> = all.iter().map(|f| f.as_slice()).collect();
+                background::median_bytes(&refs)
+                    .ok_or_else(|| fail(Path::new(&path), "the frames change size"))?
+            }
+        };
+        let n = noise_samples.clamp(1, frames.len());
+        let mut samples_bgr = Vec::new();
+        for i in 0..n {
+            let f = frames[i * (frames.len() - 1) / (n - 1).max(1)];
+            samples_bgr.push(self.into.start(f, &path)?.rows(0, usize::MAX).to_vec());
+        }
+        Ok(Some(MedianFrame {
+            width: w,
+            height: h,
+            bgr,
+            samples_bgr,
+        }))
+    }
+
+    /// Reads up to `count` frames one every `stride` (closer if they would not fit in
+    /// [`AHEAD_BYTES`]) ahead into `self.ahead`; the indices there of the sampled ones.
+    fn read_ahead(&mut self, count: usize, stride: usize) -> Vec<usize> {
+        let mut picked = Vec::new();
+        let mut stride = stride.max(1);
+        while picked.len() < count {
+            let Some(f) = self.receive() else { break };
+            if self.ahead.is_empty() {
+                let span = (count - 1) * stride + 1;
+                let fits = (AHEAD_BYTES / frame_bytes(&f).max(1)).max(1);
+                if span > fits {
+                    stride = ((fits - 1) / (count - 1).max(1)).max(1);
+                }
+            }
+            if self.ahead.len() % stride == 0 {
+                picked.push(self.ahead.len());
+            }
+            self.ahead.push_back(f);
+        }
+        picked
     }
 
     /// The time of the frame read or skipped last (s).
@@ -318,33 +611,13 @@ impl VideoReader {
             return Ok(None);
         }
         let t = self.frame_time();
-        let src = unsafe { self.decoded.as_ptr() };
-        if !unsafe { self.to_bgr.prepare(src) } {
-            return Err(fail(
-                Path::new(&self.info.path),
-                format!(
-                    "frames of pixel format {:?} cannot be converted to BGR",
-                    self.decoded.format()
-                ),
-            ));
-        }
         let (sw, sh) = (
             self.decoded.width() as usize,
             self.decoded.height() as usize,
         );
-        self.stored.resize(sw * sh * 3, 0);
-        self.made.clear();
-        self.made.resize(self.to_bgr.bands(sh), false);
-        self.turned.clear();
-        let (w, h) = self.orientation.displayed_size(sw, sh);
-        let mut pixels = Pixels {
-            decoded: &self.decoded,
-            to_bgr: &mut self.to_bgr,
-            stored: &mut self.stored,
-            made: &mut self.made,
-            turned: &mut self.turned,
-            orientation: self.orientation,
-        };
+        let (w, h) = self.into.orientation.displayed_size(sw, sh);
+        self.sample.clear();
+        let mut pixels = self.into.start(&self.decoded, &self.info.path)?;
         // Duplicates: a re-encoded repeat differs from its original only by the encoder's small
         // residuals, and repeats come in a cadence (every other frame for 30 fps shown at 60):
         // a frame is a repeat when its change is under a tenth of the frame before's, and the
@@ -353,8 +626,7 @@ impl VideoReader {
         // where BGR has three).
         // The sampled rows: of the decoded planes for 8-bit YUV (no conversion needed), else
         // of the BGR frame.
-        self.sample.clear();
-        let change = match pixels.to_bgr.yuv8_subsampling() {
+        let change = match pixels.into.to_bgr.yuv8_subsampling() {
             Some((shift_w, shift_h)) => unsafe {
                 let f = self.decoded.as_ptr();
                 let cw = sw.div_ceil(1 << shift_w);

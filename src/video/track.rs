@@ -1,6 +1,6 @@
 //! `ricochet track`: a video in, the ball's track out (the video edge of the pipeline).
 
-use super::{Recording, VideoInfo};
+use super::{Recording, VideoInfo, VideoReader};
 use crate::error::{Error, Result};
 use crate::track::background::Background;
 use crate::track::clean::TrackRow;
@@ -9,6 +9,9 @@ use std::path::Path;
 
 /// Frames sampled for the background model, about 30 per second of the clip's start.
 const BACKGROUND_FRAMES: usize = 15;
+
+/// Of those, the frames the background's noise is measured on (a sparse sample of their bytes).
+const NOISE_FRAMES: usize = 3;
 
 /// A finished track.
 #[derive(Debug, Clone)]
@@ -55,38 +58,16 @@ pub trait Progress {
 pub struct Silent;
 impl Progress for Silent {}
 
-fn build_background(rec: &mut Recording) -> Result<Background> {
-    let path = &rec.path();
-    let mut reader = rec.frames()?;
+/// The background model from frames of the clip's first half-second, read ahead by `reader`
+/// (they are tracked after).
+fn build_background(reader: &mut VideoReader) -> Result<Background> {
     let fps = reader.info().nominal_fps;
     let stride = ((fps / 30.0).round() as usize).max(1);
-    let (mut frames, mut w, mut h) = (Vec::new(), 0, 0);
-    let mut k = 0usize;
-    while frames.len() < BACKGROUND_FRAMES {
-        if k % stride != 0 {
-            // Frames between the samples are decoded but not converted.
-            if !reader.skip_frame()? {
-                break;
-            }
-            k += 1;
-            continue;
-        }
-        let Some(mut f) = reader.next_frame()? else {
-            break;
-        };
-        w = f.width;
-        h = f.height;
-        frames.push(f.bgr().to_vec());
-        k += 1;
-    }
-    if frames.is_empty() {
-        return Err(no_frames(path, reader.listed_frames()));
-    }
-    let refs: Vec<&[u8]> = frames.iter().map(|f| f.as_slice()).collect();
-    Background::median(&refs, w, h).ok_or_else(|| Error::Video {
-        path: path.display().to_string(),
-        message: "the frames change size".into(),
-    })
+    let Some(m) = reader.median_ahead(BACKGROUND_FRAMES, stride, NOISE_FRAMES)? else {
+        return Err(no_frames(&reader.path(), reader.listed_frames()));
+    };
+    let samples: Vec<&[u8]> = m.samples_bgr.iter().map(|f| f.as_slice()).collect();
+    Ok(Background::with_noise(m.bgr, m.width, m.height, &samples))
 }
 
 /// No frame could be decoded; `listed` is the container's frame count when it has a table.
@@ -111,16 +92,16 @@ pub fn track_video(
     track_recording(&mut Recording::open(path)?, cfg, progress)
 }
 
-/// Tracks the ball through an opened recording: a pass over its first half-second for the
-/// background, then one over every frame.
+/// Tracks the ball through an opened recording: its first half-second read ahead for the
+/// background, then every frame.
 pub fn track_recording(
     rec: &mut Recording,
     cfg: TrackerConfig,
     progress: &mut dyn Progress,
 ) -> Result<TrackResult> {
     let path = &rec.path();
-    let background = build_background(rec)?;
     let mut reader = rec.frames()?;
+    let background = build_background(&mut reader)?;
     let info = reader.info().clone();
     let mut tracker = Tracker::new(background.clone(), cfg);
     let mut rows: Vec<TrackRow> = Vec::new();
