@@ -191,6 +191,19 @@ impl Signal {
 #[derive(Debug, Default, Clone)]
 pub struct ExactFlow {
     cache: HashMap<(SignalKind, u64), DMatrix<f64>>,
+    /// Per family, an interval whose transition matrix is known, with the joint matrix J:
+    /// another interval's is then that one's times exp(J·δ), δ the small difference (the
+    /// frames of a rolling-shutter clip are each retimed a little, so that no two intervals
+    /// are alike, and a full exponential for each was a tenth of an analysis).
+    bases: HashMap<SignalKind, Base>,
+}
+
+/// An interval (s), the joint matrix J and exp(J·interval).
+#[derive(Debug, Clone)]
+struct Base {
+    dt: f64,
+    joint: DMatrix<f64>,
+    phi: DMatrix<f64>,
 }
 
 /// Cached transition matrices beyond this count are dropped (variable frame rates make many).
@@ -246,10 +259,27 @@ impl ExactFlow {
         if self.cache.len() > CACHE_LIMIT {
             self.cache.clear();
         }
+        let bases = &mut self.bases;
         let phi = self
             .cache
             .entry(key)
-            .or_insert_with(|| (Self::joint_matrix(model, gains, sig) * dt).exp());
+            .or_insert_with(|| match bases.get(&sig.kind) {
+                Some(b) if norm_inf(&b.joint) * (dt - b.dt).abs() <= SMALL_NORM => {
+                    &b.phi * exp_small(&(&b.joint * (dt - b.dt)))
+                }
+                Some(_) => (Self::joint_matrix(model, gains, sig) * dt).exp(),
+                None => {
+                    let joint = Self::joint_matrix(model, gains, sig);
+                    let phi = (&joint * dt).exp();
+                    let base = Base {
+                        dt,
+                        joint,
+                        phi: phi.clone(),
+                    };
+                    bases.insert(sig.kind, base);
+                    phi
+                }
+            });
         let g = sig.z0.len();
         let mut y = DVector::zeros(g + 3 * d);
         y.rows_mut(0, g).copy_from(&sig.z0);
@@ -261,6 +291,33 @@ impl ExactFlow {
         x.v_hat.copy_from(&y.rows(g + d, d));
         x.nu_hat.copy_from(&y.rows(g + 2 * d, d));
     }
+}
+
+/// The largest ‖J·δ‖∞ for which exp(J·dt) is found from a known exp(J·dt₀) (δ = dt − dt₀):
+/// exp(J·δ) is then within a tenth of the identity, so that the product loses nothing to
+/// cancellation however stiff J is. A larger step gets its own exponential.
+const SMALL_NORM: f64 = 0.1;
+
+fn norm_inf(a: &DMatrix<f64>) -> f64 {
+    a.row_iter()
+        .map(|r| r.iter().map(|x| x.abs()).sum::<f64>())
+        .fold(0.0, f64::max)
+}
+
+/// exp(A) for ‖A‖∞ ≤ [`SMALL_NORM`]: its Taylor series to double precision (the k-th term is
+/// under 0.1^k/k!, below 10⁻¹⁸ from k = 12).
+fn exp_small(a: &DMatrix<f64>) -> DMatrix<f64> {
+    let n = a.nrows();
+    let mut sum = DMatrix::identity(n, n);
+    let mut term = DMatrix::identity(n, n);
+    for k in 1..=14 {
+        term = &term * a / k as f64;
+        sum += &term;
+        if term.amax() < 1e-18 {
+            break;
+        }
+    }
+    sum
 }
 
 /// One forward-Euler step of length dt with the measurement q held from the start of the step:
@@ -281,4 +338,60 @@ pub fn euler_step(
     x.q_hat += dq;
     x.v_hat += dv;
     x.nu_hat += dnu;
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A matrix like the observer's joint matrix: entries of very different sizes.
+    fn joint_like(seed: u64, n: usize) -> DMatrix<f64> {
+        let mut s = seed;
+        DMatrix::from_fn(n, n, |i, j| {
+            s = s
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            let u = (s >> 11) as f64 / (1u64 << 53) as f64 - 0.5;
+            u * if (i + j) % 3 == 0 { 800.0 } else { 40.0 }
+        })
+    }
+
+    #[test]
+    fn the_small_exponential_is_the_exponential() {
+        for (seed, delta) in [(1, 1e-9), (2, 1e-7), (3, 1e-6), (4, 1e-5), (5, 2e-5)] {
+            let a = joint_like(seed, 11) * delta;
+            assert!(norm_inf(&a) <= SMALL_NORM, "{}", norm_inf(&a));
+            let (ours, theirs) = (exp_small(&a), a.exp());
+            let err = (&ours - &theirs).amax() / theirs.amax();
+            assert!(err < 1e-13, "δ = {delta}: relative error {err:e}");
+        }
+    }
+
+    #[test]
+    fn an_interval_near_a_known_one_is_advanced_as_a_fresh_exponential_would() {
+        let d = 2;
+        let z0 = DVector::from_vec(vec![0.1, 0.7, 1.2, 2.0, 0.0, -9.81, 1.0]);
+        let sig = Signal::parabola(
+            &z0.rows(0, d).into(),
+            &z0.rows(d, d).into(),
+            &z0.rows(2 * d, d).into(),
+        );
+        let model = ObserverModel::point_mass([0.0, -9.81]);
+        let gains = Gains::new(0.05, 2.0);
+        let start = FlowState {
+            q_hat: DVector::from_vec(vec![0.0, 0.5]),
+            v_hat: DVector::from_vec(vec![1.0, 2.5]),
+            nu_hat: DVector::zeros(d),
+        };
+        let mut warm = ExactFlow::default();
+        let mut x = start.clone();
+        warm.advance(&model, gains, &mut x, &sig, 1.0 / 240.0);
+        for dt in [1.0 / 240.0 + 3e-5, 1.0 / 240.0 - 2e-4, 1.0 / 60.0] {
+            let (mut a, mut b) = (start.clone(), start.clone());
+            warm.advance(&model, gains, &mut a, &sig, dt);
+            ExactFlow::default().advance(&model, gains, &mut b, &sig, dt);
+            let gap = (&a.v_hat - &b.v_hat).amax() + (&a.q_hat - &b.q_hat).amax();
+            assert!(gap < 1e-12, "dt = {dt}: {gap:e}");
+        }
+    }
 }

@@ -707,21 +707,48 @@ fn analyze_timed(
         opts,
         half_exposure_s: search.half_exposure_s,
     };
-    let (series, estimates) = run.observe(accel, drag.k_per_m)?;
-    let (restitution, restitution_sd, alpha_rad) = final_estimates(&estimates, opts);
-    if drag.k_per_m > 0.0 {
-        // The same impacts through the drag-free model: the size of the correction.
-        let mut free = search;
-        free.drag_k = 0.0;
-        let gravity_free = gravity_check(&checked, &checked_times, &frame, &free);
-        let accel_free = model_acceleration(gravity_free.as_ref(), opts);
-        let run_free = Run {
-            search: &free,
-            ..run
+    // The observer three times, side by side: with the model; through the drag-free model
+    // (the size of the drag correction); with the measured free fall one standard error
+    // stronger (its share of r̂'s uncertainty).
+    let mut free = search;
+    free.drag_k = 0.0;
+    let stronger_fall = match (&gravity, accel == model_acceleration(None, opts)) {
+        (Some(g), false) => g.magnitude_se_mps2.map(|se| {
+            let scale = 1.0 + se / accel[0].hypot(accel[1]);
+            [accel[0] * scale, accel[1] * scale]
+        }),
+        _ => None,
+    };
+    let (observed, observed_free, observed_stronger) = std::thread::scope(|scope| {
+        let without_drag = (drag.k_per_m > 0.0).then(|| {
+            scope.spawn(|| {
+                let gravity_free = gravity_check(&checked, &checked_times, &frame, &free);
+                let accel_free = model_acceleration(gravity_free.as_ref(), opts);
+                Run {
+                    search: &free,
+                    ..run
+                }
+                .observe(accel_free, 0.0)
+            })
+        });
+        let stronger = stronger_fall.map(|a| scope.spawn(move || run.observe(a, drag.k_per_m)));
+        let main = run.observe(accel, drag.k_per_m);
+        let join = |h: std::thread::ScopedJoinHandle<'_, _>| {
+            h.join().unwrap_or_else(|p| std::panic::resume_unwind(p))
         };
-        let (_, estimates_free) = run_free.observe(accel_free, 0.0)?;
-        drag.restitution_without_drag = final_estimates(&estimates_free, opts).0;
+        (main, without_drag.map(join), stronger.map(join))
+    });
+    let (series, estimates) = observed?;
+    let (restitution, restitution_sd, alpha_rad) = final_estimates(&estimates, opts);
+    if let Some(o) = observed_free {
+        drag.restitution_without_drag = final_estimates(&o?.1, opts).0;
     }
+    let gravity_sd = match (observed_stronger, restitution) {
+        (Some(o), Some(r)) => final_estimates(&o?.1, opts)
+            .0
+            .map_or(0.0, |r1| (r1 - r).abs()),
+        _ => 0.0,
+    };
     if estimates.iter().any(|e| !e.converged) && estimates.len() >= 2 {
         let n = estimates.iter().filter(|e| !e.converged).count();
         warnings.push(format!(
@@ -753,22 +780,7 @@ fn analyze_timed(
         }
     }
     // The systematic parts of r̂'s uncertainty, shared by every impact: the drag model's k, and
-    // the measured free fall the observer's model uses (r̂ again with the fall one standard
-    // error stronger).
-    let gravity_sd = match (&gravity, accel == model_acceleration(None, opts)) {
-        (Some(g), false) => match (g.magnitude_se_mps2, restitution) {
-            (Some(se), Some(r)) => {
-                let scale = 1.0 + se / accel[0].hypot(accel[1]);
-                let (_, shifted) =
-                    run.observe([accel[0] * scale, accel[1] * scale], drag.k_per_m)?;
-                final_estimates(&shifted, opts)
-                    .0
-                    .map_or(0.0, |r1| (r1 - r).abs())
-            }
-            _ => 0.0,
-        },
-        _ => 0.0,
-    };
+    // the measured free fall the observer's model uses (gravity_sd above).
     let intervals = verdict::intervals(
         &estimates,
         restitution,

@@ -12,7 +12,7 @@ fn detector(onset: OnsetMethod) -> DetectorConfig {
 use crate::audio::AudioTrack;
 use crate::error::{Error, Result};
 use crate::track::tracker::TrackerConfig;
-use crate::video::track::{track_recording, Progress, TrackResult};
+use crate::video::track::{track_frames, Progress, TrackResult};
 use std::path::Path;
 
 /// A decoded, tracked recording.
@@ -41,27 +41,46 @@ pub fn load(
     // The sound first: it is cheap, and a bad --audio file should fail before a long decode.
     let sound_file = audio.map(crate::audio::decode::decode).transpose()?;
     let mut rec = crate::video::Recording::open(video)?;
-    let (sound, audio_note) = match sound_file {
-        Some(t) => (Some(t), None),
-        None if rec.audio.is_none() => (
-            None,
-            Some("the video has no sound: the impacts come from the track alone".to_string()),
-        ),
-        None => match rec.audio() {
-            Ok(t) => (Some(t), None),
-            Err(e) => (
-                None,
-                Some(format!(
-                    "the video's sound cannot be used ({e}): the impacts come from the track alone"
-                )),
-            ),
-        },
-    };
-    let audio = sound.map(|t| {
-        let det = detect(&t.samples, t.sample_rate as f64, &detector(onset));
-        (t, det)
+    let reader = rec.frames()?;
+    let rec = &rec;
+    // The video's own sound is decoded and searched while the frames are read (the decoder
+    // leaves a core part idle).
+    let (track, (sound, audio_note)) = std::thread::scope(|scope| {
+        let heard = scope.spawn(move || {
+            let (sound, note) = match sound_file {
+                Some(t) => (Some(t), None),
+                None if rec.audio.is_none() => (
+                    None,
+                    Some(
+                        "the video has no sound: the impacts come from the track alone".to_string(),
+                    ),
+                ),
+                None => match rec.audio() {
+                    Ok(t) => (Some(t), None),
+                    Err(e) => (
+                        None,
+                        Some(format!(
+                            "the video's sound cannot be used ({e}): the impacts come from the track alone"
+                        )),
+                    ),
+                },
+            };
+            let searched = sound.map(|t| {
+                let det = detect(&t.samples, t.sample_rate as f64, &detector(onset));
+                (t, det)
+            });
+            (searched, note)
+        });
+        let track = track_frames(reader, rec, cfg, progress);
+        (
+            track,
+            heard
+                .join()
+                .unwrap_or_else(|p| std::panic::resume_unwind(p)),
+        )
     });
-    let track = track_recording(&mut rec, cfg, progress)?;
+    let track = track?;
+    let audio = sound;
     Ok(Recording {
         track,
         audio,
@@ -275,9 +294,15 @@ pub fn analyze_to_dir(
             )
         }),
     };
-    let mut analysis =
-        super::analyze_with_camera(&rec.track.rows, audio, &req.options, Some(&camera))
-            .map_err(Failure::at("analysis"))?;
+    // The track's picture needs only the track: drawn while the analysis runs.
+    let (analysed, drawn) = std::thread::scope(|scope| {
+        let drawn = scope.spawn(|| write_track_png(&rec.track, &dir.join("track.png")));
+        let analysed =
+            super::analyze_with_camera(&rec.track.rows, audio, &req.options, Some(&camera));
+        (analysed, drawn.join())
+    });
+    let drawn = drawn.unwrap_or_else(|p| std::panic::resume_unwind(p));
+    let mut analysis = analysed.map_err(Failure::at("analysis"))?;
     if let Some(note) = &rec.audio_note {
         analysis.warnings.insert(0, note.clone());
     }
@@ -310,7 +335,7 @@ pub fn analyze_to_dir(
     );
     let w = Failure::at("write");
     let mut written = vec![dir.join("track.csv")];
-    write_track_png(&rec.track, &dir.join("track.png")).map_err(&w)?;
+    drawn.map_err(&w)?;
     written.push(dir.join("track.png"));
     written.extend(write_analysis_outputs(
         &analysis,

@@ -480,7 +480,7 @@ pub(crate) fn write_both(
     stem: &Path,
     size: (u32, u32),
     draw_png: impl FnOnce(DrawingArea<BitMapBackend<'_>, Shift>) -> DrawResult<()>,
-    draw_svg: impl FnOnce(DrawingArea<SVGBackend<'_>, Shift>) -> DrawResult<()>,
+    draw_svg: impl FnOnce(DrawingArea<SVGBackend<'_>, Shift>) -> DrawResult<()> + Send,
 ) -> Result<()> {
     let png = stem.with_extension("png");
     let svg = stem.with_extension("svg");
@@ -488,12 +488,22 @@ pub(crate) fn write_both(
         path: path.display().to_string(),
         message,
     };
-    let png_tmp = temp_path(&png);
-    draw_png(BitMapBackend::new(&png_tmp, size).into_drawing_area()).map_err(|m| fail(&png, m))?;
-    commit(&png_tmp, &png)?;
-    let svg_tmp = temp_path(&svg);
-    draw_svg(SVGBackend::new(&svg_tmp, size).into_drawing_area()).map_err(|m| fail(&svg, m))?;
-    commit(&svg_tmp, &svg)
+    // Drawn side by side: they are independent, and the rasterised one is the slower.
+    let (png_done, svg_done) = std::thread::scope(|scope| {
+        let svg_done = scope.spawn(|| {
+            let svg_tmp = temp_path(&svg);
+            draw_svg(SVGBackend::new(&svg_tmp, size).into_drawing_area())
+                .map_err(|m| fail(&svg, m))
+                .and_then(|()| commit(&svg_tmp, &svg))
+        });
+        let png_tmp = temp_path(&png);
+        let png_done = draw_png(BitMapBackend::new(&png_tmp, size).into_drawing_area())
+            .map_err(|m| fail(&png, m))
+            .and_then(|()| commit(&png_tmp, &png));
+        (png_done, svg_done.join())
+    });
+    png_done?;
+    svg_done.unwrap_or_else(|p| std::panic::resume_unwind(p))
 }
 
 /// Writes `estimates.png|svg` and, for planar masses, `trajectory.png|svg` into `dir`.

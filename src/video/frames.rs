@@ -498,7 +498,8 @@ impl VideoReader {
         let path = self.info.path.clone();
         let (w, h) = self.displayed_size();
         let frames: Vec<&ff::frame::Video> = picked.iter().map(|&k| &self.ahead[k]).collect();
-        drop(self.into.start(frames[0], &path)?);
+        // Prepares the conversion, which tells whether the frames are 8-bit YUV.
+        self.into.start(frames[0], &path)?;
         let in_planes = self
             .into
             .to_bgr

@@ -81,7 +81,9 @@ pub struct Recording {
     pub(crate) orientation: Orientation,
     /// Subtracted from every time (s): the video's first presentation time.
     pub(crate) origin_s: f64,
-    input: Option<ff::format::context::Input>,
+    /// In a mutex so that a recording can be shared between threads (the sound decoded while
+    /// the frames are read); only [`Recording::frames`] takes it, through `&mut`.
+    input: std::sync::Mutex<Option<ff::format::context::Input>>,
 }
 
 pub(crate) fn fail(path: &Path, message: impl Into<String>) -> Error {
@@ -319,7 +321,7 @@ impl Recording {
             origin_s,
             // A demuxer that has read packets is not handed on: the first pass opens its own
             // rather than trusting a seek back to the start.
-            input: (!read_packets).then_some(input),
+            input: std::sync::Mutex::new((!read_packets).then_some(input)),
         })
     }
 
@@ -335,7 +337,8 @@ impl Recording {
     /// A reader of the video's frames: the first call uses the demuxer opened by
     /// [`Recording::open`], later ones (another pass) open it anew.
     pub fn frames(&mut self) -> Result<VideoReader> {
-        let input = match self.input.take() {
+        let taken = self.input.get_mut().map_or(None, |i| i.take());
+        let input = match taken {
             Some(i) => i,
             None => open_input(&self.path())?,
         };

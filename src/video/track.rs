@@ -99,8 +99,18 @@ pub fn track_recording(
     cfg: TrackerConfig,
     progress: &mut dyn Progress,
 ) -> Result<TrackResult> {
+    let reader = rec.frames()?;
+    track_frames(reader, rec, cfg, progress)
+}
+
+/// Tracks the ball through the frames `reader` reads of `rec`.
+pub fn track_frames(
+    mut reader: VideoReader,
+    rec: &Recording,
+    cfg: TrackerConfig,
+    progress: &mut dyn Progress,
+) -> Result<TrackResult> {
     let path = &rec.path();
-    let mut reader = rec.frames()?;
     let background = build_background(&mut reader)?;
     let info = reader.info().clone();
     let mut tracker = Tracker::new(background.clone(), cfg);
