@@ -137,22 +137,99 @@ pub struct Detection {
     pub noise_floor: f64,
 }
 
-fn prefix_sums(v: &[f64]) -> Vec<f64> {
-    let mut p = Vec::with_capacity(v.len() + 1);
-    p.push(0.0);
-    let mut s = 0.0;
-    for x in v {
-        s += x;
-        p.push(s);
-    }
-    p
+/// The first difference y[k] = x[k] − x[k−1] (y[0] = 0) of a recording, made where it is read:
+/// whole, in f64, with its square and their prefix sums, it was 28 bytes a sample, most of the
+/// memory a long clip's analysis took (issue 11: peak memory flat in clip length).
+#[derive(Clone, Copy)]
+struct Diff<'a> {
+    x: &'a [f32],
 }
 
-/// Low-percentile floor of the block energies, per block.
-fn block_floor(y2: &[f64], block: usize, span_blocks: usize, pct: f64) -> Vec<f64> {
-    let means: Vec<f64> = y2
-        .chunks(block.max(1))
-        .map(|c| c.iter().sum::<f64>() / c.len() as f64)
+impl Diff<'_> {
+    fn len(&self) -> usize {
+        self.x.len()
+    }
+
+    fn at(&self, k: usize) -> f64 {
+        if k == 0 {
+            0.0
+        } else {
+            self.x[k] as f64 - self.x[k - 1] as f64
+        }
+    }
+
+    /// Σ y² over `r`.
+    fn energy_sum(&self, r: std::ops::Range<usize>) -> f64 {
+        r.map(|k| self.at(k).powi(2)).sum()
+    }
+}
+
+impl super::onset::Segments for Diff<'_> {
+    fn segment(&self, r: std::ops::Range<usize>) -> Option<std::borrow::Cow<'_, [f64]>> {
+        (r.end <= self.len()).then(|| r.map(|k| self.at(k)).collect::<Vec<f64>>().into())
+    }
+}
+
+/// The mean of y² over the window of ±`half` samples centred on each sample, from prefix sums
+/// over one chunk of the signal at a time (the chunk holding the window's start). The scan reads
+/// the samples in order and looks back only a little: the last two chunks are kept, so each is
+/// summed about once.
+struct Energy<'a> {
+    y: Diff<'a>,
+    half: usize,
+    /// (the chunk's first sample, its prefix sums), the most recent first.
+    chunks: std::cell::RefCell<Vec<(usize, Vec<f64>)>>,
+}
+
+/// Samples a chunk of [`Energy`] starts a window in.
+const ENERGY_CHUNK: usize = 1 << 16;
+
+impl<'a> Energy<'a> {
+    fn new(y: Diff<'a>, half: usize) -> Self {
+        Energy {
+            y,
+            half,
+            chunks: std::cell::RefCell::new(Vec::new()),
+        }
+    }
+
+    fn at(&self, i: usize) -> f64 {
+        let n = self.y.len();
+        let lo = i.saturating_sub(self.half);
+        let hi = (i + self.half + 1).min(n);
+        let start = lo / ENERGY_CHUNK * ENERGY_CHUNK;
+        let mut chunks = self.chunks.borrow_mut();
+        match chunks.iter().position(|c| c.0 == start) {
+            Some(0) => {}
+            Some(k) => chunks.swap(0, k),
+            None => {
+                // Prefix sums from the chunk's start over its windows' whole reach.
+                let end = (start + ENERGY_CHUNK + 2 * self.half + 1).min(n);
+                let mut sums = Vec::with_capacity(end - start + 1);
+                sums.push(0.0);
+                let mut s = 0.0;
+                for k in start..end {
+                    s += self.y.at(k).powi(2);
+                    sums.push(s);
+                }
+                chunks.insert(0, (start, sums));
+                chunks.truncate(2);
+            }
+        }
+        let sums = &chunks[0].1;
+        (sums[hi - start] - sums[lo - start]) / (hi - lo) as f64
+    }
+}
+
+/// Low-percentile floor of the block energies (mean y² over `block` samples), per block.
+fn block_floor(y: Diff<'_>, block: usize, span_blocks: usize, pct: f64) -> Vec<f64> {
+    let block = block.max(1);
+    let means: Vec<f64> = (0..y.len())
+        .step_by(block)
+        .map(|b| {
+            let end = (b + block).min(y.len());
+            y.energy_sum(b..end) / (end - b) as f64
+        })
         .collect();
     let mut out = Vec::with_capacity(means.len());
     let mut window: Vec<f64> = Vec::new();
@@ -179,26 +256,13 @@ pub fn detect(x: &[f32], sr: f64, cfg: &DetectorConfig) -> Detection {
             noise_floor: 0.0,
         };
     }
-    let y: Vec<f64> = (0..n)
-        .map(|i| {
-            if i == 0 {
-                0.0
-            } else {
-                x[i] as f64 - x[i - 1] as f64
-            }
-        })
-        .collect();
-    let y2: Vec<f64> = y.iter().map(|v| v * v).collect();
-    let ps = prefix_sums(&y2);
+    let y = Diff { x };
     let half = ((cfg.window_s * sr / 2.0).round() as usize).max(1);
-    let energy = |i: usize| {
-        let lo = i.saturating_sub(half);
-        let hi = (i + half + 1).min(n);
-        (ps[hi] - ps[lo]) / (hi - lo) as f64
-    };
+    let envelope = Energy::new(y, half);
+    let energy = |i: usize| envelope.at(i);
     let block = ((cfg.floor_block_s * sr).round() as usize).max(1);
     let span = ((cfg.floor_span_s / cfg.floor_block_s).round() as usize).max(1);
-    let floors = block_floor(&y2, block, span, cfg.floor_percentile);
+    let floors = block_floor(y, block, span, cfg.floor_percentile);
     // A digital-silence floor would make every dither bit an impact: never below −140 dBFS².
     let tiny = 1e-14;
     let floor_at = |i: usize| floors[(i / block).min(floors.len() - 1)].max(tiny);
@@ -258,13 +322,13 @@ pub fn detect(x: &[f32], sr: f64, cfg: &DetectorConfig) -> Detection {
                 let lo = peak.saturating_sub(half);
                 let hi = (peak + half + 1).min(n);
                 let (p_abs, peak_abs) = (lo..hi)
-                    .map(|k| (k, y[k].abs()))
+                    .map(|k| (k, y.at(k).abs()))
                     .fold((peak, 0.0), |m, c| if c.1 > m.1 { c } else { m });
                 let theta = (4.0 * sigma).max(ONSET_FRACTION * peak_abs);
                 let limit = start.saturating_sub(look_back).max(1);
-                let (onset, t_on) = threshold_onset(&y, p_abs, theta, limit, quiet);
+                let (onset, t_on) = threshold_onset(|k| y.at(k), p_abs, theta, limit, quiet);
                 let t_on = t_on / sr;
-                let e5 = (ps[(onset + five_ms).min(n)] - ps[onset]) / five_ms.max(1) as f64;
+                let e5 = y.energy_sum(onset..(onset + five_ms).min(n)) / five_ms.max(1) as f64;
                 let strength_db = 10.0 * ((e5 + tiny) / floor_at(onset)).log10();
                 Impact {
                     time_s: t_on,
@@ -305,7 +369,7 @@ pub fn detect(x: &[f32], sr: f64, cfg: &DetectorConfig) -> Detection {
 /// with no quiet stretch (`quiet` samples below it) in between, not before `limit`: that sample,
 /// and the onset between samples (where |y| crosses θ from the one before), in samples.
 fn threshold_onset(
-    y: &[f64],
+    y: impl Fn(usize) -> f64,
     p_abs: usize,
     theta: f64,
     limit: usize,
@@ -317,7 +381,7 @@ fn threshold_onset(
     let mut k = onset;
     while k > limit {
         k -= 1;
-        if y[k].abs() >= theta {
+        if y(k).abs() >= theta {
             onset = k;
             below = 0;
         } else {
@@ -327,7 +391,7 @@ fn threshold_onset(
             }
         }
     }
-    let (a, b) = (y[onset - 1].abs(), y[onset].abs());
+    let (a, b) = (y(onset - 1).abs(), y(onset).abs());
     let frac = if b > a {
         ((theta - a) / (b - a)).clamp(0.0, 1.0)
     } else {
@@ -339,14 +403,14 @@ fn threshold_onset(
 /// Moves each impact's onset to where the recording's own impact template puts it, where the
 /// template fits (correlation at least [`super::onset::MIN_CORRELATION`]); nothing without a
 /// template (under three clicks in the rhythm).
-fn refine_on_template(y: &[f64], sr: f64, quiet: usize, impacts: &mut [Impact]) {
+fn refine_on_template(y: &Diff<'_>, sr: f64, quiet: usize, impacts: &mut [Impact]) {
     let onsets: Vec<usize> = strongest_in_rhythm(impacts)
         .into_iter()
         .map(|k| (impacts[k].time_s * sr).round() as usize)
         .collect();
     let on_template = |t: &[f64]| -> Option<f64> {
         let p = (0..t.len()).max_by(|&a, &b| t[a].abs().total_cmp(&t[b].abs()))?;
-        Some(threshold_onset(t, p, ONSET_FRACTION * t[p].abs(), 1, quiet).1)
+        Some(threshold_onset(|k| t[k], p, ONSET_FRACTION * t[p].abs(), 1, quiet).1)
     };
     let Some(template) = super::onset::template(y, &onsets, sr, &on_template) else {
         return;
@@ -501,5 +565,61 @@ fn mark_rhythm(impacts: &mut [Impact], cfg: &DetectorConfig) {
         if !imp.in_rhythm {
             imp.score *= 0.25;
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A signal of chirps and silence long enough for several chunks of the energy envelope.
+    fn signal(n: usize) -> Vec<f32> {
+        (0..n)
+            .map(|k| {
+                let t = k as f64 / 48_000.0;
+                let burst = if (k / 30_000) % 3 == 0 { 1.0 } else { 1e-3 };
+                (burst * (2.0 * std::f64::consts::PI * (300.0 + 900.0 * t) * t).sin()) as f32
+            })
+            .collect()
+    }
+
+    #[test]
+    fn the_chunked_envelope_is_the_windowed_mean_of_y_squared_wherever_it_is_read() {
+        let x = signal(3 * ENERGY_CHUNK + 777);
+        let y = Diff { x: &x };
+        let half = 24;
+        let envelope = Energy::new(y, half);
+        let direct = |i: usize| {
+            let (lo, hi) = (i.saturating_sub(half), (i + half + 1).min(x.len()));
+            y.energy_sum(lo..hi) / (hi - lo) as f64
+        };
+        // In order, then back and forth across chunk boundaries, and at both ends.
+        let mut at: Vec<usize> = (0..x.len()).step_by(97).collect();
+        for b in 1..=3 {
+            let edge = b * ENERGY_CHUNK;
+            at.extend([edge - 1, edge, edge - half - 1, edge + half, edge - 5000, edge + 3]);
+        }
+        at.extend([0, 1, x.len() - 1, x.len() - half]);
+        // Prefix sums lose the quiet windows after a loud stretch to cancellation, about
+        // 10⁻¹⁶ of the chunk's sum: at most 60 dB below a burst here, a relative 10⁻⁷ (under
+        // 10⁻⁶ dB, where the thresholds are 6–12 dB).
+        for i in at {
+            let (e, d) = (envelope.at(i), direct(i));
+            assert!((e - d).abs() <= 1e-6 * d, "at {i}: {e} vs {d}");
+        }
+        // Two chunks kept at most.
+        assert!(envelope.chunks.borrow().len() <= 2);
+    }
+
+    #[test]
+    fn the_first_difference_is_made_where_it_is_read() {
+        use super::super::onset::Segments;
+        let x = [0.5f32, 0.25, -1.0, 2.0];
+        let y = Diff { x: &x };
+        assert_eq!(y.at(0), 0.0);
+        assert_eq!(y.at(2), -1.25);
+        assert_eq!(y.segment(1..4).unwrap().to_vec(), vec![-0.25, -1.25, 3.0]);
+        assert!(y.segment(2..5).is_none());
+        assert_eq!(y.energy_sum(0..4), 0.0625 + 1.5625 + 9.0);
     }
 }

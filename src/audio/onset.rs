@@ -21,6 +21,25 @@ pub const MIN_MEMBERS: usize = 3;
 /// keeps its threshold onset.
 pub const MIN_CORRELATION: f64 = 0.7;
 
+/// A signal read in segments: a slice, or one made where it is read (the first difference of a
+/// long recording, which whole in f64 was most of the memory its analysis took).
+pub trait Segments {
+    /// The samples `r`, None past the end.
+    fn segment(&self, r: std::ops::Range<usize>) -> Option<std::borrow::Cow<'_, [f64]>>;
+}
+
+impl Segments for [f64] {
+    fn segment(&self, r: std::ops::Range<usize>) -> Option<std::borrow::Cow<'_, [f64]>> {
+        self.get(r).map(std::borrow::Cow::Borrowed)
+    }
+}
+
+impl Segments for Vec<f64> {
+    fn segment(&self, r: std::ops::Range<usize>) -> Option<std::borrow::Cow<'_, [f64]>> {
+        self.as_slice().segment(r)
+    }
+}
+
 /// The recording's impact template.
 #[derive(Debug, Clone)]
 pub struct Template {
@@ -58,14 +77,14 @@ impl Spans {
 /// The template from the clicks at `onsets` (samples, the strongest first), None when fewer than
 /// [`MIN_MEMBERS`] have their whole span in `y`.
 pub fn template(
-    y: &[f64],
+    y: &(impl Segments + ?Sized),
     onsets: &[usize],
     sr: f64,
     threshold_onset: &dyn Fn(&[f64]) -> Option<f64>,
 ) -> Option<Template> {
     let s = Spans::at(sr);
     let segment = |start: usize| -> Option<Vec<f64>> {
-        let seg = y.get(start..start + s.lead + s.tail)?;
+        let seg = y.segment(start..start + s.lead + s.tail)?;
         let peak = seg.iter().fold(0.0f64, |m, v| m.max(v.abs()));
         (peak > 0.0).then(|| seg.iter().map(|v| v / peak).collect())
     };
@@ -112,14 +131,20 @@ pub fn template(
 /// A ringing click correlates with itself a period away almost as well as in place, so the
 /// placement is found in two steps: the energy envelopes (y² over 0.25 ms), which have one peak,
 /// give it to within a fraction of a period; the waveforms then fix it within ±0.15 ms of that.
-pub fn refine(y: &[f64], rough: usize, t: &Template, sr: f64) -> Option<(f64, f64)> {
+pub fn refine(
+    y: &(impl Segments + ?Sized),
+    rough: usize,
+    t: &Template,
+    sr: f64,
+) -> Option<(f64, f64)> {
     let s = Spans::at(sr);
     let (from, to) = t.attack;
     let attack = &t.samples[from..to];
     // The click's samples the attack could fall on: its placement starts at rough − lead + from
     // ± search.
     let base = rough.checked_sub(s.lead + s.search)? + from;
-    let window = y.get(base..base + attack.len() + 2 * s.search)?;
+    let window = y.segment(base..base + attack.len() + 2 * s.search)?;
+    let window = &window[..];
     let (coarse, _) = best_shift(
         &t.attack_envelope,
         &envelope(window, smoothing(sr)),
