@@ -718,6 +718,33 @@ fn change_and_keep(kept: &mut Vec<u8>, sample: &[u8]) -> Option<u64> {
 /// it makes (BT.601: ΔR = 1.164ΔY + 1.596ΔV, ΔG = 1.164ΔY − 0.392ΔU − 0.813ΔV,
 /// ΔB = 1.164ΔY + 2.017ΔU), so that the thresholds mean the same as for a BGR frame.
 fn yuv_change_and_keep(kept: &mut Vec<u8>, sample: &[u8], w: usize, shift_w: u8) -> Option<u64> {
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx2") {
+        // SAFETY: the CPU has AVX2. The same integer arithmetic, in twice the lanes: it was a
+        // tenth of a tracking run's CPU in SSE2.
+        return unsafe { yuv_change_and_keep_avx2(kept, sample, w, shift_w) };
+    }
+    yuv_change_and_keep_portable(kept, sample, w, shift_w)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn yuv_change_and_keep_avx2(
+    kept: &mut Vec<u8>,
+    sample: &[u8],
+    w: usize,
+    shift_w: u8,
+) -> Option<u64> {
+    yuv_change_and_keep_portable(kept, sample, w, shift_w)
+}
+
+#[inline(always)]
+fn yuv_change_and_keep_portable(
+    kept: &mut Vec<u8>,
+    sample: &[u8],
+    w: usize,
+    shift_w: u8,
+) -> Option<u64> {
     let comparable = kept.len() == sample.len() && !sample.is_empty();
     if !comparable {
         kept.clear();
@@ -759,6 +786,7 @@ struct RowScratch {
 /// after), chroma ((U before, after), (V before, after)), each chroma sample covering `N` luma
 /// pixels. Three loops the compiler vectorises: each chroma sample's share of ΔR, ΔG, ΔB; the
 /// shares spread over their `N` pixels; the pixels.
+#[inline(always)]
 fn row_change<const N: usize>(
     (ya, yb): RowPair<'_>,
     ((ua, ub), (va, vb)): (RowPair<'_>, RowPair<'_>),
