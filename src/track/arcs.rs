@@ -487,6 +487,16 @@ pub fn jump_evidence(
 /// An arc whose RMS residual exceeds this many noise levels is not one clean flight.
 pub const CLEAN_ARC_NOISE: f64 = 4.0;
 
+thread_local! {
+    /// The ends of the flights [`ImpactSearch::flight_end`] found, by their points and the
+    /// search's model (a pure function of those; a few hundred at most in one analysis).
+    static FLIGHT_ENDS: std::cell::RefCell<std::collections::HashMap<Vec<u64>, Option<f64>>> =
+        Default::default();
+}
+
+/// Flight ends kept before the memo is emptied (a batch analyses many recordings on a thread).
+const FLIGHT_ENDS_KEPT: usize = 4096;
+
 /// Settings of the search for impacts in a track.
 #[derive(Debug, Clone, Copy)]
 pub struct ImpactSearch {
@@ -602,6 +612,30 @@ impl ImpactSearch {
         if flight.len() < 3 {
             return None;
         }
+        // The same flight is ended for the drag estimate, the gravity check, the readout
+        // estimate and each run of the observer: its end is kept, by everything it depends on.
+        let mut key: Vec<u64> = [self.accel[0], self.accel[1], self.drag_k, self.sigma]
+            .iter()
+            .chain(&[self.frame_dt])
+            .map(|x| x.to_bits())
+            .collect();
+        key.extend(flight.iter().flat_map(|p| [p.t, p.q[0], p.q[1]].map(f64::to_bits)));
+        FLIGHT_ENDS.with(|memo| {
+            if let Some(end) = memo.borrow().get(&key) {
+                return *end;
+            }
+            let end = self.end_of_flight(&flight);
+            let mut memo = memo.borrow_mut();
+            if memo.len() >= FLIGHT_ENDS_KEPT {
+                memo.clear();
+            }
+            memo.insert(key, end);
+            end
+        })
+    }
+
+    /// [`Self::flight_end`] of the flight's points (at least three).
+    fn end_of_flight(&self, flight: &[Point]) -> Option<f64> {
         // A point is off the arc when it lies more than CLEAN_ARC_NOISE standard deviations of
         // a new measurement (noise plus the arc's own uncertainty there) from the arc.
         let off = |f: &ArcFit, p: &Point| {
@@ -709,6 +743,29 @@ mod tests {
             t += dt;
         }
         out
+    }
+
+    #[test]
+    fn a_flight_is_ended_where_it_leaves_its_arc_and_the_kept_end_follows_its_points() {
+        let dt = 1.0 / 60.0;
+        let mut pts = arc_points(0.0, 0.5, dt, [0.0, 1.0], [0.3, 2.0]);
+        let search = ImpactSearch::new(G, dt, 1e-4);
+        let whole = search.flight_end(&pts, -1.0, 1.0).unwrap();
+        assert_eq!(whole, pts[pts.len() - 1].t);
+        // Asked again: the same end, kept.
+        assert_eq!(search.flight_end(&pts, -1.0, 1.0), Some(whole));
+        // The same times but two points off the arc: a new end, not the kept one.
+        for p in &mut pts[20..22] {
+            p.q[1] += 0.05;
+        }
+        assert_eq!(search.flight_end(&pts, -1.0, 1.0), Some(pts[19].t));
+        // Another model (drag) is another flight.
+        let mut with_drag = search;
+        with_drag.drag_k = 0.1;
+        assert_eq!(
+            with_drag.flight_end(&pts, -1.0, 1.0),
+            with_drag.end_of_flight(&pts)
+        );
     }
 
     #[test]
