@@ -487,14 +487,14 @@ pub fn jump_evidence(
 /// An arc whose RMS residual exceeds this many noise levels is not one clean flight.
 pub const CLEAN_ARC_NOISE: f64 = 4.0;
 
-thread_local! {
-    /// The ends of the flights [`ImpactSearch::flight_end`] found, by their points and the
-    /// search's model (a pure function of those; a few hundred at most in one analysis).
-    static FLIGHT_ENDS: std::cell::RefCell<std::collections::HashMap<Vec<u64>, Option<f64>>> =
-        Default::default();
-}
+/// The ends of the flights [`ImpactSearch::flight_end`] found, by their points and the search's
+/// model (a pure function of those; a few hundred at most in one analysis), shared by the
+/// threads an analysis runs on.
+static FLIGHT_ENDS: std::sync::LazyLock<
+    std::sync::Mutex<std::collections::HashMap<Vec<u64>, Option<f64>>>,
+> = std::sync::LazyLock::new(Default::default);
 
-/// Flight ends kept before the memo is emptied (a batch analyses many recordings on a thread).
+/// Flight ends kept before the memo is emptied (a batch analyses many recordings).
 const FLIGHT_ENDS_KEPT: usize = 4096;
 
 /// Settings of the search for impacts in a track.
@@ -620,18 +620,17 @@ impl ImpactSearch {
             .map(|x| x.to_bits())
             .collect();
         key.extend(flight.iter().flat_map(|p| [p.t, p.q[0], p.q[1]].map(f64::to_bits)));
-        FLIGHT_ENDS.with(|memo| {
-            if let Some(end) = memo.borrow().get(&key) {
-                return *end;
-            }
-            let end = self.end_of_flight(&flight);
-            let mut memo = memo.borrow_mut();
-            if memo.len() >= FLIGHT_ENDS_KEPT {
-                memo.clear();
-            }
-            memo.insert(key, end);
-            end
-        })
+        let memo = || FLIGHT_ENDS.lock().unwrap_or_else(|e| e.into_inner());
+        if let Some(end) = memo().get(&key) {
+            return *end;
+        }
+        let end = self.end_of_flight(&flight);
+        let mut kept = memo();
+        if kept.len() >= FLIGHT_ENDS_KEPT {
+            kept.clear();
+        }
+        kept.insert(key, end);
+        end
     }
 
     /// [`Self::flight_end`] of the flight's points (at least three).
