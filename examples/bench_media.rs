@@ -4,6 +4,8 @@
 //! displayed BGR), `track` (`ricochet track`'s work), `analyze` (`ricochet analyze`'s work,
 //! outputs to a temporary folder). Prints each one's median time and the median of its ratios
 //! to the ffmpeg run beside it (the machine is shared: single runs vary by ±15 %).
+//! `cli-track` and `cli-analyze` run the `ricochet` binary beside this example (build it
+//! first): ffmpeg's start-up is in its time, and these count ricochet's too.
 use ricochet::video::track::Silent;
 use ricochet::video::Recording;
 use std::path::Path;
@@ -46,6 +48,25 @@ fn run(what: &str, clip: &Path) -> f64 {
                 out_dir: out,
             };
             let _ = ricochet::pipeline::recording::analyze_to_dir(&req, &mut Silent);
+        }
+        "cli-track" | "cli-analyze" => {
+            let exe = std::env::current_exe().expect("this example's path");
+            let ricochet = exe
+                .parent()
+                .and_then(|examples| examples.parent())
+                .map(|release| release.join("ricochet"))
+                .expect("target/release");
+            let out = std::env::temp_dir().join("ricochet-bench-cli");
+            let ok = std::process::Command::new(&ricochet)
+                .arg(&what[4..])
+                .arg(clip)
+                .arg("--out")
+                .arg(&out)
+                .stdout(std::process::Stdio::null())
+                .stderr(std::process::Stdio::null())
+                .status()
+                .unwrap_or_else(|e| panic!("{}: {e} (cargo build --release)", ricochet.display()));
+            assert!(ok.code().is_some_and(|c| c == 0 || c == 3), "{what} failed");
         }
         other => panic!("unknown: {other}"),
     }
