@@ -314,33 +314,33 @@ pub fn detect(x: &[f32], sr: f64, cfg: &DetectorConfig) -> Detection {
     let quiet = ((0.0005 * sr).round() as usize).max(2);
     let look_back = (0.005 * sr) as usize;
     let five_ms = (0.005 * sr) as usize;
-    let mut impacts: Vec<Impact> =
-        runs.iter()
-            .map(|&(start, _end, peak)| {
-                let sigma = floor_at(peak).sqrt();
-                // The largest |y| near the envelope peak, and the level that marks the click.
-                let lo = peak.saturating_sub(half);
-                let hi = (peak + half + 1).min(n);
-                let (p_abs, peak_abs) = (lo..hi)
-                    .map(|k| (k, y.at(k).abs()))
-                    .fold((peak, 0.0), |m, c| if c.1 > m.1 { c } else { m });
-                let theta = (4.0 * sigma).max(ONSET_FRACTION * peak_abs);
-                let limit = start.saturating_sub(look_back).max(1);
-                let (onset, t_on) = threshold_onset(|k| y.at(k), p_abs, theta, limit, quiet);
-                let t_on = t_on / sr;
-                let e5 = y.energy_sum(onset..(onset + five_ms).min(n)) / five_ms.max(1) as f64;
-                let strength_db = 10.0 * ((e5 + tiny) / floor_at(onset)).log10();
-                Impact {
-                    time_s: t_on,
-                    strength_db,
-                    score: level_score(strength_db),
-                    in_rhythm: false,
-                    peak_time_s: peak as f64 / sr,
-                    spectral_similarity: None,
-                    decay_ms: None,
-                }
-            })
-            .collect();
+    let mut impacts: Vec<Impact> = runs
+        .iter()
+        .map(|&(start, _end, peak)| {
+            let sigma = floor_at(peak).sqrt();
+            // The largest |y| near the envelope peak, and the level that marks the click.
+            let lo = peak.saturating_sub(half);
+            let hi = (peak + half + 1).min(n);
+            let (p_abs, peak_abs) = (lo..hi)
+                .map(|k| (k, y.at(k).abs()))
+                .fold((peak, 0.0), |m, c| if c.1 > m.1 { c } else { m });
+            let theta = (4.0 * sigma).max(ONSET_FRACTION * peak_abs);
+            let limit = start.saturating_sub(look_back).max(1);
+            let (onset, t_on) = threshold_onset(|k| y.at(k), p_abs, theta, limit, quiet);
+            let t_on = t_on / sr;
+            let e5 = y.energy_sum(onset..(onset + five_ms).min(n)) / five_ms.max(1) as f64;
+            let strength_db = 10.0 * ((e5 + tiny) / floor_at(onset)).log10();
+            Impact {
+                time_s: t_on,
+                strength_db,
+                score: level_score(strength_db),
+                in_rhythm: false,
+                peak_time_s: peak as f64 / sr,
+                spectral_similarity: None,
+                decay_ms: None,
+            }
+        })
+        .collect();
     mark_rhythm(&mut impacts, cfg);
     if cfg.onset == OnsetMethod::Template {
         refine_on_template(&y, sr, quiet, &mut impacts);
@@ -597,7 +597,14 @@ mod tests {
         let mut at: Vec<usize> = (0..x.len()).step_by(97).collect();
         for b in 1..=3 {
             let edge = b * ENERGY_CHUNK;
-            at.extend([edge - 1, edge, edge - half - 1, edge + half, edge - 5000, edge + 3]);
+            at.extend([
+                edge - 1,
+                edge,
+                edge - half - 1,
+                edge + half,
+                edge - 5000,
+                edge + 3,
+            ]);
         }
         at.extend([0, 1, x.len() - 1, x.len() - half]);
         // Prefix sums lose the quiet windows after a loud stretch to cancellation, about

@@ -619,7 +619,11 @@ impl ImpactSearch {
             .chain(&[self.frame_dt])
             .map(|x| x.to_bits())
             .collect();
-        key.extend(flight.iter().flat_map(|p| [p.t, p.q[0], p.q[1]].map(f64::to_bits)));
+        key.extend(
+            flight
+                .iter()
+                .flat_map(|p| [p.t, p.q[0], p.q[1]].map(f64::to_bits)),
+        );
         let memo = || FLIGHT_ENDS.lock().unwrap_or_else(|e| e.into_inner());
         if let Some(end) = memo().get(&key) {
             return *end;

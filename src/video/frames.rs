@@ -167,12 +167,7 @@ const AHEAD_BYTES: usize = 400 << 20;
 /// The bytes a decoded frame's pictures hold.
 fn frame_bytes(f: &ff::frame::Video) -> usize {
     let size = unsafe {
-        ff::ffi::av_image_get_buffer_size(
-            f.format().into(),
-            f.width() as i32,
-            f.height() as i32,
-            1,
-        )
+        ff::ffi::av_image_get_buffer_size(f.format().into(), f.width() as i32, f.height() as i32, 1)
     };
     size.max(0) as usize
 }
