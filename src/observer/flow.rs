@@ -198,11 +198,12 @@ pub struct ExactFlow {
     bases: HashMap<SignalKind, Base>,
 }
 
-/// An interval (s), the joint matrix J and exp(J·interval).
+/// An interval (s), the joint matrix J, its ∞-norm and exp(J·interval).
 #[derive(Debug, Clone)]
 struct Base {
     dt: f64,
     joint: DMatrix<f64>,
+    joint_norm: f64,
     phi: DMatrix<f64>,
 }
 
@@ -264,15 +265,16 @@ impl ExactFlow {
             .cache
             .entry(key)
             .or_insert_with(|| match bases.get(&sig.kind) {
-                Some(b) if norm_inf(&b.joint) * (dt - b.dt).abs() <= SMALL_NORM => {
+                Some(b) if b.joint_norm * (dt - b.dt).abs() <= SMALL_NORM => {
                     &b.phi * exp_small(&(&b.joint * (dt - b.dt)))
                 }
-                Some(_) => (Self::joint_matrix(model, gains, sig) * dt).exp(),
+                Some(b) => (&b.joint * dt).exp(),
                 None => {
                     let joint = Self::joint_matrix(model, gains, sig);
                     let phi = (&joint * dt).exp();
                     let base = Base {
                         dt,
+                        joint_norm: norm_inf(&joint),
                         joint,
                         phi: phi.clone(),
                     };

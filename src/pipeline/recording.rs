@@ -45,47 +45,50 @@ pub fn load(
     let rec = &rec;
     // The video's own sound is decoded and searched while the frames are read (the decoder
     // leaves a core part idle).
-    let (track, (sound, audio_note)) = std::thread::scope(|scope| {
-        let heard = scope.spawn(move || {
-            let (sound, note) = match sound_file {
-                Some(t) => (Some(t), None),
-                None if rec.audio.is_none() => (
-                    None,
-                    Some(
-                        "the video has no sound: the impacts come from the track alone".to_string(),
-                    ),
-                ),
-                None => match rec.audio() {
-                    Ok(t) => (Some(t), None),
-                    Err(e) => (
-                        None,
-                        Some(format!(
-                            "the video's sound cannot be used ({e}): the impacts come from the track alone"
-                        )),
-                    ),
-                },
-            };
-            let searched = sound.map(|t| {
-                let det = detect(&t.samples, t.sample_rate as f64, &detector(onset));
-                (t, det)
-            });
-            (searched, note)
-        });
+    let (track, (audio, audio_note)) = std::thread::scope(|scope| {
+        let heard = scope.spawn(move || hear(sound_file, rec, onset));
         let track = track_frames(reader, rec, cfg, progress);
-        (
-            track,
-            heard
-                .join()
-                .unwrap_or_else(|p| std::panic::resume_unwind(p)),
-        )
+        let heard = heard
+            .join()
+            .unwrap_or_else(|p| std::panic::resume_unwind(p));
+        (track, heard)
     });
     let track = track?;
-    let audio = sound;
     Ok(Recording {
         track,
         audio,
         audio_note,
     })
+}
+
+/// The sound (`sound_file` if given, else the video's own) with the impacts found in it, or why
+/// there is none.
+fn hear(
+    sound_file: Option<AudioTrack>,
+    rec: &crate::video::Recording,
+    onset: OnsetMethod,
+) -> (Option<(AudioTrack, AudioDetection)>, Option<String>) {
+    let (sound, note) = match sound_file {
+        Some(t) => (Some(t), None),
+        None if rec.audio.is_none() => (
+            None,
+            Some("the video has no sound: the impacts come from the track alone".to_string()),
+        ),
+        None => match rec.audio() {
+            Ok(t) => (Some(t), None),
+            Err(e) => (
+                None,
+                Some(format!(
+                    "the video's sound cannot be used ({e}): the impacts come from the track alone"
+                )),
+            ),
+        },
+    };
+    let searched = sound.map(|t| {
+        let det = detect(&t.samples, t.sample_rate as f64, &detector(onset));
+        (t, det)
+    });
+    (searched, note)
 }
 
 /// What to analyse and where to write it.

@@ -614,11 +614,14 @@ impl ImpactSearch {
         }
         // The same flight is ended for the drag estimate, the gravity check, the readout
         // estimate and each run of the observer: its end is kept, by everything it depends on.
-        let mut key: Vec<u64> = [self.accel[0], self.accel[1], self.drag_k, self.sigma]
-            .iter()
-            .chain(&[self.frame_dt])
-            .map(|x| x.to_bits())
-            .collect();
+        let model = [
+            self.accel[0],
+            self.accel[1],
+            self.drag_k,
+            self.sigma,
+            self.frame_dt,
+        ];
+        let mut key: Vec<u64> = model.map(f64::to_bits).to_vec();
         key.extend(
             flight
                 .iter()

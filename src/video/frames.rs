@@ -136,7 +136,7 @@ pub struct VideoReader {
     first_frame_is_zero: bool,
     info: VideoInfo,
     decoded: ff::frame::Video,
-    /// Frames decoded by [`VideoReader::sample_ahead`], to be read again in order.
+    /// Frames decoded by [`VideoReader::median_ahead`], to be read again in order.
     ahead: std::collections::VecDeque<ff::frame::Video>,
     into: Converter,
     finished: bool,
@@ -278,24 +278,17 @@ struct Decoder {
     stream: usize,
     packet: ff::Packet,
     flushing: bool,
-    finished: bool,
     damaged_packets: usize,
     read_error: Option<String>,
 }
 
 impl Decoder {
-    /// Decodes the next frame into `frame`; false at the end.
+    /// Decodes the next frame into `frame`; false at the end (the thread stops there).
     fn decode_next(&mut self, frame: &mut ff::frame::Video) -> bool {
-        if self.finished {
-            return false;
-        }
         loop {
             match self.decoder.receive_frame(frame) {
                 Ok(()) => return true,
-                Err(ff::Error::Eof) => {
-                    self.finished = true;
-                    return false;
-                }
+                Err(ff::Error::Eof) => return false,
                 Err(ff::Error::Other { errno }) if errno == ff::ffi::EAGAIN => {}
                 Err(_) => {
                     // A frame the decoder could not finish: count it and go on.
@@ -304,7 +297,6 @@ impl Decoder {
                 }
             }
             if self.flushing {
-                self.finished = true;
                 return false;
             }
             self.feed_one_packet();
@@ -381,7 +373,6 @@ impl VideoReader {
             stream,
             packet: ff::Packet::empty(),
             flushing: false,
-            finished: false,
             damaged_packets: 0,
             read_error: None,
         });
@@ -420,18 +411,6 @@ impl VideoReader {
     /// The number of frames the container lists (None when it does not say).
     pub fn listed_frames(&self) -> Option<usize> {
         (self.info.frame_count > 0).then_some(self.info.frame_count)
-    }
-
-    /// The size of the frames as displayed (px): the first frame read ahead's, else the
-    /// stream's.
-    pub fn displayed_size(&self) -> (usize, usize) {
-        match self.ahead.front() {
-            Some(f) => self
-                .into
-                .orientation
-                .displayed_size(f.width() as usize, f.height() as usize),
-            None => (self.info.width, self.info.height),
-        }
     }
 
     pub fn path(&self) -> PathBuf {
@@ -491,8 +470,11 @@ impl VideoReader {
             return Ok(None);
         }
         let path = self.info.path.clone();
-        let (w, h) = self.displayed_size();
         let frames: Vec<&ff::frame::Video> = picked.iter().map(|&k| &self.ahead[k]).collect();
+        let (w, h) = self
+            .into
+            .orientation
+            .displayed_size(frames[0].width() as usize, frames[0].height() as usize);
         // Prepares the conversion, which tells whether the frames are 8-bit YUV.
         self.into.start(frames[0], &path)?;
         let in_planes = self
