@@ -30,7 +30,7 @@ pub fn write_recording(
     // The encoder picks the container from the extension, so the temporary name has one.
     let tmp = crate::report::temp_path(&dir.join(format!("{stem}.{ext}")));
     let (w, h) = (scene.opts.width, scene.opts.height);
-    let mut writer = VideoWriter::create(&tmp, "avc1", scene.opts.fps, w, h)?;
+    let mut writer = VideoWriter::create(&tmp, scene.opts.fps, w, h)?;
     let mut buf = Vec::with_capacity(w * h * 3);
     let mut truth = Vec::with_capacity(scene.frames());
     progress.start(scene.frames());

@@ -280,7 +280,7 @@ fn boxed_text(
 pub fn write_track_png(result: &TrackResult, path: &Path) -> Result<()> {
     use opencv::core::{Mat, Point, Scalar};
     use opencv::imgproc;
-    use opencv::prelude::MatTraitManual;
+    use opencv::prelude::{MatTraitConst, MatTraitConstManual, MatTraitManual};
     let fail = |e: opencv::Error| Error::Figure {
         path: path.display().to_string(),
         message: e.message,
@@ -377,18 +377,24 @@ pub fn write_track_png(result: &TrackResult, path: &Path) -> Result<()> {
         }
     }
     let tmp = crate::report::temp_path(path);
-    let ok = opencv::imgcodecs::imwrite(
-        tmp.to_string_lossy().into_owned(),
-        &mat,
-        &opencv::core::Vector::new(),
+    let rgb: Vec<u8> = mat
+        .data_bytes()
+        .map_err(fail)?
+        .chunks_exact(3)
+        .flat_map(|p| [p[2], p[1], p[0]])
+        .collect();
+    image::save_buffer_with_format(
+        &tmp,
+        &rgb,
+        mat.cols() as u32,
+        mat.rows() as u32,
+        image::ColorType::Rgb8,
+        image::ImageFormat::Png,
     )
-    .map_err(fail)?;
-    if !ok {
-        return Err(Error::Figure {
-            path: path.display().to_string(),
-            message: "the PNG encoder refused the image".into(),
-        });
-    }
+    .map_err(|e| Error::Figure {
+        path: path.display().to_string(),
+        message: format!("the PNG encoder: {e}"),
+    })?;
     crate::report::commit(&tmp, path)
 }
 

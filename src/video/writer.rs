@@ -1,75 +1,142 @@
-//! Writing BGR frames to a video file with OpenCV (the renderer's output).
+//! Writing BGR frames to an H.264 video through libav (the renderer's output).
+//!
+//! libx264 with its own defaults (CRF 23, preset medium), 4:2:0, constant frame rate: what
+//! OpenCV's `VideoWriter` wrote with fourcc `avc1`, without linking OpenCV's videoio (and the
+//! GStreamer, GDAL and DICOM libraries it pulls in, a tenth of a second of every start-up).
 
-use super::fail;
+use super::{fail, init};
 use crate::error::{Error, Result};
-use opencv::core::Mat;
-use opencv::videoio;
+use ffmpeg_next as ff;
 use std::path::{Path, PathBuf};
 
-fn cv(path: &Path) -> impl Fn(opencv::Error) -> Error + '_ {
-    move |e| fail(path, format!("OpenCV: {}", e.message))
-}
-
-/// Writes BGR frames to a video file (H.264 in .mp4 by default).
+/// Writes BGR frames to a video file, H.264 in the container the extension names.
 pub struct VideoWriter {
-    writer: videoio::VideoWriter,
-    mat: Mat,
+    output: ff::format::context::Output,
+    encoder: ff::encoder::Video,
+    scaler: ff::software::scaling::Context,
+    bgr: ff::frame::Video,
+    yuv: ff::frame::Video,
+    /// The encoder's time base (one frame interval) and the stream's (the muxer's choice).
+    frame_tb: ff::Rational,
+    stream_tb: ff::Rational,
+    next_pts: i64,
     path: PathBuf,
 }
 
 impl VideoWriter {
-    /// Creates a writer; `fourcc` like "avc1" (H.264), "mp4v", "MJPG".
-    pub fn create(
-        path: &Path,
-        fourcc: &str,
-        fps: f64,
-        width: usize,
-        height: usize,
-    ) -> Result<Self> {
-        let c: Vec<char> = fourcc.chars().collect();
-        if c.len() != 4 {
+    /// Creates a writer of `width`×`height` frames (both even, as 4:2:0 needs) at `fps`.
+    pub fn create(path: &Path, fps: f64, width: usize, height: usize) -> Result<Self> {
+        init();
+        let lav = |e: ff::Error| fail(path, format!("libav: {e}"));
+        if width % 2 == 1 || height % 2 == 1 || width == 0 || height == 0 {
             return Err(fail(
                 path,
-                format!("a fourcc has four characters, not '{fourcc}'"),
+                format!("H.264 4:2:0 needs an even frame size, not {width}×{height}"),
             ));
         }
-        let code = videoio::VideoWriter::fourcc(c[0], c[1], c[2], c[3]).map_err(cv(path))?;
-        let size = opencv::core::Size::new(width as i32, height as i32);
-        let writer =
-            videoio::VideoWriter::new(path.to_string_lossy().into_owned(), code, fps, size, true)
-                .map_err(cv(path))?;
-        if !opencv::prelude::VideoWriterTraitConst::is_opened(&writer).map_err(cv(path))? {
-            return Err(fail(path, format!("cannot write a {fourcc} video here")));
+        if !(fps.is_finite() && fps > 0.0) {
+            return Err(fail(
+                path,
+                format!("a frame rate must be positive, not {fps}"),
+            ));
         }
-        let mat = Mat::new_rows_cols_with_default(
-            height as i32,
-            width as i32,
-            opencv::core::CV_8UC3,
-            opencv::core::Scalar::all(0.0),
+        let mut output = ff::format::output(&path).map_err(lav)?;
+        let codec = ff::encoder::find_by_name("libx264")
+            .or_else(|| ff::encoder::find(ff::codec::Id::H264))
+            .ok_or_else(|| fail(path, "this FFmpeg has no H.264 encoder (install libx264)"))?;
+        let global_header = output
+            .format()
+            .flags()
+            .contains(ff::format::Flags::GLOBAL_HEADER);
+        let rate = ff::Rational::from(fps);
+        let frame_tb = rate.invert();
+        let mut setup = ff::codec::context::Context::new_with_codec(codec)
+            .encoder()
+            .video()
+            .map_err(lav)?;
+        setup.set_width(width as u32);
+        setup.set_height(height as u32);
+        setup.set_format(ff::format::Pixel::YUV420P);
+        setup.set_time_base(frame_tb);
+        setup.set_frame_rate(Some(rate));
+        if global_header {
+            setup.set_flags(ff::codec::Flags::GLOBAL_HEADER);
+        }
+        let encoder = setup.open_as(codec).map_err(lav)?;
+        let mut stream = output.add_stream(codec).map_err(lav)?;
+        stream.set_parameters(&encoder);
+        stream.set_time_base(frame_tb);
+        stream.set_rate(rate);
+        stream.set_avg_frame_rate(rate);
+        output.write_header().map_err(lav)?;
+        let stream_tb = output.stream(0).map(|s| s.time_base()).unwrap_or(frame_tb);
+        let (w, h) = (width as u32, height as u32);
+        let scaler = ff::software::scaling::Context::get(
+            ff::format::Pixel::BGR24,
+            w,
+            h,
+            ff::format::Pixel::YUV420P,
+            w,
+            h,
+            ff::software::scaling::Flags::BICUBIC,
         )
-        .map_err(cv(path))?;
+        .map_err(lav)?;
         Ok(VideoWriter {
-            writer,
-            mat,
+            output,
+            encoder,
+            scaler,
+            bgr: ff::frame::Video::new(ff::format::Pixel::BGR24, w, h),
+            yuv: ff::frame::Video::new(ff::format::Pixel::YUV420P, w, h),
+            frame_tb,
+            stream_tb,
+            next_pts: 0,
             path: path.to_path_buf(),
         })
     }
 
-    /// Appends one BGR frame of the writer's size.
+    /// Appends one BGR frame of the writer's size (rows packed, 3 bytes a pixel).
     pub fn write(&mut self, bgr: &[u8]) -> Result<()> {
-        let path = self.path.clone();
-        let dst =
-            opencv::prelude::MatTraitManual::data_bytes_mut(&mut self.mat).map_err(cv(&path))?;
-        if dst.len() != bgr.len() {
-            return Err(fail(&path, "a frame of the wrong size"));
+        let (w, h) = (self.bgr.width() as usize, self.bgr.height() as usize);
+        if bgr.len() != w * h * 3 {
+            return Err(fail(&self.path, "a frame of the wrong size"));
         }
-        dst.copy_from_slice(bgr);
-        opencv::prelude::VideoWriterTrait::write(&mut self.writer, &self.mat).map_err(cv(&path))
+        let stride = self.bgr.stride(0);
+        let plane = self.bgr.data_mut(0);
+        for (row, src) in bgr.chunks_exact(w * 3).enumerate() {
+            plane[row * stride..row * stride + w * 3].copy_from_slice(src);
+        }
+        self.scaler
+            .run(&self.bgr, &mut self.yuv)
+            .map_err(|e| self.lav(e))?;
+        self.yuv.set_pts(Some(self.next_pts));
+        self.next_pts += 1;
+        self.encoder
+            .send_frame(&self.yuv)
+            .map_err(|e| self.lav(e))?;
+        self.write_packets()
     }
 
-    /// Finishes the file.
+    /// Flushes the encoder and finishes the file.
     pub fn finish(mut self) -> Result<()> {
-        let path = self.path.clone();
-        opencv::prelude::VideoWriterTrait::release(&mut self.writer).map_err(cv(&path))
+        self.encoder.send_eof().map_err(|e| self.lav(e))?;
+        self.write_packets()?;
+        self.output.write_trailer().map_err(|e| self.lav(e))
+    }
+
+    /// Muxes every packet the encoder has ready.
+    fn write_packets(&mut self) -> Result<()> {
+        let mut packet = ff::Packet::empty();
+        while self.encoder.receive_packet(&mut packet).is_ok() {
+            packet.set_stream(0);
+            packet.rescale_ts(self.frame_tb, self.stream_tb);
+            packet
+                .write_interleaved(&mut self.output)
+                .map_err(|e| self.lav(e))?;
+        }
+        Ok(())
+    }
+
+    fn lav(&self, e: ff::Error) -> Error {
+        fail(&self.path, format!("libav: {e}"))
     }
 }
