@@ -214,9 +214,11 @@ pub struct AnalyzeArgs {
     /// there is no sound), audio, or video.
     #[arg(long, default_value = "auto")]
     pub impacts: String,
-    /// The audio–video offset to apply: none, auto (estimated from the track), or seconds
+    /// The audio–video offset to apply: auto (the offset the track measures, where three or more
+    /// impacts measure it beyond its noise and 1 ms: the sound's travel to the microphone,
+    /// 2.9 ms a metre, and a phone's audio path), none (the container's timeline), or seconds
     /// (audio − video). It is always estimated and reported.
-    #[arg(long, default_value = "none")]
+    #[arg(long, default_value = "auto")]
     pub sync: String,
     /// The observer's gravity: track (the free fall the track shows, at the diameter's scale) or
     /// standard (9.81 m/s² down the image).
@@ -391,6 +393,10 @@ pub struct RenderArgs {
     /// ending with the others' (as auto exposure steps, or a clip's last frame).
     #[arg(long, value_name = "K:F")]
     pub odd_exposure: Option<String>,
+    /// Phone footage: the microphone this far from the impacts (m), so that each impact is
+    /// heard 2.9 ms a metre after it happens (the truth's times are the impacts').
+    #[arg(long, value_name = "M", default_value_t = 0.0)]
+    pub mic_distance: f64,
     /// The video to write (.mp4).
     #[arg(long, value_name = "FILE")]
     pub out: PathBuf,
@@ -472,6 +478,7 @@ impl RenderArgs {
                     .as_deref()
                     .map(parse_odd_exposure)
                     .transpose()?,
+                mic_distance_m: self.mic_distance,
             },
         })
     }

@@ -77,8 +77,8 @@ pub struct RejectedImpact {
     pub reason: String,
 }
 
-/// An audio–video offset worth a warning when not applied (s): the accuracy an impact time must
-/// meet.
+/// The least audio–video offset applied by `--sync auto` or said with `--sync none` (s): the
+/// accuracy an impact time must meet.
 const OFFSET_WORTH_SAYING_S: f64 = 1e-3;
 
 /// The audio–video offset (audio − video, s) that best explains the track: the median over the
@@ -89,6 +89,16 @@ pub struct OffsetEstimate {
     /// Median absolute deviation of the pairs (s).
     pub spread_s: f64,
     pub pairs: usize,
+}
+
+impl OffsetEstimate {
+    /// Whether the track measures an offset: three or more pairs, their median beyond three of
+    /// its spreads and beyond the 1 ms an impact time must meet. A few ms moves r̂ by several
+    /// hundredths (a 7 ms early Opus sound gave 0.799 for 0.752), and sound alone puts the
+    /// impacts late by its travel to the microphone, 2.9 ms a metre.
+    pub fn is_measured(&self) -> bool {
+        self.pairs >= 3 && self.offset_s.abs() > (3.0 * self.spread_s).max(OFFSET_WORTH_SAYING_S)
+    }
 }
 
 pub(super) struct Fused {
@@ -272,27 +282,20 @@ pub(super) fn fuse(
         _ => Vec::new(),
     };
     let offset = estimate_offset(&cands, &track_impacts);
+    let measured = offset.filter(OffsetEstimate::is_measured);
     let offset_applied_s = match opts.sync {
         Sync::None => 0.0,
-        Sync::Auto => offset.map_or(0.0, |o| o.offset_s),
+        Sync::Auto => measured.map_or(0.0, |o| o.offset_s),
         Sync::Offset(s) => s,
     };
-    if opts.sync == Sync::Auto && offset.is_none() && !cands.is_empty() {
-        warnings.push("--sync auto: too few sounds match the track's impacts to estimate the audio–video offset; none applied".into());
-    }
-    if let (Some(o), Sync::None) = (offset, opts.sync) {
-        // Said when it is both measured (three times its spread) and larger than the 1 ms an
-        // impact time must meet: a few ms moves r̂ by several hundredths (a 7 ms early Opus
-        // sound gave 0.799 for 0.752).
-        if o.offset_s.abs() > (3.0 * o.spread_s).max(OFFSET_WORTH_SAYING_S) && o.pairs >= 3 {
-            warnings.push(format!(
-                "the sounds come {:.1} ms {} the track's impacts (median of {} pairs, spread {:.2} ms): the impact times and r̂ carry that offset; --sync auto removes it",
-                1e3 * o.offset_s.abs(),
-                if o.offset_s > 0.0 { "after" } else { "before" },
-                o.pairs,
-                1e3 * o.spread_s
-            ));
-        }
+    if let (Some(o), Sync::None) = (measured, opts.sync) {
+        warnings.push(format!(
+            "the sounds come {:.1} ms {} the track's impacts (median of {} pairs, spread {:.2} ms): the impact times and r̂ carry that offset; --sync auto (the default) removes it",
+            1e3 * o.offset_s.abs(),
+            if o.offset_s > 0.0 { "after" } else { "before" },
+            o.pairs,
+            1e3 * o.spread_s
+        ));
     }
     let use_video_only = opts.impacts == ImpactSource::Video || cands.is_empty();
     if use_video_only {

@@ -84,7 +84,9 @@ impl std::str::FromStr for Eps {
 pub enum Sync {
     /// None: the container's timeline as it is (the offset is still estimated and reported).
     None,
-    /// The offset estimated from the track.
+    /// The offset the track measures, where it measures it ([`impacts::OffsetEstimate::is_measured`]),
+    /// else none: the default, since the sound reaches the microphone late by its travel from
+    /// the impact and a phone's audio path can add more.
     Auto,
     /// A given offset (s): audio time − video time.
     Offset(f64),
@@ -141,7 +143,7 @@ impl Default for AnalyzeOptions {
             scheme: Scheme::Exact,
             known_alpha_rad: None,
             impacts: ImpactSource::Auto,
-            sync: Sync::None,
+            sync: Sync::Auto,
             gravity: GravityModel::Track,
             drag: DragOption::Auto,
             ball: Some(crate::drag::BALLS[0]),

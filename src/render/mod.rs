@@ -146,8 +146,19 @@ impl Scene {
         if !(opts.readout_s >= 0.0 && opts.readout_s < 1.0 / opts.fps) {
             return Err(Error::invalid(
                 "readout",
-                format!("{} ms", opts.readout_s * 1e3),
-                "a full-frame readout from 0 to under the frame interval (ms)",
+                format!("{:.3} ms", opts.readout_s * 1e3),
+                format!(
+                    "a full-frame readout from 0 to under the frame interval ({:.3} ms)",
+                    1e3 / opts.fps
+                ),
+            ));
+        }
+        let mic = opts.phone.mic_distance_m;
+        if !(0.0..=100.0).contains(&mic) {
+            return Err(Error::invalid(
+                "mic-distance",
+                mic.to_string(),
+                "a distance from 0 to 100 m",
             ));
         }
         if opts.duration_s.is_nan() || opts.duration_s <= 0.0 || opts.duration_s > 60.0 {
@@ -344,7 +355,8 @@ impl Scene {
 
     /// The sound of the scene at `sample_rate`: room noise (−54 dBFS RMS), a ball click at each
     /// impact (amplitude ∝ the normal speed, the hardest at 0.8 of full scale, none under
-    /// 0.05 m/s) and the optional hand clap.
+    /// 0.05 m/s; heard late by the microphone's distance over the speed of sound) and the
+    /// optional hand clap.
     pub fn sound(&self, sample_rate: u32) -> Vec<f32> {
         let sr = sample_rate as f64;
         let n = (self.opts.duration_s * sr).ceil() as usize;
@@ -357,10 +369,11 @@ impl Scene {
                 .abs()
         };
         let hardest = self.motion.jumps().iter().map(speed).fold(1e-9, f64::max);
+        let travel_s = self.opts.phone.mic_distance_m / phone::SPEED_OF_SOUND_MPS;
         for (j, t) in self.motion.jumps().iter().zip(self.impact_times()) {
             let v = speed(j);
             if v >= 0.05 {
-                crate::audio::synth::add_click(&mut x, sr, t, 0.8 * v / hardest);
+                crate::audio::synth::add_click(&mut x, sr, t + travel_s, 0.8 * v / hardest);
             }
         }
         if self.opts.phone.outdoor_sound {

@@ -28,7 +28,13 @@ pub struct Phone {
     /// One frame exposed for another fraction of the frame interval (frame, fraction), as auto
     /// exposure steps or a clip's last frame is: its exposure ends with the others'.
     pub odd_exposure: Option<(usize, f64)>,
+    /// The microphone this far from the impacts (m): each click is heard that distance over the
+    /// speed of sound later ([`SPEED_OF_SOUND_MPS`]), as a phone on a table or a tripod hears it.
+    pub mic_distance_m: f64,
 }
+
+/// The speed of sound in air at 20 °C (m/s).
+pub const SPEED_OF_SOUND_MPS: f64 = 343.0;
 
 impl Phone {
     /// The motion's own time at scene time `t` (s): 0 while the ball is held.

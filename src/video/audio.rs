@@ -112,7 +112,7 @@ pub fn decode(rec: &Recording) -> Result<AudioTrack> {
         stream_info.codec.starts_with("aac") || stream_info.codec.starts_with("mp3");
     if delayed_codec && !rec.info.container.contains("mp4") {
         warnings.push(format!(
-            "the container states no {} encoder delay: impact times may be late by up to one frame of the codec (≈21–45 ms); --sync auto measures the offset from the track and removes it",
+            "the container states no {} encoder delay: impact times may be late by up to one frame of the codec (≈21–45 ms); the analysis measures the offset from the track and removes it where three impacts or more show it",
             stream_info.codec
         ));
     }

@@ -256,6 +256,30 @@ fn inclined_plate_60fps_1080p() {
 }
 
 #[test]
+fn the_sounds_travel_to_a_phone_is_measured_and_removed() {
+    // The microphone 1.5 m from the impacts: every click is heard 1.5 / 343 s = 4.37 ms late.
+    // The track's impacts measure that lag and the default analysis removes it; with
+    // --sync none the impacts keep it, r̂ moves by about a hundredth a millisecond, and the lag
+    // is said.
+    let (times, r, _) = truth("mic_1m5_60fps_720p");
+    let travel_s = 1.5 / 343.0;
+    let run = analyze("mic_1m5_60fps_720p.mp4", &[]);
+    let s = &run.summary;
+    let offset = &s["audio_video_offset"];
+    let (estimate, applied) = (num(offset, "estimate_s"), num(offset, "applied_s"));
+    assert!((estimate - travel_s).abs() < 0.3e-3, "offset {estimate} s");
+    assert_eq!(applied, estimate);
+    let r_hat = num(s, "restitution");
+    assert!((r_hat - r).abs() < 0.005, "r̂ {r_hat} vs {r}");
+    assert_every_heard_impact_used(s, &times, 1e-3);
+    let kept = analyze("mic_1m5_60fps_720p.mp4", &["--sync", "none"]);
+    let w = kept.summary["warnings"].to_string();
+    assert!(w.contains("the sounds come 4.4 ms after"), "{w}");
+    let r_kept = num(&kept.summary, "restitution");
+    assert!(r - r_kept > 0.02, "r̂ {r_kept} with the lag kept");
+}
+
+#[test]
 fn blurred_30fps_with_a_hand_clap() {
     let (times, r, _) = truth("blur_clap_30fps_720p");
     let cam: Value = serde_json::from_str(

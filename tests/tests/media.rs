@@ -261,7 +261,7 @@ fn every_container_gives_the_same_times_sound_and_estimates() {
             worst <= time_tol + 1e-6,
             "{name}: frame times {worst} s from ffprobe's"
         );
-        let (mut summary, mut stderr) = analyze(&out, &dir.path().join(format!("{name}.out")));
+        let (summary, stderr) = analyze(&out, &dir.path().join(format!("{name}.out")));
         if name == "plate_mpeg4_mp3.avi" {
             // Said, but not compared with the MP4: ffmpeg's MPEG-4 encode into AVI moves every
             // frame after the first by 2/60 s (ffprobe agrees, above), and LAME's MP3 delay
@@ -272,24 +272,26 @@ fn every_container_gives_the_same_times_sound_and_estimates() {
         // Sound placed off the picture by the file: AVI states no AAC encoder delay (FFmpeg's
         // priming, 1024 samples, is heard as sound and the impacts come 21.3 ms late); ffmpeg
         // 5.1's WebM puts the Opus sound 7.0 ms early (its stream starts at −7 ms, the video at
-        // +7 ms, the pre-skip is 6.5 ms: r̂ 0.799 for 0.752 as it stands). Each is said, with
-        // the offset the track measures, and `--sync auto` removes it.
+        // +7 ms, the pre-skip is 6.5 ms: r̂ 0.799 for 0.752 as it stands). The track measures
+        // each offset and the analysis removes it; `--sync none` keeps it and says so.
         let off_sync = [
             ("plate_h264_aac.avi", 1024.0 / 48000.0),
             ("plate.webm", -0.007),
         ];
         if let Some(&(_, expected)) = off_sync.iter().find(|(n, _)| *n == name) {
-            assert!(stderr.contains("the sounds come"), "{name}: {stderr}");
             let offset = f(&summary["audio_video_offset"], "estimate_s");
             assert!(
                 (offset - expected).abs() < 1e-3,
                 "{name}: offset {offset} s"
             );
-            (summary, stderr) = analyze_with(
+            let applied = f(&summary["audio_video_offset"], "applied_s");
+            assert_eq!(applied, offset, "{name}: applied {applied} s");
+            let (_, kept) = analyze_with(
                 &out,
-                &dir.path().join(format!("{name}.sync")),
-                &["--sync", "auto"],
+                &dir.path().join(format!("{name}.kept")),
+                &["--sync", "none"],
             );
+            assert!(kept.contains("the sounds come"), "{name}: {kept}");
         }
         if name == "plate_h264_aac.avi" {
             assert!(stderr.contains("states no aac"), "{name}: {stderr}");

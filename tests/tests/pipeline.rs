@@ -250,24 +250,15 @@ fn without_sound_the_track_gives_the_impacts() {
 }
 
 #[test]
-fn a_late_sound_is_measured_and_applied_on_request() {
-    // The sound lags the picture by 20 ms (a phone's audio path).
+fn a_late_sound_is_measured_and_applied_unless_told_not_to() {
+    // The sound lags the picture by 20 ms (a phone's audio path, or 7 m of air).
     let s = film(0.0, 0.8, 240.0, 2.5, 0.3, 5);
     let lagged: Vec<f64> = s.impacts.iter().map(|t| t + 0.02).collect();
     let (track, det) = sound(&lagged, 2.6, None);
-    let a = analyze(&s.rows, Some((&track, &det)), &AnalyzeOptions::default()).unwrap();
-    let o = a.offset.unwrap();
+    // The default: measured and applied, so the impacts are the picture's.
+    let b = analyze(&s.rows, Some((&track, &det)), &AnalyzeOptions::default()).unwrap();
+    let o = b.offset.unwrap();
     assert!((o.offset_s - 0.02).abs() < 1e-3, "{o:?}");
-    assert!(
-        a.warnings.iter().any(|w| w.contains("--sync auto")),
-        "{:?}",
-        a.warnings
-    );
-    let synced = AnalyzeOptions {
-        sync: Sync::Auto,
-        ..AnalyzeOptions::default()
-    };
-    let b = analyze(&s.rows, Some((&track, &det)), &synced).unwrap();
     assert!((b.offset_applied_s - 0.02).abs() < 1e-3);
     for e in &b.impacts {
         let d = s
@@ -278,6 +269,35 @@ fn a_late_sound_is_measured_and_applied_on_request() {
         assert!(d < 1e-3, "impact at {} is {d} s off", e.impact.time_s);
     }
     assert!((b.restitution.unwrap() - 0.8).abs() < 0.01);
+    // --sync none: the container's timeline kept, the offset said, and r̂ carries it.
+    let kept = AnalyzeOptions {
+        sync: Sync::None,
+        ..AnalyzeOptions::default()
+    };
+    let a = analyze(&s.rows, Some((&track, &det)), &kept).unwrap();
+    assert_eq!(a.offset_applied_s, 0.0);
+    assert!(
+        a.warnings.iter().any(|w| w.contains("--sync auto")),
+        "{:?}",
+        a.warnings
+    );
+    assert!(
+        (a.restitution.unwrap() - 0.8).abs() > 0.05,
+        "20 ms moves r̂: {:?}",
+        a.restitution
+    );
+}
+
+#[test]
+fn an_offset_within_its_noise_is_not_applied() {
+    // The sound on the picture's timeline: the offset the track measures is noise, and none is
+    // applied.
+    let s = film(0.0, 0.8, 240.0, 2.5, 0.3, 5);
+    let (track, det) = sound(&s.impacts, 2.6, None);
+    let a = analyze(&s.rows, Some((&track, &det)), &AnalyzeOptions::default()).unwrap();
+    let o = a.offset.unwrap();
+    assert!(!o.is_measured(), "{o:?}");
+    assert_eq!(a.offset_applied_s, 0.0);
 }
 
 #[test]

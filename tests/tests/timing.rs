@@ -22,6 +22,33 @@ fn readout_ms(run: &Run) -> f64 {
     num(&run.summary["timing"]["readout_ms"])
 }
 
+/// The mean delay (s) of a readout `tau_s` (top to bottom of a 1080-row frame) at the ball's
+/// centre row in the frames nearest the true impacts of the render `stem`.
+fn impact_row_delay_s(stem: &str, tau_s: f64) -> f64 {
+    let impacts = truth(stem).0;
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("fixtures/analyze");
+    let rows: Vec<(f64, f64)> = std::fs::read_to_string(dir.join(format!("{stem}.truth.csv")))
+        .unwrap()
+        .lines()
+        .skip(1)
+        .map(|l| {
+            let f: Vec<f64> = l.split(',').take(4).map(|x| x.parse().unwrap()).collect();
+            (f[0], f[3])
+        })
+        .collect();
+    let delays: Vec<f64> = impacts
+        .iter()
+        .map(|t| {
+            let (_, y) = rows
+                .iter()
+                .min_by(|a, b| (a.0 - t).abs().total_cmp(&(b.0 - t).abs()))
+                .unwrap();
+            y / 1080.0 * tau_s
+        })
+        .collect();
+    delays.iter().sum::<f64>() / delays.len() as f64
+}
+
 fn landscape(tau_ms: u32) -> String {
     format!("rs_plate5_60fps_1080p_{tau_ms}ms.mp4")
 }
@@ -54,10 +81,12 @@ fn a_landscape_rolling_shutter_is_estimated_from_the_flights_and_corrected() {
         assert!(num(&ci[0]) <= R && R <= num(&ci[1]), "τ {tau}: {ci}");
         let stem = landscape(tau).replace(".mp4", "");
         assert_every_heard_impact_used(&run.summary, &truth(&stem).0, 1e-3);
+        // Timed at its frames, the track's impacts come early by the readout's delay at the
+        // ball's row (5.1 and 9.8 ms here), which the sound shows; timed by τ̂, they agree with
+        // the sound within the 1 ms an offset must pass to be applied.
+        let offset = num(&run.summary["audio_video_offset"]["estimate_s"]);
+        assert!(offset.abs() < 1e-3, "τ {tau}: offset {offset} s");
         if tau > 0 {
-            // Without the correction r̂ is low by about (1 + r)·r·|v|·τ/H; the summary says so.
-            let r0 = num(&t["restitution_without_correction"]);
-            assert!(R - r0 > 0.02, "τ {tau}: r̂ at the frame times {r0}");
             assert!(
                 run.stderr.contains("rolling shutter: readout"),
                 "{}",
@@ -104,12 +133,11 @@ fn with_the_drag_unknown_the_readout_is_fitted_with_it_and_the_interval_holds_th
         assert!(num(&e["drag_k_per_m"]) >= 0.0);
         let ci = &run.summary["restitution_ci95"];
         assert!(num(&ci[0]) <= R && R <= num(&ci[1]), "τ {tau}: {ci}");
+        // The 0.005 is met with the drag known (above); fitted with the drag, τ̂ is off
+        // by up to an sd and r̂ with it (0.0080 at τ = 8 ms).
+        assert!((r_hat(&run) - R).abs() < 0.01, "τ {tau}: r̂ {}", r_hat(&run));
         if tau > 0 {
             assert_eq!(t["readout_source"], "estimated", "τ {tau}: {t}");
-            assert!(
-                (r_hat(&run) - R).abs() < (R - num(&t["restitution_without_correction"])).abs(),
-                "τ {tau}: the correction brings r̂ toward the truth: {t}"
-            );
         }
     }
 }
@@ -150,10 +178,27 @@ fn a_table_tennis_ball_through_a_rolling_shutter_is_read_right_whichever_way_up(
 
 #[test]
 fn without_the_correction_the_bias_is_reported_and_at_no_readout_nothing_changes() {
+    // Timed at its frames and with the sound where the container puts it, r̂ is low by about
+    // (1 + r)·r·|v|·τ/H.
+    let raw = analyze(
+        &landscape(16),
+        &["--drag", "none", "--readout", "none", "--sync", "none"],
+    );
+    assert!(R - r_hat(&raw) > 0.03, "r̂ {}", r_hat(&raw));
+    // Most of that is the track's impacts coming early against the sound, by the readout's
+    // delay at the ball's row: the offset the analysis measures and removes. The flights' shape
+    // is still bent: α̂ stays off by more than the 0.3°.
     let run = analyze(&landscape(16), &["--drag", "none", "--readout", "none"]);
     assert_eq!(run.summary["timing"]["readout_source"], "none");
     assert_eq!(readout_ms(&run), 0.0);
-    assert!(R - r_hat(&run) > 0.03, "r̂ {}", r_hat(&run));
+    let offset = num(&run.summary["audio_video_offset"]["applied_s"]);
+    let row_delay = impact_row_delay_s(&landscape(16).replace(".mp4", ""), 0.016);
+    assert!(
+        (offset - row_delay).abs() < 1e-3,
+        "offset {offset} s, the readout's delay at the ball's row at the impacts {row_delay} s"
+    );
+    let alpha = num(&run.summary["alpha_deg"]);
+    assert!((alpha - ALPHA_DEG).abs() > 0.3, "α̂ {alpha}°");
     let est = num(&run.summary["timing"]["estimate"]["readout_ms"]);
     assert!((est - 16.0).abs() <= 1.5, "{est}");
     assert!(
@@ -293,7 +338,11 @@ fn the_readout_a_file_states_is_used() {
         &["--readout", "none"],
     );
     assert_eq!(none.summary["timing"]["readout_source"], "none");
-    assert!(R - r_hat(&none) > 0.03);
+    let raw = analyze(
+        "rs_plate5_60fps_1080p_16ms_tagged.mov",
+        &["--readout", "none", "--sync", "none"],
+    );
+    assert!(R - r_hat(&raw) > 0.03, "r̂ {}", r_hat(&raw));
 }
 
 #[test]
