@@ -677,51 +677,56 @@ fn change_and_keep(kept: &mut Vec<u8>, sample: &[u8]) -> Option<u64> {
         kept.clear();
         kept.resize(sample.len(), 0);
     }
-    let mut total = 0u64;
-    // In chunks whose sum fits u16 (64 × 253), which the compiler vectorises.
-    for (ca, cb) in kept.chunks_mut(64).zip(sample.chunks(64)) {
-        let mut sum = 0u16;
-        for (x, y) in ca.iter_mut().zip(cb) {
-            sum += x.abs_diff(*y).saturating_sub(CHANGE_FLOOR) as u16;
-            *x = *y;
-        }
-        total += sum as u64;
-    }
+    let total = floored_difference(kept, sample);
+    kept.copy_from_slice(sample);
     comparable.then_some(total)
 }
 
-/// [`change_and_keep`] for sampled rows of 8-bit YUV (each a luma row of `w` bytes, then its
-/// two chroma rows, subsampled by 2^`shift_w` across): the change is measured as the BGR bytes
-/// it makes (BT.601: ΔR = 1.164ΔY + 1.596ΔV, ΔG = 1.164ΔY − 0.392ΔU − 0.813ΔV,
-/// ΔB = 1.164ΔY + 2.017ΔU), so that the thresholds mean the same as for a BGR frame.
-fn yuv_change_and_keep(kept: &mut Vec<u8>, sample: &[u8], w: usize, shift_w: u8) -> Option<u64> {
+/// Σ max(|a − b| − [`CHANGE_FLOOR`], 0) over two byte runs, in chunks whose sum fits u16
+/// (256 × 253), which the compiler vectorises (32 bytes a step with AVX2).
+#[inline(always)]
+fn floored_difference_portable(a: &[u8], b: &[u8]) -> u64 {
+    a.chunks(256)
+        .zip(b.chunks(256))
+        .map(|(ca, cb)| {
+            let mut sum = 0u16;
+            for (x, y) in ca.iter().zip(cb) {
+                sum += x.abs_diff(*y).saturating_sub(CHANGE_FLOOR) as u16;
+            }
+            sum as u64
+        })
+        .sum()
+}
+
+fn floored_difference(a: &[u8], b: &[u8]) -> u64 {
     #[cfg(target_arch = "x86_64")]
     if std::arch::is_x86_feature_detected!("avx2") {
-        // SAFETY: the CPU has AVX2. The same integer arithmetic, in twice the lanes: it was a
-        // tenth of a tracking run's CPU in SSE2.
-        return unsafe { yuv_change_and_keep_avx2(kept, sample, w, shift_w) };
+        // SAFETY: the CPU has AVX2.
+        return unsafe { floored_difference_avx2(a, b) };
     }
-    yuv_change_and_keep_portable(kept, sample, w, shift_w)
+    floored_difference_portable(a, b)
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
-unsafe fn yuv_change_and_keep_avx2(
-    kept: &mut Vec<u8>,
-    sample: &[u8],
-    w: usize,
-    shift_w: u8,
-) -> Option<u64> {
-    yuv_change_and_keep_portable(kept, sample, w, shift_w)
+unsafe fn floored_difference_avx2(a: &[u8], b: &[u8]) -> u64 {
+    floored_difference_portable(a, b)
 }
 
-#[inline(always)]
-fn yuv_change_and_keep_portable(
-    kept: &mut Vec<u8>,
-    sample: &[u8],
-    w: usize,
-    shift_w: u8,
-) -> Option<u64> {
+/// BGR levels that one level of change makes (BT.601, ×1024), summed over B, G and R: a luma
+/// level moves each by 1.164; a U level moves B by 2.017 and G by 0.392, a V level R by 1.596
+/// and G by 0.813, for every pixel the chroma sample covers.
+const LUMA_BGR_1024: u64 = 3576;
+const CHROMA_BGR_1024: u64 = 2467;
+
+/// [`change_and_keep`] for sampled rows of 8-bit YUV (each a luma row of `w` bytes, then its
+/// two chroma rows, subsampled by 2^`shift_w` across): each plane's floored byte difference,
+/// weighted by the BGR levels a level of it makes ([`LUMA_BGR_1024`], [`CHROMA_BGR_1024`] for
+/// each pixel a chroma sample covers), so that the thresholds mean about what they mean for a
+/// BGR frame. This bounds the BGR frame's own sum from above (the planes' changes are added
+/// where a pixel's may cancel), by a like factor for consecutive frames, which is what the
+/// duplicate rule compares.
+fn yuv_change_and_keep(kept: &mut Vec<u8>, sample: &[u8], w: usize, shift_w: u8) -> Option<u64> {
     let comparable = kept.len() == sample.len() && !sample.is_empty();
     if !comparable {
         kept.clear();
@@ -729,94 +734,61 @@ fn yuv_change_and_keep_portable(
     }
     let cw = w.div_ceil(1 << shift_w);
     let row = w + 2 * cw;
-    let mut total = 0u64;
-    let mut scratch = RowScratch::default();
-    for (a, b) in kept.chunks_exact_mut(row).zip(sample.chunks_exact(row)) {
-        if comparable {
-            let (ya, ua, va) = (&a[..w], &a[w..w + cw], &a[w + cw..]);
-            let (yb, ub, vb) = (&b[..w], &b[w..w + cw], &b[w + cw..]);
-            let luma = (ya, yb);
-            let chroma = ((ua, ub), (va, vb));
-            total += match shift_w {
-                0 => row_change::<1>(luma, chroma, &mut scratch),
-                1 => row_change::<2>(luma, chroma, &mut scratch),
-                _ => row_change::<4>(luma, chroma, &mut scratch),
-            };
+    let (mut luma, mut chroma) = (0u64, 0u64);
+    if comparable && row > 0 {
+        for (a, b) in kept.chunks_exact(row).zip(sample.chunks_exact(row)) {
+            luma += floored_difference(&a[..w], &b[..w]);
+            chroma += floored_difference(&a[w..], &b[w..]);
         }
-        a.copy_from_slice(b);
     }
-    comparable.then_some(total / 1024)
+    kept.copy_from_slice(sample);
+    let covered = 1u64 << shift_w;
+    comparable.then_some((LUMA_BGR_1024 * luma + CHROMA_BGR_1024 * covered * chroma) / 1024)
 }
 
-/// A sampled row of one plane: (the kept frame's, this frame's).
-type RowPair<'a> = (&'a [u8], &'a [u8]);
+#[cfg(test)]
+mod tests {
+    use super::*;
 
-/// Buffers of [`row_change`], kept between rows: each chroma sample's shares of ΔR, ΔG, ΔB, and
-/// the same spread over the luma pixels.
-#[derive(Default)]
-struct RowScratch {
-    shares: [Vec<i32>; 3],
-    spread: [Vec<i32>; 3],
-}
+    #[test]
+    fn the_floored_difference_is_the_sum_of_each_bytes() {
+        let a: Vec<u8> = (0..1000u32).map(|i| (i * 37 % 256) as u8).collect();
+        let b: Vec<u8> = (0..1000u32).map(|i| (i * 91 % 256) as u8).collect();
+        let naive: u64 = a
+            .iter()
+            .zip(&b)
+            .map(|(x, y)| x.abs_diff(*y).saturating_sub(CHANGE_FLOOR) as u64)
+            .sum();
+        assert_eq!(floored_difference(&a, &b), naive);
+        assert_eq!(floored_difference_portable(&a, &b), naive);
+        assert_eq!(floored_difference(&a, &a), 0);
+    }
 
-/// One sampled row's change in BGR units ×1024 (see [`yuv_change_and_keep`]): luma (before,
-/// after), chroma ((U before, after), (V before, after)), each chroma sample covering `N` luma
-/// pixels. Three loops the compiler vectorises: each chroma sample's share of ΔR, ΔG, ΔB; the
-/// shares spread over their `N` pixels; the pixels.
-#[inline(always)]
-fn row_change<const N: usize>(
-    (ya, yb): RowPair<'_>,
-    ((ua, ub), (va, vb)): (RowPair<'_>, RowPair<'_>),
-    scratch: &mut RowScratch,
-) -> u64 {
-    let w = ya.len().min(yb.len());
-    let cw = ua.len().min(ub.len()).min(va.len()).min(vb.len());
-    let RowScratch { shares, spread } = scratch;
-    for s in shares.iter_mut() {
-        s.resize(cw, 0);
+    #[test]
+    fn a_yuv_change_is_weighted_by_the_bgr_levels_it_makes() {
+        // Two sampled rows of a 4:2:0 frame 8 pixels wide: 8 luma bytes, 4 U, 4 V each.
+        let (w, row) = (8, 16);
+        let before = vec![100u8; 2 * row];
+        let mut kept = Vec::new();
+        assert_eq!(yuv_change_and_keep(&mut kept, &before, w, 1), None);
+        assert_eq!(yuv_change_and_keep(&mut kept, &before, w, 1), Some(0));
+        // Three luma pixels 10 levels up: 3 × 8 levels beyond the floor, 3 × 1.164 BGR levels
+        // each.
+        let mut luma = before.clone();
+        luma[..3].fill(110);
+        assert_eq!(
+            yuv_change_and_keep(&mut kept, &luma, w, 1),
+            Some(LUMA_BGR_1024 * 24 / 1024)
+        );
+        assert_eq!(kept, luma, "the new rows are kept");
+        // One U sample of the second row 12 levels down: it covers two pixels of the row.
+        let mut chroma = luma.clone();
+        chroma[row + w] = 88;
+        assert_eq!(
+            yuv_change_and_keep(&mut kept, &chroma, w, 1),
+            Some(CHROMA_BGR_1024 * 2 * 10 / 1024)
+        );
+        // Rows of another size are not comparable.
+        assert_eq!(yuv_change_and_keep(&mut kept, &chroma[..row], w, 1), None);
     }
-    let [sr, sg, sb] = shares;
-    let diffs = ua[..cw]
-        .iter()
-        .zip(&ub[..cw])
-        .zip(va[..cw].iter().zip(&vb[..cw]));
-    for ((((u0, u1), (v0, v1)), r), (g, b)) in diffs
-        .zip(sr.iter_mut())
-        .zip(sg.iter_mut().zip(sb.iter_mut()))
-    {
-        let du = *u1 as i32 - *u0 as i32;
-        let dv = *v1 as i32 - *v0 as i32;
-        *r = 1634 * dv;
-        *g = -401 * du - 833 * dv;
-        *b = 2066 * du;
-    }
-    for (full, s) in spread.iter_mut().zip(shares.iter()) {
-        full.resize(w, 0);
-        let mut chunks = full.chunks_exact_mut(N);
-        for (d, v) in (&mut chunks).zip(s) {
-            for x in d.iter_mut() {
-                *x = *v;
-            }
-        }
-        let last = s.last().copied().unwrap_or(0);
-        chunks.into_remainder().fill(last);
-    }
-    let floor = CHANGE_FLOOR as i32 * 1024;
-    let beyond = |d: i32| (d.abs() - floor).max(0);
-    let mut total = 0u64;
-    // In blocks whose sum fits i32 (64 pixels × 3 × (1192 + 2066) · 255).
-    let blocks = ya[..w].chunks(64).zip(yb[..w].chunks(64));
-    let shares = spread[0]
-        .chunks(64)
-        .zip(spread[1].chunks(64))
-        .zip(spread[2].chunks(64));
-    for ((pa, pb), ((r, g), b)) in blocks.zip(shares) {
-        let mut sum = 0i32;
-        for i in 0..pa.len() {
-            let dy = 1192 * (pb[i] as i32 - pa[i] as i32);
-            sum += beyond(dy + r[i]) + beyond(dy + g[i]) + beyond(dy + b[i]);
-        }
-        total += sum as u64;
-    }
-    total
 }
