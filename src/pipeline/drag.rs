@@ -178,11 +178,27 @@ pub fn flights(points: &[Point], impacts: &[f64], search: &ImpactSearch) -> Vec<
 }
 
 /// The residual sum of squares of every flight fitted with drag k, or None if one cannot be.
+///
+/// The flights are fitted in two halves side by side (each fit is its own) and summed in order,
+/// as one thread would.
 pub(crate) fn profile(flights: &[Vec<Point>], k: f64) -> Option<f64> {
-    flights
-        .iter()
-        .map(|f| fit_free_flight(f, k).map(|(_, ss)| ss))
-        .sum()
+    let fit = |f: &Vec<Point>| fit_free_flight(f, k).map(|(_, ss)| ss);
+    let each: Vec<Option<f64>> = if flights.len() >= 2 {
+        let (first, second) = flights.split_at(flights.len() / 2);
+        std::thread::scope(|scope| {
+            let later = scope.spawn(|| second.iter().map(fit).collect::<Vec<_>>());
+            let mut each: Vec<Option<f64>> = first.iter().map(fit).collect();
+            each.extend(
+                later
+                    .join()
+                    .unwrap_or_else(|p| std::panic::resume_unwind(p)),
+            );
+            each
+        })
+    } else {
+        flights.iter().map(fit).collect()
+    };
+    each.into_iter().sum()
 }
 
 /// Terminal speeds of the coarse scan (m/s): 2 to 300, geometric.

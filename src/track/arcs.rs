@@ -497,6 +497,9 @@ static FLIGHT_ENDS: std::sync::LazyLock<
 /// Flight ends kept before the memo is emptied (a batch analyses many recordings).
 const FLIGHT_ENDS_KEPT: usize = 4096;
 
+/// A scan over this many splits or more runs on two threads.
+const PARALLEL_SCAN_SPLITS: usize = 200;
+
 /// Settings of the search for impacts in a track.
 #[derive(Debug, Clone, Copy)]
 pub struct ImpactSearch {
@@ -665,6 +668,24 @@ impl ImpactSearch {
         Some(flight[end - 1].t)
     }
 
+    /// The splits k of `ks` where the m points up to k and the m after it show an impact, with
+    /// its z.
+    fn scan(&self, pts: &[Point], ks: std::ops::Range<usize>) -> Vec<(usize, f64)> {
+        let m = self.window();
+        ks.filter_map(|k| {
+            let before = &pts[k + 1 - m..=k];
+            let after = &pts[k + 1..k + 1 + m];
+            // A long gap in the track is no place to look for a jump.
+            if after[0].t - before[m - 1].t > 4.0 * self.frame_dt {
+                return None;
+            }
+            jump_evidence(before, after, self.accel, self.drag_k, self.sigma)
+                .filter(|e| self.is_impact(e))
+                .map(|e| (k, e.z))
+        })
+        .collect()
+    }
+
     /// Impacts found in a track alone: velocity jumps between short windows, each refined by the
     /// arcs between its neighbours to the time where they meet.
     pub fn find(&self, pts: &[Point]) -> Vec<JumpEvidence> {
@@ -672,21 +693,23 @@ impl ImpactSearch {
         if pts.len() < 2 * m {
             return Vec::new();
         }
-        // 1. Scan: the jump between the m points up to k and the m points after k.
-        let mut scores: Vec<(usize, f64)> = Vec::new();
-        for k in (m - 1)..(pts.len() - m) {
-            let before = &pts[k + 1 - m..=k];
-            let after = &pts[k + 1..k + 1 + m];
-            // A long gap in the track is no place to look for a jump.
-            if after[0].t - before[m - 1].t > 4.0 * self.frame_dt {
-                continue;
-            }
-            if let Some(e) = jump_evidence(before, after, self.accel, self.drag_k, self.sigma) {
-                if self.is_impact(&e) {
-                    scores.push((k, e.z));
-                }
-            }
-        }
+        // 1. Scan: the jump between the m points up to k and the m points after k, in two
+        //    halves side by side (each split's fits are its own).
+        let splits = (m - 1)..(pts.len() - m);
+        let scores: Vec<(usize, f64)> = if splits.len() >= PARALLEL_SCAN_SPLITS {
+            let middle = splits.start + splits.len() / 2;
+            std::thread::scope(|scope| {
+                let first = scope.spawn(|| self.scan(pts, splits.start..middle));
+                let mut second = self.scan(pts, middle..splits.end);
+                let mut scores = first
+                    .join()
+                    .unwrap_or_else(|p| std::panic::resume_unwind(p));
+                scores.append(&mut second);
+                scores
+            })
+        } else {
+            self.scan(pts, splits)
+        };
         // 2. One candidate per run of splits: the strongest.
         let mut candidates: Vec<f64> = Vec::new();
         let mut i = 0;
