@@ -48,6 +48,11 @@ pub trait FrameRows {
     fn size(&self) -> (usize, usize);
     /// The frame with at least rows `y0..y1` made.
     fn rows(&mut self, y0: usize, y1: usize) -> Image<'_>;
+    /// Whether nothing moved since the previous frame (the reader's measure of change; false
+    /// when it does not know).
+    fn still(&self) -> bool {
+        false
+    }
 }
 
 /// A frame made in memory has every row.

@@ -82,6 +82,8 @@ pub struct Tracker {
     /// Until the ball is first found: each searched frame's foreground boxes, to tell afterwards
     /// whether something was in front of the background where the ball first moved (its hand).
     before_found: Option<Vec<(usize, Vec<Rect>)>>,
+    /// The foreground boxes of the last frame searched, and its index.
+    last_search: Option<(usize, Vec<Rect>)>,
     /// The frames the ball was held in, once it is found: the run of frames before its first
     /// detection with foreground where it first appeared.
     held: Vec<usize>,
@@ -163,6 +165,7 @@ impl Tracker {
             moved_t: 0.0,
             bg_updated_t: None,
             before_found: Some(Vec::new()),
+            last_search: None,
             held: Vec::new(),
         }
     }
@@ -408,6 +411,10 @@ impl Tracker {
         }
         let out = match self.color {
             Some(color) if !self.recent.is_empty() => self.track(index, t, frame, color),
+            _ if frame.still() && self.searched_last() => {
+                self.nothing_moved(index);
+                Vec::new()
+            }
             _ => {
                 let img = frame.rows(0, self.bg.height);
                 self.search(index, t, &img)
@@ -641,15 +648,40 @@ impl Tracker {
             })
     }
 
-    fn search(&mut self, index: usize, t: f64, img: &Image<'_>) -> Vec<(usize, Detection)> {
-        let blobs = foreground_blobs(img, &self.bg, self.step, self.threshold);
+    /// Whether the last frame processed was searched (its foreground boxes are known).
+    fn searched_last(&self) -> bool {
+        matches!((&self.last_search, self.last_index), (Some((i, _)), Some(last)) if *i == last)
+    }
+
+    /// A frame in which nothing moved since the last one searched: its foreground is that
+    /// frame's, and nothing in it moves, so no chain of candidates can show a flight (each
+    /// needs steady displacements). The search is not run again: on a clip whose ball has come
+    /// to rest it was most of the time spent on every later frame.
+    fn nothing_moved(&mut self, index: usize) {
+        self.chains.clear();
+        if let Some((_, boxes)) = &self.last_search {
+            let boxes = boxes.clone();
+            self.note_foreground(index, &boxes);
+            self.last_search = Some((index, boxes));
+        }
+    }
+
+    /// Keeps a searched frame's foreground boxes until the ball is first found.
+    fn note_foreground(&mut self, index: usize, boxes: &[Rect]) {
         if let Some(seen) = self.before_found.as_mut() {
             // A minute at 240 fps at most: a clip longer than that before the ball moves is no
             // hand-held start.
             if seen.len() < 14_400 {
-                seen.push((index, blobs.iter().map(|c| c.rect).collect()));
+                seen.push((index, boxes.to_vec()));
             }
         }
+    }
+
+    fn search(&mut self, index: usize, t: f64, img: &Image<'_>) -> Vec<(usize, Detection)> {
+        let blobs = foreground_blobs(img, &self.bg, self.step, self.threshold);
+        let boxes: Vec<Rect> = blobs.iter().map(|c| c.rect).collect();
+        self.note_foreground(index, &boxes);
+        self.last_search = Some((index, boxes));
         let mut cands: Vec<Candidate> = Vec::new();
         // A blob cut by the frame's edge (a hand coming in, a ball half out) is no candidate yet.
         let edge = self.step + 1;

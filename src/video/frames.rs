@@ -17,6 +17,9 @@ pub struct Frame<'a> {
     pub t_s: f64,
     /// True when the frame repeats the previous one (no new measurement).
     pub duplicate: bool,
+    /// True when nothing moved since the previous frame: its change is under [`STILL_CHANGE`]
+    /// (a static scene; a ball at rest).
+    pub still: bool,
     /// Size as displayed (px).
     pub width: usize,
     pub height: usize,
@@ -112,6 +115,10 @@ impl Frame<'_> {
 impl FrameRows for Frame<'_> {
     fn size(&self) -> (usize, usize) {
         (self.width, self.height)
+    }
+
+    fn still(&self) -> bool {
+        self.still
     }
 
     fn rows(&mut self, y0: usize, y1: usize) -> Image<'_> {
@@ -633,12 +640,14 @@ impl VideoReader {
         c[3] = change;
         let small_after_big = |small: Option<u64>, big: Option<u64>| matches!((small, big), (Some(s), Some(b)) if b > MIN_CHANGE && s * 10 <= b);
         let duplicate = small_after_big(c[3], c[2]) && small_after_big(c[1], c[0]);
+        let still = !duplicate && c[3].is_some_and(|change| change < STILL_CHANGE);
         let index = self.index;
         self.index += 1;
         Ok(Some(Frame {
             index,
             t_s: t,
             duplicate,
+            still,
             width: w,
             height: h,
             pixels,
@@ -664,6 +673,12 @@ const DUPLICATE_ROW_STEP: usize = 8;
 /// Least change of the previous frame for the comparison to mean anything (a few pixels of a
 /// moving ball), as a sum over the sampled rows' BGR bytes.
 const MIN_CHANGE: u64 = 200;
+
+/// A change under this (BGR levels over the sampled rows) is a frame in which nothing moved: a
+/// ball of 8 px or more (every eighth row is sampled, so one row crosses it) that moves by a
+/// pixel changes at least two pixels of that row by the least contrast the tracker takes for
+/// foreground (12 levels), 2 × (12 − [`CHANGE_FLOOR`]) = 20.
+const STILL_CHANGE: u64 = 20;
 
 /// Levels of difference that count as no change (decoder rounding).
 const CHANGE_FLOOR: u8 = 2;

@@ -261,3 +261,75 @@ fn the_background_follows_a_slow_change_of_light() {
         );
     }
 }
+
+/// A frame the reader says nothing moved in, counting the rows it is asked to make.
+struct StillFrame<'a> {
+    image: Image<'a>,
+    still: bool,
+    rows_made: &'a std::cell::Cell<usize>,
+}
+
+impl ricochet::track::FrameRows for StillFrame<'_> {
+    fn size(&self) -> (usize, usize) {
+        (self.image.width, self.image.height)
+    }
+    fn rows(&mut self, y0: usize, y1: usize) -> Image<'_> {
+        self.rows_made.set(self.rows_made.get() + (y1 - y0));
+        self.image
+    }
+    fn still(&self) -> bool {
+        self.still
+    }
+}
+
+#[test]
+fn frames_in_which_nothing_moves_are_not_searched_and_the_throw_after_them_is_found() {
+    // A ball at rest for 40 frames (still, as the reader measures it), then thrown: the still
+    // frames after the first are not searched (no row made), and the throw is found at the same
+    // frames and places as when every frame is searched.
+    let scene = wall(W, H);
+    let rest = (60.0, 180.0);
+    let pos = |k: usize| {
+        if k < 40 {
+            return rest;
+        }
+        let t = (k - 40) as f64 / 60.0;
+        (rest.0 + 250.0 * t, rest.1 - 300.0 * t + 250.0 * t * t)
+    };
+    let render = |k: usize| {
+        let mut f = scene.clone();
+        let p = pos(k);
+        draw_ball(&mut f, W, p, p, 10.0, ORANGE);
+        f
+    };
+    let bg = Background::median(&[scene.as_slice()], W, H).unwrap();
+    let run = |say_still: bool| {
+        let mut tracker = Tracker::new(bg.clone(), TrackerConfig::default());
+        let rows_made = std::cell::Cell::new(0);
+        let mut found = Vec::new();
+        let mut rows_in_rest = 0;
+        for k in 0..70 {
+            let f = render(k);
+            let mut frame = StillFrame {
+                image: Image::new(&f, W, H).unwrap(),
+                still: say_still && (1..40).contains(&k),
+                rows_made: &rows_made,
+            };
+            found.extend(tracker.process(k, k as f64 / 60.0, &mut frame));
+            if k == 39 {
+                rows_in_rest = rows_made.get();
+            }
+        }
+        (found, rows_in_rest)
+    };
+    let (searched, rows_searched) = run(false);
+    let (skipped, rows_skipped) = run(true);
+    assert!(rows_searched >= 40 * H, "{rows_searched}");
+    // The first frame is searched, and the background refreshed every half-second (twice).
+    assert!(
+        rows_skipped <= 3 * H,
+        "{rows_skipped} rows made in the rest"
+    );
+    assert!(searched.iter().any(|(k, _)| *k >= 40), "the throw is found");
+    assert_eq!(skipped, searched);
+}
