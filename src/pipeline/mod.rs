@@ -216,6 +216,9 @@ pub struct Analysis {
     pub track_impacts: Vec<f64>,
     pub offset: Option<OffsetEstimate>,
     pub offset_applied_s: f64,
+    /// Each impact both the sound and the track place: (its place in the readout, 0–1; the
+    /// sound's time − the track's, s), the detections timed as in this analysis.
+    pub offset_pairs: Vec<(f64, f64)>,
     /// The final estimates: medians over the converged impacts (from one impact on).
     pub restitution: Option<f64>,
     pub restitution_sd: Option<f64>,
@@ -421,9 +424,32 @@ pub fn analyze_with_camera(
     let mut plain = analyze_timed(rows, audio, opts, camera, &timing::Timing::none(axis))?;
     let estimate = plain.timing.estimate;
     let mut warnings = Vec::new();
+    let max_s = timing::max_readout_s(frame_interval(rows).unwrap_or(1.0 / 30.0));
     let chosen = match (timing::fixed(opts.readout, camera), camera) {
         (Some(t), _) => timing::Timing { estimate, ..t },
-        (None, Some(c)) => timing::choose(estimate, c.axis, &mut warnings),
+        (None, Some(c)) => {
+            let mut said = Vec::new();
+            let from_flights = timing::choose(estimate, c.axis, &mut said);
+            let by_sound = (from_flights.source == timing::ReadoutSource::None)
+                .then(|| readout_by_sound(rows, audio, opts, c, &plain, max_s))
+                .flatten();
+            match by_sound {
+                Some(s) => {
+                    warnings.push(timing::sound_readout_warning(&s));
+                    timing::Timing {
+                        readout_s: s.readout_s,
+                        readout_sd_s: Some(s.sd_s),
+                        source: timing::ReadoutSource::Estimated,
+                        sound: Some(s),
+                        ..from_flights
+                    }
+                }
+                None => {
+                    warnings.extend(said);
+                    from_flights
+                }
+            }
+        }
         (None, None) => timing::Timing::none(axis),
     };
     let chosen = timing::Timing {
@@ -443,7 +469,6 @@ pub fn analyze_with_camera(
         plain.timing = chosen;
         plain
     };
-    let max_s = timing::max_readout_s(frame_interval(rows).unwrap_or(1.0 / 30.0));
     for probe in readout_probes(&analysis.timing, opts.readout, max_s) {
         let probed = timing::Timing {
             readout_s: probe,
@@ -456,6 +481,50 @@ pub fn analyze_with_camera(
     analysis.warnings.extend(warnings);
     Ok(analysis)
 }
+
+/// The readout the sound shows where the flights cannot tell it ([`timing::readout_from_sound`]):
+/// from the analysis at the frames' times, then again with the detections timed by it, each
+/// time adding the lag the sound still shows across the readout, until it shows none (the
+/// track's meeting times, and the drag the flights give, move with the timing). None where the
+/// sound does not show one beyond three of its sds.
+fn readout_by_sound(
+    rows: &[TrackRow],
+    audio: Option<(&AudioTrack, &AudioDetection)>,
+    opts: &AnalyzeOptions,
+    camera: &timing::CameraTiming,
+    plain: &Analysis,
+    max_s: f64,
+) -> Option<timing::SoundReadout> {
+    let first = timing::readout_from_sound(&plain.offset_pairs)?;
+    if first.readout_s <= timing::SIGNIFICANT_SD * first.sd_s {
+        return None;
+    }
+    let mut found = timing::SoundReadout {
+        readout_s: first.readout_s.clamp(0.0, max_s),
+        ..first
+    };
+    for _ in 0..SOUND_READOUT_ROUNDS {
+        let timed = timing::Timing {
+            readout_s: found.readout_s,
+            ..timing::Timing::none(Some(camera.axis))
+        };
+        let again = analyze_timed(rows, audio, opts, Some(camera), &timed).ok()?;
+        let left = timing::readout_from_sound(&again.offset_pairs)?;
+        found = timing::SoundReadout {
+            readout_s: (found.readout_s + left.readout_s).clamp(0.0, max_s),
+            ..left
+        };
+        if left.readout_s.abs() < SOUND_READOUT_SETTLED_S {
+            break;
+        }
+    }
+    (found.readout_s > timing::SIGNIFICANT_SD * found.sd_s).then_some(found)
+}
+
+/// [`readout_by_sound`] refines its readout this many times at most, and stops when the sound
+/// shows less than this (s) still to add.
+const SOUND_READOUT_ROUNDS: usize = 4;
+const SOUND_READOUT_SETTLED_S: f64 = 1e-4;
 
 /// The readouts the track cannot exclude, at which r̂ and α̂ are found again to widen their
 /// intervals: τ̂ ± its sd when the estimate is used; when `--readout auto` keeps the frames'
@@ -635,6 +704,7 @@ fn analyze_timed(
     warnings.extend(fuse_warnings);
     warnings.extend(drag_warnings);
     let accepted = fused.accepted.clone();
+    let offset_pairs = camera.map_or_else(Vec::new, |c| offset_pairs(&accepted, &detections, c));
     // The readout the flights show, from the run with the frame times.
     let mut timing_out = match camera {
         Some(_) if timing.readout_s == 0.0 => {
@@ -812,6 +882,7 @@ fn analyze_timed(
         track_impacts: fused.track_impacts,
         offset: fused.offset,
         offset_applied_s: offset_applied,
+        offset_pairs,
         restitution,
         restitution_sd,
         alpha_rad,
@@ -825,6 +896,28 @@ fn analyze_timed(
         verdict,
         warnings,
     })
+}
+
+/// [`Analysis::offset_pairs`]: each impact the sound and the track both place, with the
+/// readout fraction of the detection nearest the track's time for it.
+fn offset_pairs(
+    accepted: &[AcceptedImpact],
+    detections: &[(f64, usize, crate::track::Detection)],
+    camera: &timing::CameraTiming,
+) -> Vec<(f64, f64)> {
+    accepted
+        .iter()
+        .filter_map(|i| {
+            let (heard, seen) = (i.audio_time_s?, i.track_time_s?);
+            let (_, _, d) = detections
+                .iter()
+                .min_by(|a, b| (a.0 - seen).abs().total_cmp(&(b.0 - seen).abs()))?;
+            let f = camera
+                .axis
+                .fraction(d.x_px, d.y_px, camera.width_px, camera.height_px);
+            Some((f, heard - seen))
+        })
+        .collect()
 }
 
 /// The points whose flights the track checked: the fits of the whole track use these.

@@ -116,6 +116,8 @@ pub struct Timing {
     pub axis: Option<ReadoutAxis>,
     /// What the track says, whatever was used (a cross-check of a tag or a given value).
     pub estimate: Option<ReadoutEstimate>,
+    /// What the sound says, where the flights could not tell and it was used.
+    pub sound: Option<SoundReadout>,
     /// r̂ with the detections timed at their frames (τ = 0): the size of the correction.
     pub restitution_without_correction: Option<f64>,
     /// The exposure the blur streaks show (s), and its sd; None where they cannot tell.
@@ -148,6 +150,7 @@ impl Timing {
             source: ReadoutSource::None,
             axis,
             estimate: None,
+            sound: None,
             restitution_without_correction: None,
             exposure: None,
             odd_frames: Vec::new(),
@@ -278,6 +281,69 @@ pub struct DragFit {
 /// within it), at most 40 ms.
 pub fn max_readout_s(frame_dt: f64) -> f64 {
     frame_dt.min(0.04)
+}
+
+/// The readout the sound shows: a detection at readout fraction f is exposed f·τ after its
+/// frame's time, so the track's impacts, timed at their frames, come early by the delay at the
+/// ball's place, and each sound lags its impact on the track by
+///
+///   offset_i = sync + τ·f_i
+///
+/// (sync: the audio–video offset, the sound's travel and the phone's audio path). Where the
+/// impacts happen at different places along the readout (a phone held upright films the
+/// bounces across its readout) the line through (f_i, offset_i) gives τ, whatever the drag: the
+/// flights' bend cannot tell a readout across the fall, but the sound can.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct SoundReadout {
+    pub readout_s: f64,
+    pub sd_s: f64,
+    pub sync_s: f64,
+    pub impacts: usize,
+}
+
+/// Says that the readout came from the sound.
+pub fn sound_readout_warning(s: &SoundReadout) -> String {
+    format!(
+        "the flights cannot tell the camera's rolling-shutter readout, but the sound can: each impact is heard later against the track the further along the readout the ball is, by τ̂ = {:.1} ± {:.1} ms across the frame ({} impacts; the audio–video offset beside it {:+.1} ms): the detections are timed with it",
+        s.readout_s * 1e3,
+        s.sd_s * 1e3,
+        s.impacts,
+        s.sync_s * 1e3
+    )
+}
+
+/// The least scatter (s) of one impact's offset about the line: the precision of a sound's
+/// onset and of the track's meeting time, which a line through four points can underrate.
+const OFFSET_SCATTER_FLOOR_S: f64 = 2e-4;
+
+/// The least squares line through `pairs` of (readout fraction f, sound − track offset s) of
+/// the impacts the track checked; None with fewer than four, or with the impacts all at one
+/// place along the readout.
+pub fn readout_from_sound(pairs: &[(f64, f64)]) -> Option<SoundReadout> {
+    let n = pairs.len();
+    if n < 4 {
+        return None;
+    }
+    let mean = |g: fn(&(f64, f64)) -> f64| pairs.iter().map(g).sum::<f64>() / n as f64;
+    let (mf, mo) = (mean(|p| p.0), mean(|p| p.1));
+    let sff: f64 = pairs.iter().map(|p| (p.0 - mf).powi(2)).sum();
+    if !(sff > 1e-12) {
+        return None;
+    }
+    let sfo: f64 = pairs.iter().map(|p| (p.0 - mf) * (p.1 - mo)).sum();
+    let slope = sfo / sff;
+    let sync = mo - slope * mf;
+    let ss: f64 = pairs
+        .iter()
+        .map(|p| (p.1 - sync - slope * p.0).powi(2))
+        .sum();
+    let scatter2 = (ss / (n - 2) as f64).max(OFFSET_SCATTER_FLOOR_S.powi(2));
+    Some(SoundReadout {
+        readout_s: slope,
+        sd_s: (scatter2 / sff).sqrt(),
+        sync_s: sync,
+        impacts: n,
+    })
 }
 
 /// The largest k the joint fit searches (1/m): a terminal speed of 2 m/s, a balloon's.
@@ -689,6 +755,29 @@ pub fn drag_fit(drag: &super::DragModel) -> DragFit {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_sounds_lag_across_the_readout_gives_its_time() {
+        // Four impacts across the frame, τ = 25 ms, 1.5 ms of sync, 0.1 ms of scatter.
+        let wobble = [1e-4, -1e-4, -1e-4, 1e-4];
+        let pairs: Vec<(f64, f64)> = [0.45, 0.54, 0.64, 0.77]
+            .iter()
+            .zip(wobble)
+            .map(|(&f, e)| (f, 0.0015 + 0.025 * f + e))
+            .collect();
+        let r = readout_from_sound(&pairs).unwrap();
+        assert!((r.readout_s - 0.025).abs() < 1e-3, "{r:?}");
+        assert!((r.sync_s - 0.0015).abs() < 1e-3, "{r:?}");
+        // The scatter is under the floor: the sd is the floor's, 0.2 ms over the spread of f.
+        let sff: f64 = [0.45f64, 0.54, 0.64, 0.77]
+            .iter()
+            .map(|f| (f - 0.6).powi(2))
+            .sum();
+        assert!((r.sd_s - 2e-4 / sff.sqrt()).abs() < 1e-9, "{r:?}");
+        // Impacts at one place along the readout, or too few, cannot tell it.
+        assert!(readout_from_sound(&[(0.6, 0.01); 5]).is_none());
+        assert!(readout_from_sound(&pairs[..3]).is_none());
+    }
 
     #[test]
     fn the_exposure_is_the_streaks_growth_with_speed() {

@@ -144,6 +144,12 @@ fn timing_summary(a: &Analysis) -> Value {
             "flights": e.flights,
             "determined": e.determined,
         })),
+        "estimate_from_sound": t.sound.map(|s| json!({
+            "readout_ms": s.readout_s * 1e3,
+            "readout_sd_ms": finite(s.sd_s * 1e3),
+            "audio_video_offset_ms": s.sync_s * 1e3,
+            "impacts": s.impacts,
+        })),
         "restitution_without_correction": t.restitution_without_correction,
         "acoustic_difference": acoustic_difference,
     })

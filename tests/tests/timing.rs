@@ -300,24 +300,39 @@ fn a_phone_held_upright_is_corrected_along_the_displayed_x_axis() {
         range(&wrong),
         spread(&wrong)
     );
-    // Across the fall, the flights cannot tell the readout: auto says so and keeps the frames'
-    // times.
-    let auto = analyze("rs_portrait_30fps_25ms.mp4", &["--drag", "none"]);
-    assert_eq!(auto.summary["timing"]["readout_source"], "none");
-    // The acoustic r, which never saw the shutter, shows what was left uncorrected; corrected,
-    // the two agree.
-    let gap = |run: &Run| num(&run.summary["timing"]["acoustic_difference"]);
-    assert!(
-        gap(&auto) > 0.01 && gap(&run).abs() < 0.005,
-        "{} {}",
-        gap(&auto),
-        gap(&run)
+    // Across the fall, the flights cannot tell the readout, but the sound can: the bounces
+    // happen at different places along the readout, and each is heard later against the track
+    // by the readout's delay there. auto finds τ from that lag (the floors: τ̂ within
+    // 1.5 ms, r̂ within 0.005), with the drag unknown too.
+    for extra in [&["--drag", "none"][..], &[]] {
+        let auto = analyze("rs_portrait_30fps_25ms.mp4", extra);
+        let t = &auto.summary["timing"];
+        assert_eq!(t["readout_source"], "estimated", "{extra:?}: {t}");
+        let by_sound = num(&t["estimate_from_sound"]["readout_ms"]);
+        assert_eq!(readout_ms(&auto), by_sound);
+        assert!((by_sound - 25.0).abs() <= 1.5, "{extra:?}: τ̂ {by_sound} ms");
+        let r = r_hat(&auto);
+        assert!((r - R).abs() <= 0.005, "{extra:?}: r̂ {r}");
+        let ci = &auto.summary["restitution_ci95"];
+        assert!(num(&ci[0]) <= R && R <= num(&ci[1]), "{extra:?}: {ci}");
+        assert!(auto.stderr.contains("but the sound can"), "{}", auto.stderr);
+        // The acoustic r, which never saw the shutter, agrees, as with the readout given; at
+        // the frames' times it shows what the shutter did.
+        let gap = |run: &Run| num(&run.summary["timing"]["acoustic_difference"]);
+        assert!(gap(&auto).abs() < 0.005 && gap(&run).abs() < 0.005);
+    }
+    let plain = analyze(
+        "rs_portrait_30fps_25ms.mp4",
+        &["--drag", "none", "--readout", "none"],
     );
-    assert!(
-        auto.stderr.contains("cannot tell") && auto.stderr.contains("across the fall"),
-        "{}",
-        auto.stderr
-    );
+    let gap = num(&plain.summary["timing"]["acoustic_difference"]);
+    assert!(gap.abs() > 0.01, "at the frames' times: {gap}");
+    // Stored upright without the rotation, the readout would run along displayed y, where every
+    // bounce happens at the floor's rows: the sound cannot tell it there either.
+    let untagged = analyze("rs_portrait_30fps_25ms_untagged.mp4", &["--drag", "none"]);
+    let t = &untagged.summary["timing"];
+    assert!(t["estimate_from_sound"].is_null(), "{t}");
+    assert_eq!(t["readout_source"], "none", "{t}");
 }
 
 #[test]
