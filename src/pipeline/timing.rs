@@ -327,7 +327,7 @@ pub fn readout_from_sound(pairs: &[(f64, f64)]) -> Option<SoundReadout> {
     let mean = |g: fn(&(f64, f64)) -> f64| pairs.iter().map(g).sum::<f64>() / n as f64;
     let (mf, mo) = (mean(|p| p.0), mean(|p| p.1));
     let sff: f64 = pairs.iter().map(|p| (p.0 - mf).powi(2)).sum();
-    if !(sff > 1e-12) {
+    if sff.is_nan() || sff <= 1e-12 {
         return None;
     }
     let sfo: f64 = pairs.iter().map(|p| (p.0 - mf) * (p.1 - mo)).sum();
