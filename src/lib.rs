@@ -39,6 +39,7 @@ pub mod import;
 pub mod isobmff;
 pub mod observer;
 pub mod orientation;
+pub mod parallel;
 pub mod pipeline;
 pub mod render;
 pub mod report;

@@ -183,21 +183,9 @@ pub fn flights(points: &[Point], impacts: &[f64], search: &ImpactSearch) -> Vec<
 /// as one thread would.
 pub(crate) fn profile(flights: &[Vec<Point>], k: f64) -> Option<f64> {
     let fit = |f: &Vec<Point>| fit_free_flight(f, k).map(|(_, ss)| ss);
-    let each: Vec<Option<f64>> = if flights.len() >= 2 {
-        let (first, second) = flights.split_at(flights.len() / 2);
-        std::thread::scope(|scope| {
-            let later = scope.spawn(|| second.iter().map(fit).collect::<Vec<_>>());
-            let mut each: Vec<Option<f64>> = first.iter().map(fit).collect();
-            each.extend(
-                later
-                    .join()
-                    .unwrap_or_else(|p| std::panic::resume_unwind(p)),
-            );
-            each
-        })
-    } else {
-        flights.iter().map(fit).collect()
-    };
+    let each = crate::parallel::in_two_halves(flights.len(), 2, |r| {
+        flights[r].iter().map(fit).collect::<Vec<Option<f64>>>()
+    });
     each.into_iter().sum()
 }
 

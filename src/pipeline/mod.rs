@@ -428,27 +428,12 @@ pub fn analyze_with_camera(
     let chosen = match (timing::fixed(opts.readout, camera), camera) {
         (Some(t), _) => timing::Timing { estimate, ..t },
         (None, Some(c)) => {
-            let mut said = Vec::new();
-            let from_flights = timing::choose(estimate, c.axis, &mut said);
-            let by_sound = (from_flights.source == timing::ReadoutSource::None)
-                .then(|| readout_by_sound(rows, audio, opts, c, &plain, max_s))
-                .flatten();
-            match by_sound {
-                Some(s) => {
-                    warnings.push(timing::sound_readout_warning(&s));
-                    timing::Timing {
-                        readout_s: s.readout_s,
-                        readout_sd_s: Some(s.sd_s),
-                        source: timing::ReadoutSource::Estimated,
-                        sound: Some(s),
-                        ..from_flights
-                    }
-                }
-                None => {
-                    warnings.extend(said);
-                    from_flights
-                }
-            }
+            let by_sound = |from_flights: &timing::Timing| {
+                (from_flights.source == timing::ReadoutSource::None)
+                    .then(|| readout_by_sound(rows, audio, opts, c, &plain, max_s))
+                    .flatten()
+            };
+            estimated_readout(estimate, c.axis, by_sound, &mut warnings)
         }
         (None, None) => timing::Timing::none(axis),
     };
@@ -480,6 +465,35 @@ pub fn analyze_with_camera(
     }
     analysis.warnings.extend(warnings);
     Ok(analysis)
+}
+
+/// The readout `--readout auto` finds without a tag: the flights' estimate where they tell it
+/// ([`timing::choose`]), else the sound's (`by_sound`, given what the flights chose), else none
+/// with the flights' warning.
+fn estimated_readout(
+    estimate: Option<timing::ReadoutEstimate>,
+    axis: crate::timing::ReadoutAxis,
+    by_sound: impl FnOnce(&timing::Timing) -> Option<timing::SoundReadout>,
+    warnings: &mut Vec<String>,
+) -> timing::Timing {
+    let mut said = Vec::new();
+    let from_flights = timing::choose(estimate, axis, &mut said);
+    match by_sound(&from_flights) {
+        Some(s) => {
+            warnings.push(timing::sound_readout_warning(&s));
+            timing::Timing {
+                readout_s: s.readout_s,
+                readout_sd_s: Some(s.sd_s),
+                source: timing::ReadoutSource::Estimated,
+                sound: Some(s),
+                ..from_flights
+            }
+        }
+        None => {
+            warnings.extend(said);
+            from_flights
+        }
+    }
 }
 
 /// The readout the sound shows where the flights cannot tell it ([`timing::readout_from_sound`]):
@@ -805,10 +819,8 @@ fn analyze_timed(
         });
         let stronger = stronger_fall.map(|a| scope.spawn(move || run.observe(a, drag.k_per_m)));
         let main = run.observe(accel, drag.k_per_m);
-        let join = |h: std::thread::ScopedJoinHandle<'_, _>| {
-            h.join().unwrap_or_else(|p| std::panic::resume_unwind(p))
-        };
-        (main, without_drag.map(join), stronger.map(join))
+        use crate::parallel::joined;
+        (main, without_drag.map(joined), stronger.map(joined))
     });
     let (series, estimates) = observed?;
     let (restitution, restitution_sd, alpha_rad) = final_estimates(&estimates, opts);

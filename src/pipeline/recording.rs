@@ -48,9 +48,7 @@ pub fn load(
     let (track, (audio, audio_note)) = std::thread::scope(|scope| {
         let heard = scope.spawn(move || hear(sound_file, rec, onset));
         let track = track_frames(reader, rec, cfg, progress);
-        let heard = heard
-            .join()
-            .unwrap_or_else(|p| std::panic::resume_unwind(p));
+        let heard = crate::parallel::joined(heard);
         (track, heard)
     });
     let track = track?;
@@ -302,9 +300,8 @@ pub fn analyze_to_dir(
         let drawn = scope.spawn(|| write_track_png(&rec.track, &dir.join("track.png")));
         let analysed =
             super::analyze_with_camera(&rec.track.rows, audio, &req.options, Some(&camera));
-        (analysed, drawn.join())
+        (analysed, crate::parallel::joined(drawn))
     });
-    let drawn = drawn.unwrap_or_else(|p| std::panic::resume_unwind(p));
     let mut analysis = analysed.map_err(Failure::at("analysis"))?;
     if let Some(note) = &rec.audio_note {
         analysis.warnings.insert(0, note.clone());

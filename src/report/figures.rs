@@ -500,10 +500,10 @@ pub(crate) fn write_both(
         let png_done = draw_png(BitMapBackend::new(&png_tmp, size).into_drawing_area())
             .map_err(|m| fail(&png, m))
             .and_then(|()| commit(&png_tmp, &png));
-        (png_done, svg_done.join())
+        (png_done, crate::parallel::joined(svg_done))
     });
     png_done?;
-    svg_done.unwrap_or_else(|p| std::panic::resume_unwind(p))
+    svg_done
 }
 
 /// Writes `estimates.png|svg` and, for planar masses, `trajectory.png|svg` into `dir`.

@@ -695,21 +695,12 @@ impl ImpactSearch {
         }
         // 1. Scan: the jump between the m points up to k and the m points after k, in two
         //    halves side by side (each split's fits are its own).
-        let splits = (m - 1)..(pts.len() - m);
-        let scores: Vec<(usize, f64)> = if splits.len() >= PARALLEL_SCAN_SPLITS {
-            let middle = splits.start + splits.len() / 2;
-            std::thread::scope(|scope| {
-                let first = scope.spawn(|| self.scan(pts, splits.start..middle));
-                let mut second = self.scan(pts, middle..splits.end);
-                let mut scores = first
-                    .join()
-                    .unwrap_or_else(|p| std::panic::resume_unwind(p));
-                scores.append(&mut second);
-                scores
-            })
-        } else {
-            self.scan(pts, splits)
-        };
+        let first_split = m - 1;
+        let scores = crate::parallel::in_two_halves(
+            pts.len() - m - first_split,
+            PARALLEL_SCAN_SPLITS,
+            |r| self.scan(pts, r.start + first_split..r.end + first_split),
+        );
         // 2. One candidate per run of splits: the strongest.
         let mut candidates: Vec<f64> = Vec::new();
         let mut i = 0;

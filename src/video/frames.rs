@@ -687,14 +687,21 @@ const CHANGE_FLOOR: u8 = 2;
 /// beyond [`CHANGE_FLOOR`]; None when nothing comparable was kept), keeping the new ones in their
 /// place: one pass.
 fn change_and_keep(kept: &mut Vec<u8>, sample: &[u8]) -> Option<u64> {
+    compare_and_keep(kept, sample, floored_difference)
+}
+
+/// `change(kept, sample)` where the kept bytes are comparable with the sample's (as many, and
+/// some), then the sample kept in their place.
+fn compare_and_keep(
+    kept: &mut Vec<u8>,
+    sample: &[u8],
+    change: impl FnOnce(&[u8], &[u8]) -> u64,
+) -> Option<u64> {
     let comparable = kept.len() == sample.len() && !sample.is_empty();
-    if !comparable {
-        kept.clear();
-        kept.resize(sample.len(), 0);
-    }
-    let total = floored_difference(kept, sample);
-    kept.copy_from_slice(sample);
-    comparable.then_some(total)
+    let measured = comparable.then(|| change(kept, sample));
+    kept.clear();
+    kept.extend_from_slice(sample);
+    measured
 }
 
 /// Σ max(|a − b| − [`CHANGE_FLOOR`], 0) over two byte runs, in chunks whose sum fits u16
@@ -742,23 +749,20 @@ const CHROMA_BGR_1024: u64 = 2467;
 /// where a pixel's may cancel), by a like factor for consecutive frames, which is what the
 /// duplicate rule compares.
 fn yuv_change_and_keep(kept: &mut Vec<u8>, sample: &[u8], w: usize, shift_w: u8) -> Option<u64> {
-    let comparable = kept.len() == sample.len() && !sample.is_empty();
-    if !comparable {
-        kept.clear();
-        kept.resize(sample.len(), 0);
-    }
     let cw = w.div_ceil(1 << shift_w);
     let row = w + 2 * cw;
-    let (mut luma, mut chroma) = (0u64, 0u64);
-    if comparable && row > 0 {
+    let covered = 1u64 << shift_w;
+    compare_and_keep(kept, sample, |kept, sample| {
+        let (mut luma, mut chroma) = (0u64, 0u64);
+        if row == 0 {
+            return 0;
+        }
         for (a, b) in kept.chunks_exact(row).zip(sample.chunks_exact(row)) {
             luma += floored_difference(&a[..w], &b[..w]);
             chroma += floored_difference(&a[w..], &b[w..]);
         }
-    }
-    kept.copy_from_slice(sample);
-    let covered = 1u64 << shift_w;
-    comparable.then_some((LUMA_BGR_1024 * luma + CHROMA_BGR_1024 * covered * chroma) / 1024)
+        (LUMA_BGR_1024 * luma + CHROMA_BGR_1024 * covered * chroma) / 1024
+    })
 }
 
 #[cfg(test)]

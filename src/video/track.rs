@@ -89,21 +89,13 @@ pub fn track_video(
     cfg: TrackerConfig,
     progress: &mut dyn Progress,
 ) -> Result<TrackResult> {
-    track_recording(&mut Recording::open(path)?, cfg, progress)
-}
-
-/// Tracks the ball through an opened recording: its first half-second read ahead for the
-/// background, then every frame.
-pub fn track_recording(
-    rec: &mut Recording,
-    cfg: TrackerConfig,
-    progress: &mut dyn Progress,
-) -> Result<TrackResult> {
+    let mut rec = Recording::open(path)?;
     let reader = rec.frames()?;
-    track_frames(reader, rec, cfg, progress)
+    track_frames(reader, &rec, cfg, progress)
 }
 
-/// Tracks the ball through the frames `reader` reads of `rec`.
+/// Tracks the ball through the frames `reader` reads of `rec`: its first half-second read
+/// ahead for the background, then every frame.
 pub fn track_frames(
     mut reader: VideoReader,
     rec: &Recording,

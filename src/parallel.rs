@@ -1,0 +1,42 @@
+//! Work split over the machine's two cores with scoped threads (pure std), panics passed on.
+
+/// The result of a scoped thread, its panic resumed on the joining thread.
+pub fn joined<T>(handle: std::thread::ScopedJoinHandle<'_, T>) -> T {
+    handle
+        .join()
+        .unwrap_or_else(|p| std::panic::resume_unwind(p))
+}
+
+/// `f` over `0..n`, split in two halves run side by side when there are at least `min_n`
+/// items, and their results joined in order: what `f(0..n)` gives on one thread, when `f` maps
+/// each item on its own.
+pub fn in_two_halves<T: Send>(
+    n: usize,
+    min_n: usize,
+    f: impl Fn(std::ops::Range<usize>) -> Vec<T> + Sync,
+) -> Vec<T> {
+    if n < min_n.max(2) {
+        return f(0..n);
+    }
+    let middle = n / 2;
+    std::thread::scope(|scope| {
+        let second = scope.spawn(|| f(middle..n));
+        let mut all = f(0..middle);
+        all.extend(joined(second));
+        all
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_halves_give_what_one_thread_gives() {
+        let square = |r: std::ops::Range<usize>| r.map(|i| i * i).collect::<Vec<_>>();
+        for n in [0, 1, 2, 3, 10, 201] {
+            assert_eq!(in_two_halves(n, 2, square), square(0..n));
+            assert_eq!(in_two_halves(n, 1000, square), square(0..n));
+        }
+    }
+}
