@@ -170,11 +170,14 @@ pub fn track_frames(
     };
     let mut warnings = rec.warnings.clone();
     if let Some(listed) = reader.listed_frames() {
-        // The decoder may hold back the last frame or two of a complete file.
-        if frames + 2 < listed {
+        // The decoder may hold back the last frame or two of a complete file; and a clip trimmed
+        // without re-encoding lists the samples before its cut that its edit list hides, but its
+        // frames still reach the end of its duration.
+        let last_s = rows[frames - 1].t_s;
+        let short_of_duration = last_s + 2.5 / info.nominal_fps.max(1.0) < info.duration_s;
+        if frames + 2 < listed && short_of_duration {
             warnings.push(format!(
-                "the file ends after {frames} of the {listed} frames its index lists (cut short?): the track stops at {:.3} s",
-                rows[frames - 1].t_s
+                "the file ends after {frames} of the {listed} frames its index lists (cut short?): the track stops at {last_s:.3} s"
             ));
         }
     }

@@ -577,6 +577,20 @@ fn track_command_says_a_file_was_cut_short() {
     let (code, err) = ricochet_track(&whole, &dir.path().join("whole"), &[]);
     assert_eq!(code, Some(0), "{err}");
     assert!(!err.contains("warning"), "{err}");
+    // Nor a clip trimmed without re-encoding: its index lists the samples before the cut that
+    // its edit list hides, and its frames reach the end of its duration.
+    let trimmed = dir.path().join("trimmed.mov");
+    let status = std::process::Command::new("ffmpeg")
+        .args(["-v", "error", "-nostdin", "-y", "-ss", "0.7", "-i"])
+        .arg(&whole)
+        .args(["-c", "copy"])
+        .arg(&trimmed)
+        .status()
+        .expect("ffmpeg (scripts/setup installs it)");
+    assert!(status.success());
+    let (code, err) = ricochet_track(&trimmed, &dir.path().join("trimmed"), &[]);
+    assert_eq!(code, Some(0), "{err}");
+    assert!(!err.contains("cut short"), "{err}");
     // Cut inside its first frame (a keyframe, most of this small file): nothing to decode, and
     // the error says the file was cut short.
     std::fs::write(&cut, &bytes[..bytes.len() * 3 / 10]).unwrap();
