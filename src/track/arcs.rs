@@ -77,15 +77,12 @@ pub fn fit_arc_with_drag(
     drag_k: f64,
     t_ref: f64,
 ) -> Option<ArcFit> {
-    let parabola = fit_arc(points, accel, t_ref)?;
     if drag_k == 0.0 {
-        return Some(parabola);
+        return fit_arc(points, accel, t_ref);
     }
     // Start from the parabola whose acceleration includes the drag at the points' mean time:
     // within a few iterations of the flight with drag.
-    let t_mean = points.iter().map(|p| p.t).sum::<f64>() / points.len() as f64;
-    let with_mean_drag = acceleration(accel, drag_k, parabola.velocity(t_mean));
-    let start = fit_arc(points, with_mean_drag, t_ref)?;
+    let start = fit_arc_with_mean_drag(points, accel, drag_k, t_ref)?;
     let offsets: Vec<f64> = points.iter().map(|p| p.t - t_ref).collect();
     let (p, v) = fit_flight(points, start.v, &|v| {
         fly_to_each(accel, drag_k, [0.0; 2], *v, &offsets)
@@ -93,11 +90,31 @@ pub fn fit_arc_with_drag(
     let mut fit = ArcFit {
         p,
         v,
+        accel,
         drag_k,
-        ..parabola
+        ..start
     };
     fit.rms = rms_residual(points, &fit);
     Some(fit)
+}
+
+/// The parabola through `points` whose acceleration is `accel` and the drag `drag_k` at the
+/// points' mean time. Over a few frames the drag's acceleration changes by little (its change
+/// over 0.1 s of a table-tennis ball at 3 m/s bends the path by under 0.1 mm from the
+/// parabola's), so this is the flight with drag to what a scan for impacts needs, in closed form.
+pub fn fit_arc_with_mean_drag(
+    points: &[Point],
+    accel: [f64; 2],
+    drag_k: f64,
+    t_ref: f64,
+) -> Option<ArcFit> {
+    let parabola = fit_arc(points, accel, t_ref)?;
+    if drag_k == 0.0 {
+        return Some(parabola);
+    }
+    let t_mean = points.iter().map(|p| p.t).sum::<f64>() / points.len() as f64;
+    let with_mean_drag = acceleration(accel, drag_k, parabola.velocity(t_mean));
+    fit_arc(points, with_mean_drag, t_ref)
 }
 
 /// Gauss–Newton for the parameters θ of a flight whose displacement from its start is
@@ -239,7 +256,20 @@ pub fn fit_arc_robust(
     sigma: f64,
     k: f64,
 ) -> Option<ArcFit> {
-    let first = fit_arc_with_drag(points, accel, drag_k, t_ref)?;
+    refit_without_outliers(points, sigma, k, &|pts| {
+        fit_arc_with_drag(pts, accel, drag_k, t_ref)
+    })
+}
+
+/// `fit`, then once more without the points more than `k` noise levels (`sigma` the floor)
+/// from the first fit.
+fn refit_without_outliers(
+    points: &[Point],
+    sigma: f64,
+    k: f64,
+    fit: &dyn Fn(&[Point]) -> Option<ArcFit>,
+) -> Option<ArcFit> {
+    let first = fit(points)?;
     let limit = k * first.rms.max(sigma);
     let kept: Vec<Point> = points
         .iter()
@@ -250,7 +280,7 @@ pub fn fit_arc_robust(
     if kept.len() == points.len() || kept.len() < 3 {
         return Some(first);
     }
-    fit_arc_with_drag(&kept, accel, drag_k, t_ref)
+    fit(&kept)
 }
 
 /// Least-squares parabola with a free acceleration through `points` (at least four): the
@@ -457,12 +487,24 @@ pub fn jump_evidence(
     drag_k: f64,
     sigma: f64,
 ) -> Option<JumpEvidence> {
+    jump_evidence_of(before, after, sigma, &|pts, t_ref| {
+        fit_arc_robust(pts, accel, drag_k, t_ref, sigma, 4.0)
+    })
+}
+
+/// [`jump_evidence`] with each side's arc fitted by `fit` (the points and t_ref).
+fn jump_evidence_of(
+    before: &[Point],
+    after: &[Point],
+    sigma: f64,
+    fit: &dyn Fn(&[Point], f64) -> Option<ArcFit>,
+) -> Option<JumpEvidence> {
     if before.len() < 3 || after.len() < 3 {
         return None;
     }
     let t_ref = 0.5 * (before.last()?.t + after.first()?.t);
-    let b = fit_arc_robust(before, accel, drag_k, t_ref, sigma, 4.0)?;
-    let a = fit_arc_robust(after, accel, drag_k, t_ref, sigma, 4.0)?;
+    let b = fit(before, t_ref)?;
+    let a = fit(after, t_ref)?;
     let m = meeting(&b, &a)?;
     let noise = |f: &ArcFit| f.rms.max(sigma);
     let sd = (noise(&b).powi(2) * b.v_factor + noise(&a).powi(2) * a.v_factor).sqrt();
@@ -679,9 +721,17 @@ impl ImpactSearch {
             if after[0].t - before[m - 1].t > 4.0 * self.frame_dt {
                 return None;
             }
-            jump_evidence(before, after, self.accel, self.drag_k, self.sigma)
-                .filter(|e| self.is_impact(e))
-                .map(|e| (k, e.z))
+            // Each side's arc with the drag at its mean time, in closed form: over a window of
+            // a few frames that is the flight with drag to a small fraction of the noise, and
+            // the candidates it finds are refined below with the drag integrated.
+            let (accel, drag_k, sigma) = (self.accel, self.drag_k, self.sigma);
+            jump_evidence_of(before, after, sigma, &|pts, t_ref| {
+                refit_without_outliers(pts, sigma, 4.0, &|p| {
+                    fit_arc_with_mean_drag(p, accel, drag_k, t_ref)
+                })
+            })
+            .filter(|e| self.is_impact(e))
+            .map(|e| (k, e.z))
         })
         .collect()
     }
@@ -860,6 +910,33 @@ mod tests {
             })
             .collect();
         (before, after)
+    }
+
+    #[test]
+    fn the_scans_arc_with_the_mean_drag_follows_a_short_flight_with_drag() {
+        // The scan's windows: 3 points at 30 fps (0.067 s) to 10 at 240 fps (0.0375 s), here
+        // 0.1 s of a table-tennis ball (v_t 8.5 m/s) at 3.4 m/s, falling and rising.
+        let k = crate::drag::drag_constant(8.5);
+        for v0 in [[0.3, -3.4], [0.3, 3.4]] {
+            let pts: Vec<Point> = (0..7)
+                .map(|i| {
+                    let t = i as f64 / 60.0;
+                    Point {
+                        t,
+                        q: crate::drag::fly(G, k, [0.0; 2], v0, t).0,
+                    }
+                })
+                .collect();
+            let f = fit_arc_with_mean_drag(&pts, G, k, 0.05).unwrap();
+            let worst = squared_residuals(&pts, &f)
+                .into_iter()
+                .fold(0.0f64, f64::max)
+                .sqrt();
+            // A tenth of a millimetre: a twentieth of a pixel at 500 px/m.
+            assert!(worst < 1e-4, "{v0:?}: {worst} m");
+            let parabola = fit_arc(&pts, G, 0.05).unwrap();
+            assert!(parabola.rms > 10.0 * f.rms, "{} {}", parabola.rms, f.rms);
+        }
     }
 
     #[test]
