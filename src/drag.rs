@@ -228,6 +228,11 @@ pub fn fly(g: [f64; 2], k: f64, q: [f64; 2], v: [f64; 2], s: f64) -> ([f64; 2], 
 }
 
 /// [`fly`] to each of `offsets` (s from the start state, any order), in one sweep each way.
+///
+/// Each sweep takes equal RK4 steps of at most [`MAX_STEP_S`] to its farthest offset, and reads
+/// the offsets between two steps off the cubic Hermite through the states at both ends: its
+/// error, h⁴/384 · |q⁗|, is under 10⁻⁹ m for a table-tennis ball (|q⁗| ≈ 2k(|a|² + |v||ȧ|),
+/// about 30 m/s⁴) — so frames closer than a step cost no steps of their own.
 pub fn fly_to_each(
     g: [f64; 2],
     k: f64,
@@ -238,21 +243,52 @@ pub fn fly_to_each(
     let mut order: Vec<usize> = (0..offsets.len()).collect();
     order.sort_by(|&a, &b| offsets[a].total_cmp(&offsets[b]));
     let mut out = vec![[0.0; 2]; offsets.len()];
+    if k == 0.0 {
+        for (o, &s) in out.iter_mut().zip(offsets) {
+            *o = fly(g, 0.0, q, v, s).0;
+        }
+        return out;
+    }
     // Forward through the non-negative offsets, backward through the negative ones.
     let split = order.partition_point(|&i| offsets[i] < 0.0);
-    let (mut s, mut x) = (0.0, (q, v));
-    for &i in &order[split..] {
-        x = fly(g, k, x.0, x.1, offsets[i] - s);
-        s = offsets[i];
-        out[i] = x.0;
-    }
-    let (mut s, mut x) = (0.0, (q, v));
-    for &i in order[..split].iter().rev() {
-        x = fly(g, k, x.0, x.1, offsets[i] - s);
-        s = offsets[i];
-        out[i] = x.0;
+    let forward: Vec<usize> = order[split..].to_vec();
+    let backward: Vec<usize> = order[..split].iter().rev().copied().collect();
+    for sweep in [forward, backward] {
+        let Some(&last) = sweep.last() else {
+            continue;
+        };
+        let span = offsets[last];
+        if span.is_nan() || span.abs() > MAX_FLIGHT_S {
+            for &i in &sweep {
+                out[i] = [f64::NAN; 2];
+            }
+            continue;
+        }
+        let steps = (span.abs() / MAX_STEP_S).ceil().max(1.0);
+        let h = span / steps;
+        let (mut s0, mut x0) = (0.0, (q, v));
+        let mut x1 = rk4_step(g, k, q, v, h);
+        for &i in &sweep {
+            // The step whose end is at or beyond this offset (by magnitude).
+            while (offsets[i] - s0).abs() > h.abs() * (1.0 + 1e-12) {
+                s0 += h;
+                x0 = x1;
+                x1 = rk4_step(g, k, x0.0, x0.1, h);
+            }
+            out[i] = hermite(x0, x1, h, (offsets[i] - s0) / h);
+        }
     }
     out
+}
+
+/// The cubic Hermite position at θ ∈ [0, 1] of a step of `h` s from state `a` to state `b`.
+fn hermite(a: ([f64; 2], [f64; 2]), b: ([f64; 2], [f64; 2]), h: f64, theta: f64) -> [f64; 2] {
+    let (t2, t3) = (theta * theta, theta * theta * theta);
+    let h00 = 2.0 * t3 - 3.0 * t2 + 1.0;
+    let h10 = t3 - 2.0 * t2 + theta;
+    let h01 = -2.0 * t3 + 3.0 * t2;
+    let h11 = t3 - t2;
+    [0, 1].map(|i| h00 * a.0[i] + h10 * h * a.1[i] + h01 * b.0[i] + h11 * h * b.1[i])
 }
 
 /// A vertical flight with quadratic drag, in closed form (v_t the terminal speed, m/s).
@@ -564,12 +600,19 @@ mod tests {
         let (q0, v0) = fly(G, k, q, v, -0.37);
         assert!((q0[0] - 0.1).abs() < 1e-10 && (q0[1] - 0.2).abs() < 1e-10);
         assert!((v0[0] - 1.0).abs() < 1e-10 && (v0[1] - 3.0).abs() < 1e-10);
-        let offsets = [0.2, -0.1, 0.0, 0.05, -0.3];
+        // Far apart, and frames 240 and 60 a second either side of a time off the frames:
+        // each read off the Hermite between two steps where it falls within one.
+        let mut offsets = vec![0.2, -0.1, 0.0, 0.05, -0.3];
+        offsets.extend((-30..40).map(|i| 0.0013 + i as f64 / 240.0));
+        offsets.extend((-9..12).map(|i| -0.0071 + i as f64 / 60.0));
         let each = fly_to_each(G, k, [0.0, 0.0], [1.0, 2.0], &offsets);
         for (s, p) in offsets.iter().zip(&each) {
             let (direct, _) = fly(G, k, [0.0, 0.0], [1.0, 2.0], *s);
             // Different step partitions: equal to RK4's error.
-            assert!((p[0] - direct[0]).abs() < 1e-8 && (p[1] - direct[1]).abs() < 1e-8);
+            assert!(
+                (p[0] - direct[0]).abs() < 1e-8 && (p[1] - direct[1]).abs() < 1e-8,
+                "{s}: {p:?} {direct:?}"
+            );
         }
     }
 
