@@ -197,10 +197,9 @@ fn report(
         if let Some(o) = analysis.offset {
             let _ = writeln!(
                 err,
-                "audio − video offset {:+.2} ms (spread {:.2} ms, {} pairs), applied {:+.2} ms",
+                "audio − video offset {:+.2} ms ({}), applied {:+.2} ms",
                 1e3 * o.offset_s,
-                1e3 * o.spread_s,
-                o.pairs,
+                o.describe(),
                 1e3 * analysis.offset_applied_s
             );
         }

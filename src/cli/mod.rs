@@ -214,10 +214,10 @@ pub struct AnalyzeArgs {
     /// there is no sound), audio, or video.
     #[arg(long, default_value = "auto")]
     pub impacts: String,
-    /// The audio–video offset to apply: auto (the offset the track measures, where three or more
-    /// impacts measure it beyond its noise and 1 ms: the sound's travel to the microphone,
-    /// 2.9 ms a metre, and a phone's audio path), none (the container's timeline), or seconds
-    /// (audio − video). It is always estimated and reported.
+    /// The audio–video offset to apply: auto (the offset the track measures, where it is beyond
+    /// its noise and 1 ms: the sound's travel to the microphone, 2.9 ms a metre, and a phone's
+    /// audio path), none (the container's timeline), or seconds (audio − video). It is always
+    /// estimated and reported.
     #[arg(long, default_value = "auto")]
     pub sync: String,
     /// The observer's gravity: track (the free fall the track shows, at the diameter's scale) or

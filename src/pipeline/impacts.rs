@@ -81,23 +81,49 @@ pub struct RejectedImpact {
 /// accuracy an impact time must meet.
 const OFFSET_WORTH_SAYING_S: f64 = 1e-3;
 
-/// The audio–video offset (audio − video, s) that best explains the track: the median over the
-/// sounds matched to the track's impacts.
+/// The audio–video offset (audio − video, s) that best explains the track: over the sounds
+/// matched to the track's impacts, their median (three or more pairs) or mean.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
 pub struct OffsetEstimate {
     pub offset_s: f64,
-    /// Median absolute deviation of the pairs (s).
+    /// Median absolute deviation of the pairs about the offset (s).
     pub spread_s: f64,
+    /// The offset's standard deviation from the track's meeting times alone (s): that of the
+    /// mean of the pairs, each at least [`PAIR_SD_FLOOR_S`].
+    pub sd_s: f64,
     pub pairs: usize,
 }
 
+/// The least standard deviation of one pair's offset (s), which the arcs' residuals alone can
+/// underrate (the contact's own duration, the frames blurred across it, the sound's onset): on
+/// the 26 fixture renders with two or more pairs, the pairs scatter about their offset by a
+/// median absolute deviation of up to 0.23 ms (auto exposure; 1.05 ms on the blurred 30 fps
+/// light wall, whose arcs' own sd is larger still), a standard deviation of 0.35 ms.
+const PAIR_SD_FLOOR_S: f64 = 3.5e-4;
+
 impl OffsetEstimate {
-    /// Whether the track measures an offset: three or more pairs, their median beyond three of
-    /// its spreads and beyond the 1 ms an impact time must meet. A few ms moves r̂ by several
-    /// hundredths (a 7 ms early Opus sound gave 0.799 for 0.752), and sound alone puts the
-    /// impacts late by its travel to the microphone, 2.9 ms a metre.
+    /// Whether the track measures an offset beyond the 1 ms an impact time must meet and beyond
+    /// its noise: three of the pairs' spreads with three or more pairs; with one or two (a drop
+    /// and a bounce or two: the usual clip), three of its sd from the meeting times, and two
+    /// pairs within three sds of each other. A few ms moves r̂ by several hundredths (a 7 ms
+    /// early Opus sound gave 0.799 for 0.752), and sound alone puts the impacts late by its
+    /// travel to the microphone, 2.9 ms a metre.
     pub fn is_measured(&self) -> bool {
-        self.pairs >= 3 && self.offset_s.abs() > (3.0 * self.spread_s).max(OFFSET_WORTH_SAYING_S)
+        let beyond = |noise: f64| self.offset_s.abs() > (3.0 * noise).max(OFFSET_WORTH_SAYING_S);
+        match self.pairs {
+            0 => false,
+            1 | 2 => beyond(self.sd_s) && self.spread_s <= 3.0 * self.sd_s,
+            _ => beyond(self.spread_s),
+        }
+    }
+
+    /// How it was measured, in words: "median of 5 pairs, spread 0.12 ms" or "one pair, ± 0.25 ms".
+    pub fn describe(&self) -> String {
+        match self.pairs {
+            1 => format!("one pair, ± {:.2} ms", 1e3 * self.sd_s),
+            2 => format!("mean of two pairs, ± {:.2} ms", 1e3 * self.sd_s),
+            n => format!("median of {n} pairs, spread {:.2} ms", 1e3 * self.spread_s),
+        }
     }
 }
 
@@ -184,29 +210,38 @@ fn from_track(e: &JumpEvidence) -> AcceptedImpact {
     }
 }
 
-fn estimate_offset(cands: &[Candidate], track: &[f64]) -> Option<OffsetEstimate> {
-    let mut d: Vec<f64> = track
+fn estimate_offset(cands: &[Candidate], seen: &[JumpEvidence]) -> Option<OffsetEstimate> {
+    let pairs: Vec<(f64, f64)> = seen
         .iter()
-        .filter_map(|&tv| {
+        .filter_map(|e| {
             cands
                 .iter()
                 .filter(|c| c.score >= UNCHECKED_MIN_SCORE)
-                .map(|c| c.t - tv)
+                .map(|c| c.t - e.meeting.t)
                 .filter(|d| d.abs() < OFFSET_SEARCH_S)
                 .min_by(|a, b| a.abs().total_cmp(&b.abs()))
+                .map(|d| (d, e.meeting_sd_s.max(PAIR_SD_FLOOR_S)))
         })
         .collect();
-    if d.len() < 2 {
+    let n = pairs.len();
+    if n == 0 {
         return None;
     }
+    let mut d: Vec<f64> = pairs.iter().map(|p| p.0).collect();
     d.sort_by(|a, b| a.total_cmp(b));
-    let med = d[d.len() / 2];
-    let mut dev: Vec<f64> = d.iter().map(|x| (x - med).abs()).collect();
+    let offset = if n >= 3 {
+        d[n / 2]
+    } else {
+        d.iter().sum::<f64>() / n as f64
+    };
+    let mut dev: Vec<f64> = d.iter().map(|x| (x - offset).abs()).collect();
     dev.sort_by(|a, b| a.total_cmp(b));
+    let sd = pairs.iter().map(|p| p.1 * p.1).sum::<f64>().sqrt() / n as f64;
     Some(OffsetEstimate {
-        offset_s: med,
-        spread_s: dev[dev.len() / 2],
-        pairs: d.len(),
+        offset_s: offset,
+        spread_s: dev[n / 2],
+        sd_s: sd,
+        pairs: n,
     })
 }
 
@@ -281,7 +316,7 @@ pub(super) fn fuse(
         Some((track, det)) if !track.is_silent() => candidates(track, det),
         _ => Vec::new(),
     };
-    let offset = estimate_offset(&cands, &track_impacts);
+    let offset = estimate_offset(&cands, &seen);
     let measured = offset.filter(OffsetEstimate::is_measured);
     let offset_applied_s = match opts.sync {
         Sync::None => 0.0,
@@ -290,11 +325,10 @@ pub(super) fn fuse(
     };
     if let (Some(o), Sync::None) = (measured, opts.sync) {
         warnings.push(format!(
-            "the sounds come {:.1} ms {} the track's impacts (median of {} pairs, spread {:.2} ms): the impact times and r̂ carry that offset; --sync auto (the default) removes it",
+            "the sounds come {:.1} ms {} the track's impacts ({}): the impact times and r̂ carry that offset; --sync auto (the default) removes it",
             1e3 * o.offset_s.abs(),
             if o.offset_s > 0.0 { "after" } else { "before" },
-            o.pairs,
-            1e3 * o.spread_s
+            o.describe()
         ));
     }
     let use_video_only = opts.impacts == ImpactSource::Video || cands.is_empty();
@@ -481,5 +515,79 @@ pub(super) fn fuse(
         offset_applied_s,
         t_checked_end,
         t_stop,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn estimate(offset_ms: f64, spread_ms: f64, sd_ms: f64, pairs: usize) -> OffsetEstimate {
+        OffsetEstimate {
+            offset_s: offset_ms * 1e-3,
+            spread_s: spread_ms * 1e-3,
+            sd_s: sd_ms * 1e-3,
+            pairs,
+        }
+    }
+
+    #[test]
+    fn an_offset_is_measured_beyond_its_noise_and_a_millisecond() {
+        // Three or more pairs: their spread is the noise.
+        assert!(estimate(4.4, 0.1, 0.05, 7).is_measured());
+        assert!(!estimate(4.4, 1.6, 0.05, 7).is_measured());
+        assert!(!estimate(0.9, 0.1, 0.05, 7).is_measured());
+        // One pair (a drop and a bounce): the meeting time's sd is.
+        assert!(estimate(4.4, 0.0, 0.35, 1).is_measured());
+        assert!(!estimate(4.4, 0.0, 1.6, 1).is_measured());
+        assert!(!estimate(-0.9, 0.0, 0.2, 1).is_measured());
+        // Two pairs must agree within three of its sd.
+        assert!(estimate(-4.4, 0.3, 0.3, 2).is_measured());
+        assert!(!estimate(-4.4, 1.0, 0.3, 2).is_measured());
+        assert!(!estimate(4.4, 0.0, 0.0, 0).is_measured());
+    }
+
+    #[test]
+    fn one_or_two_pairs_give_their_mean_with_the_meeting_times_sd() {
+        let jump = |t: f64, sd: f64| {
+            let pts: Vec<Point> = (0..12)
+                .map(|i| {
+                    let s = i as f64 / 60.0 - 0.1;
+                    let vy = if s < 0.0 { -3.0 } else { 2.4 };
+                    Point {
+                        t: t + s,
+                        q: [0.3 * s, vy * s - 4.905 * s * s],
+                    }
+                })
+                .collect();
+            let mut e =
+                crate::track::arcs::jump_evidence(&pts[..6], &pts[6..], [0.0, -9.81], 0.0, 1e-4)
+                    .unwrap();
+            e.meeting.t = t;
+            e.meeting_sd_s = sd;
+            e
+        };
+        let sound = |t: f64| Candidate {
+            t,
+            score: 1.0,
+            in_rhythm: true,
+            similarity: None,
+        };
+        let one = estimate_offset(&[sound(0.5044)], &[jump(0.5, 1e-3)]).unwrap();
+        assert_eq!(one.pairs, 1);
+        assert!((one.offset_s - 4.4e-3).abs() < 1e-9 && one.spread_s == 0.0);
+        assert!((one.sd_s - 1e-3).abs() < 1e-12);
+        // Each pair's sd is at least the floor; the mean's is √(Σ sd²)/n.
+        let two = estimate_offset(
+            &[sound(0.5040), sound(1.3046)],
+            &[jump(0.5, 1e-5), jump(1.3, 1e-5)],
+        )
+        .unwrap();
+        assert!((two.offset_s - 4.3e-3).abs() < 1e-9, "{two:?}");
+        assert!((two.spread_s - 0.3e-3).abs() < 1e-9);
+        assert!((two.sd_s - PAIR_SD_FLOOR_S / 2f64.sqrt()).abs() < 1e-12);
+        assert!(two.is_measured());
+        // A sound farther than the search from every impact pairs with none.
+        assert_eq!(estimate_offset(&[sound(0.7)], &[jump(0.5, 1e-3)]), None);
     }
 }

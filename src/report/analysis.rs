@@ -82,6 +82,7 @@ pub fn summary(a: &Analysis, input: Value) -> Value {
         "audio_video_offset": {
             "estimate_s": a.offset.map(|x| x.offset_s),
             "spread_s": a.offset.map(|x| x.spread_s),
+            "sd_s": a.offset.map(|x| x.sd_s),
             "pairs": a.offset.map(|x| x.pairs),
             "applied_s": a.offset_applied_s,
         },

@@ -444,6 +444,9 @@ pub struct JumpEvidence {
     /// Standard deviation of each coordinate of v⁻ and v⁺ (m/s), from the arcs' residuals.
     pub v_minus_sd: f64,
     pub v_plus_sd: f64,
+    /// Standard deviation of the meeting time (s): the arcs' misplacement at it along the jump,
+    /// over |Δv| (each arc's position variance there, σ²·(1/n + (s − s̄)²/Σ(s − s̄)²)).
+    pub meeting_sd_s: f64,
 }
 
 impl JumpEvidence {
@@ -523,6 +526,10 @@ fn jump_evidence_of(
         reverses: dot(v_minus) < 0.0 && dot(v_plus) > 0.0,
         v_minus_sd: noise(&b) * b.v_factor.sqrt(),
         v_plus_sd: noise(&a) * a.v_factor.sqrt(),
+        meeting_sd_s: (noise(&b).powi(2) * b.position_factor(m.t)
+            + noise(&a).powi(2) * a.position_factor(m.t))
+        .sqrt()
+            / dvn,
     })
 }
 
@@ -910,6 +917,46 @@ mod tests {
             })
             .collect();
         (before, after)
+    }
+
+    #[test]
+    fn the_meeting_times_sd_is_the_scatter_of_noisy_tracks() {
+        // 400 tracks of one bounce (8 frames either side at 60 fps), each coordinate off by
+        // 1 mm of Gaussian noise: the meeting times scatter by the sd each evidence states.
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
+        let sigma = 1e-3;
+        let mut gauss = move || {
+            let (u1, u2): (f64, f64) = (rng.gen_range(1e-12..1.0), rng.gen());
+            sigma * (-2.0 * u1.ln()).sqrt() * (std::f64::consts::TAU * u2).cos()
+        };
+        let (before, after) = drag_bounce(0.0, [0.3, -3.0], [0.3, 2.4], 1.0 / 60.0);
+        let (before, after) = (&before[before.len() - 8..], &after[..8]);
+        let (mut times, mut sds) = (Vec::new(), Vec::new());
+        for _ in 0..400 {
+            let mut noisy = |pts: &[Point]| -> Vec<Point> {
+                pts.iter()
+                    .map(|p| Point {
+                        t: p.t,
+                        q: [p.q[0] + gauss(), p.q[1] + gauss()],
+                    })
+                    .collect()
+            };
+            let (b, a) = (noisy(before), noisy(after));
+            let e = jump_evidence(&b, &a, G, 0.0, sigma).unwrap();
+            times.push(e.meeting.t);
+            sds.push(e.meeting_sd_s);
+        }
+        let n = times.len() as f64;
+        let mean = times.iter().sum::<f64>() / n;
+        let scatter = (times.iter().map(|t| (t - mean).powi(2)).sum::<f64>() / (n - 1.0)).sqrt();
+        sds.sort_by(f64::total_cmp);
+        let stated = sds[sds.len() / 2];
+        assert!((mean - 0.5).abs() < 4.0 * scatter / n.sqrt(), "{mean}");
+        assert!(
+            (scatter / stated - 1.0).abs() < 0.15,
+            "{scatter} vs {stated}"
+        );
     }
 
     #[test]

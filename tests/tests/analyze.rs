@@ -280,6 +280,61 @@ fn the_sounds_travel_to_a_phone_is_measured_and_removed() {
 }
 
 #[test]
+fn one_bounce_heard_from_afar_has_the_sounds_travel_removed() {
+    // The usual clip: a drop and one bounce of a table-tennis ball, the phone at the impact, 1.5 m
+    // and 3 m away (the click heard 4.37 and 8.75 ms late). The one pair of sound and track
+    // measures the delay beyond its noise, and the default analysis removes it: r̂ is the same
+    // wherever the phone was (before, it moved by 0.013 at 1.5 m).
+    let dir = tempfile::tempdir().unwrap();
+    let at = |mic_m: f64| {
+        let video = dir.path().join(format!("mic{mic_m}.mp4"));
+        Command::cargo_bin("ricochet")
+            .unwrap()
+            .args([
+                "render",
+                "--alpha-deg",
+                "0",
+                "--restitution",
+                "0.85",
+                "--height",
+                "0.6",
+            ])
+            .args([
+                "--vx",
+                "0.3",
+                "--fps",
+                "60",
+                "--size",
+                "640x480",
+                "--duration",
+                "0.75",
+            ])
+            .args(["--noise", "2", "--drag", "8.8", "--seed", "25", "--audio"])
+            .args(["--mic-distance", &mic_m.to_string(), "--out"])
+            .arg(&video)
+            .assert()
+            .success();
+        let wav = video.with_extension("wav");
+        run_analyze(&[video.as_os_str(), "--audio".as_ref(), wav.as_os_str()]).summary
+    };
+    let near = at(0.0);
+    assert_eq!(near["impacts"].as_array().unwrap().len(), 1);
+    assert_eq!(num(&near["audio_video_offset"], "applied_s"), 0.0);
+    for mic_m in [1.5, 3.0] {
+        let s = at(mic_m);
+        let offset = &s["audio_video_offset"];
+        let travel_s = mic_m / 343.0;
+        assert_eq!(offset["pairs"], 1);
+        let estimate = num(offset, "estimate_s");
+        assert!((estimate - travel_s).abs() < 0.5e-3, "{mic_m} m: {offset}");
+        assert_eq!(num(offset, "applied_s"), estimate);
+        let (r, r_near) = (num(&s, "restitution"), num(&near, "restitution"));
+        assert!((r - r_near).abs() < 0.002, "{mic_m} m: r̂ {r} vs {r_near}");
+        assert_eq!(s["verdict"]["status"], "ok", "{}", s["verdict"]);
+    }
+}
+
+#[test]
 fn blurred_30fps_with_a_hand_clap() {
     let (times, r, _) = truth("blur_clap_30fps_720p");
     let cam: Value = serde_json::from_str(
