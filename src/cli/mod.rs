@@ -397,6 +397,13 @@ pub struct RenderArgs {
     /// heard 2.9 ms a metre after it happens (the truth's times are the impacts').
     #[arg(long, value_name = "M", default_value_t = 0.0)]
     pub mic_distance: f64,
+    /// Phone footage: the camera held in a hand, the picture moving by up to about PX (a sway
+    /// near 1.2 Hz and a tremor near 5 Hz).
+    #[arg(long, value_name = "PX", default_value_t = 0.0)]
+    pub shake: f64,
+    /// Phone footage: a room behind the ball (a framed picture, a door's edge), not a bare wall.
+    #[arg(long)]
+    pub room: bool,
     /// The video to write (.mp4).
     #[arg(long, value_name = "FILE")]
     pub out: PathBuf,
@@ -479,6 +486,8 @@ impl RenderArgs {
                     .map(parse_odd_exposure)
                     .transpose()?,
                 mic_distance_m: self.mic_distance,
+                shake_px: self.shake,
+                room: self.room,
             },
         })
     }

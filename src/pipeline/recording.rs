@@ -326,7 +326,7 @@ pub fn analyze_to_dir(
                 + own.map_or(0.0, |o| o.1)
         })
     };
-    crate::video::track::write_rows_csv_exposed(&rec.track.rows, &dir.join("track.csv"), &exposed)
+    crate::video::track::write_track_csv_exposed(&rec.track, &dir.join("track.csv"), &exposed)
         .map_err(Failure::at("write"))?;
     check_estimates(&analysis, &req.video, dir)?;
     let title = req.video.file_name().map_or_else(
@@ -355,6 +355,7 @@ pub fn analyze_to_dir(
             "held_frames": tr.held().map_or(0, |h| h.0),
             "held_until_s": tr.held().map(|h| h.1),
             "ball_color_bgr": tr.color_bgr,
+            "camera_motion": tr.camera_motion,
         },
         "audio": rec.audio.as_ref().map(audio_json),
     });

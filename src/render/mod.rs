@@ -101,6 +101,10 @@ pub struct FrameTruth {
     /// When the line through the ball's centre was exposed (mid-exposure): `t_s` plus the
     /// rolling shutter's delay there (s).
     pub t_exposed_s: f64,
+    /// How far the hand-held camera moved the picture (px, right and down; 0 on a tripod): the
+    /// ball's centre below includes it.
+    pub camera_dx_px: f64,
+    pub camera_dy_px: f64,
     /// Centre of the ball's image (the mean over the exposure of its centre line) (px).
     pub x_px: f64,
     pub y_px: f64,
@@ -165,6 +169,20 @@ impl Scene {
             return Err(Error::invalid("duration", opts.duration_s, "0 to 60 s"));
         }
         let ph = opts.phone;
+        if !(0.0..=50.0).contains(&ph.shake_px) {
+            return Err(Error::invalid(
+                "shake",
+                ph.shake_px,
+                "a hand-held camera's motion from 0 to 50 px",
+            ));
+        }
+        if ph.shake_px > 0.0 && opts.readout_s > 0.0 {
+            return Err(Error::invalid(
+                "shake",
+                ph.shake_px,
+                "0 with --readout (each line of a moving camera would need its own time)",
+            ));
+        }
         if ph
             .odd_exposure
             .is_some_and(|(_, f)| !(0.0..=1.0).contains(&f))
@@ -273,6 +291,9 @@ impl Scene {
         } else {
             wall(opts.width, opts.height)
         };
+        if ph.room {
+            phone::room(&mut background, opts.width, opts.height);
+        }
         // The surface (Section V-A's floor, a dropped ball's plate): everything more than a ball's
         // radius beyond the line the centre touches, in a dark grey.
         if opts.example == ExampleName::Va || opts.drop.is_some() {
@@ -452,6 +473,12 @@ impl Scene {
         phone::paint_all(buf, self.opts.width, &people);
         let visible =
             phone::visible_fraction((x, y), d, self.opts.width, self.opts.height, &people);
+        // The hand-held camera moves the whole picture, the ball in it.
+        let camera = ph.camera_offset_px(t);
+        if ph.shake_px > 0.0 {
+            phone::shift_picture(buf, self.opts.width, camera);
+        }
+        let (x, y) = (x + camera.0, y + camera.1);
         phone::apply_gains(buf, ph.gains(t));
         if self.opts.noise > 0.0 {
             add_noise(
@@ -472,6 +499,8 @@ impl Scene {
             diameter_px: d,
             held: ph.held(t),
             visible,
+            camera_dx_px: camera.0,
+            camera_dy_px: camera.1,
         }
     }
 

@@ -31,6 +31,12 @@ pub struct Phone {
     /// The microphone this far from the impacts (m): each click is heard that distance over the
     /// speed of sound later ([`SPEED_OF_SOUND_MPS`]), as a phone on a table or a tripod hears it.
     pub mic_distance_m: f64,
+    /// The camera held in a hand: the whole picture moves by up to about this much (px), a sway
+    /// near 1.2 Hz and a tremor near 5 Hz, as a phone's picture does after its stabiliser.
+    pub shake_px: f64,
+    /// A room behind the ball rather than a bare wall: a framed picture and a door's edge, the
+    /// texture that shows the camera's motion.
+    pub room: bool,
 }
 
 /// The speed of sound in air at 20 °C (m/s).
@@ -69,6 +75,16 @@ impl Phone {
         (
             sway * (tau * 0.8 * t).sin() + tremor * (tau * 3.1 * t).sin(),
             0.6 * sway * (tau * 1.1 * t + 0.7).sin() + 0.7 * tremor * (tau * 4.7 * t + 1.0).sin(),
+        )
+    }
+
+    /// How far the hand-held camera has moved the picture at `t` (px, right and down).
+    pub fn camera_offset_px(&self, t: f64) -> (f64, f64) {
+        let a = self.shake_px;
+        let tau = std::f64::consts::TAU;
+        (
+            a * (0.8 * (tau * 1.3 * t).sin() + 0.2 * (tau * 4.7 * t + 0.4).sin()),
+            a * (0.8 * (tau * 1.1 * t + 1.2).sin() + 0.2 * (tau * 5.9 * t + 2.1).sin()),
         )
     }
 
@@ -121,6 +137,78 @@ pub fn light_wall(width: usize, height: usize) -> Vec<u8> {
         }
     }
     v
+}
+
+/// Paints a room's fixed things over a wall (BGR): a framed picture in the upper left and a
+/// door's dark edge on the right, from the top to the bottom of the frame. Their edges ramp
+/// over 3 px, as a phone's optics and demosaicing spread an edge.
+pub fn room(buf: &mut [u8], width: usize, height: usize) {
+    let (w, h) = (width as f64, height as f64);
+    // 1 inside lo < u < hi, 0 outside, ramped over 3 px at each end.
+    let band = |u: f64, lo: f64, hi: f64| {
+        ((u - lo) / 3.0 + 0.5)
+            .clamp(0.0, 1.0)
+            .min(((hi - u) / 3.0 + 0.5).clamp(0.0, 1.0))
+    };
+    let things: [(f64, f64, f64, f64, [f64; 3]); 3] = [
+        (0.1 * w, 0.1 * h, 0.4 * w, 0.4 * h, [40.0, 45.0, 50.0]),
+        (
+            0.1 * w + w / 60.0,
+            0.1 * h + h / 40.0,
+            0.4 * w - w / 60.0,
+            0.4 * h - h / 40.0,
+            [150.0, 120.0, 90.0],
+        ),
+        (
+            0.85 * w,
+            -10.0,
+            0.85 * w + w / 40.0,
+            h + 10.0,
+            [70.0, 80.0, 95.0],
+        ),
+    ];
+    for y in 0..height {
+        for x in 0..width {
+            let (u, v) = (x as f64 + 0.5, y as f64 + 0.5);
+            let i = 3 * (y * width + x);
+            for (x0, y0, x1, y1, bgr) in things {
+                let cover = band(u, x0, x1) * band(v, y0, y1);
+                if cover > 0.0 {
+                    for c in 0..3 {
+                        buf[i + c] =
+                            (buf[i + c] as f64 * (1.0 - cover) + bgr[c] * cover).round() as u8;
+                    }
+                }
+            }
+        }
+    }
+}
+
+/// The picture moved by `offset` px (right and down), resampled bilinearly; the strip it
+/// uncovers at the edges repeats the edge.
+pub fn shift_picture(buf: &mut [u8], width: usize, offset: (f64, f64)) {
+    let height = buf.len() / (3 * width);
+    let src = buf.to_vec();
+    let at = |x: isize, y: isize, c: usize| -> f64 {
+        let (x, y) = (
+            x.clamp(0, width as isize - 1) as usize,
+            y.clamp(0, height as isize - 1) as usize,
+        );
+        src[3 * (y * width + x) + c] as f64
+    };
+    let (fx, fy) = (offset.0.floor(), offset.1.floor());
+    let (ax, ay) = (offset.0 - fx, offset.1 - fy);
+    for y in 0..height {
+        let y0 = y as isize - fy as isize - 1;
+        for x in 0..width {
+            let x0 = x as isize - fx as isize - 1;
+            for c in 0..3 {
+                let top = at(x0, y0, c) * ax + at(x0 + 1, y0, c) * (1.0 - ax);
+                let bottom = at(x0, y0 + 1, c) * ax + at(x0 + 1, y0 + 1, c) * (1.0 - ax);
+                buf[3 * (y * width + x) + c] = (top * ay + bottom * (1.0 - ay)).round() as u8;
+            }
+        }
+    }
 }
 
 /// A shape of skin: its distance function (px, negative inside) over the pixels of a box.
@@ -328,6 +416,42 @@ pub fn add_outdoor_sound(x: &mut [f32], sr: f64, bounce: f64, seed: u64) {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_hand_held_camera_moves_the_picture_by_its_offset() {
+        // A picture of distinct pixels moved by whole pixels is the same picture displaced (the
+        // uncovered edge repeats the edge); by half a pixel, the mean of its neighbours.
+        let (w, h) = (8, 5);
+        let pic: Vec<u8> = (0..w * h * 3).map(|i| (i * 5 % 251) as u8).collect();
+        let at = |b: &[u8], x: usize, y: usize, c: usize| b[3 * (y * w + x) + c];
+        let mut moved = pic.clone();
+        shift_picture(&mut moved, w, (2.0, -1.0));
+        for y in 0..h - 1 {
+            for x in 2..w {
+                for c in 0..3 {
+                    assert_eq!(at(&moved, x, y, c), at(&pic, x - 2, y + 1, c), "({x}, {y})");
+                }
+            }
+        }
+        assert_eq!(at(&moved, 0, 0, 0), at(&pic, 0, 1, 0));
+        let mut half = pic.clone();
+        shift_picture(&mut half, w, (0.5, 0.0));
+        let mean = (at(&pic, 2, 3, 1) as f64 + at(&pic, 3, 3, 1) as f64) / 2.0;
+        assert!((at(&half, 3, 3, 1) as f64 - mean).abs() <= 0.5);
+        // The offset stays within about its amplitude, and a tripod's is none.
+        let p = Phone {
+            shake_px: 2.0,
+            ..Phone::default()
+        };
+        let most = (0..600)
+            .map(|k| {
+                let (dx, dy) = p.camera_offset_px(k as f64 / 60.0);
+                dx.abs().max(dy.abs())
+            })
+            .fold(0.0, f64::max);
+        assert!((1.5..=2.0).contains(&most), "{most}");
+        assert_eq!(Phone::default().camera_offset_px(1.3), (0.0, 0.0));
+    }
 
     #[test]
     fn the_ball_is_still_until_the_release_and_doubled_frames_repeat_their_first() {

@@ -2,6 +2,7 @@
 //!
 //! - [`background`]: the per-pixel median of frames sampled over the start of the clip;
 //! - [`blobs`]: foreground blobs, and sub-pixel moments of a blob's coverage;
+//! - [`camera`]: a hand-held camera's motion, from the background's texture;
 //! - [`tracker`]: acquisition of the moving round object, its colour, and windowed tracking;
 //! - [`edge`]: a ball cut by the frame's edge, centred from the area seen;
 //! - [`clean`]: what a track looks like to a user (gaps, rows).
@@ -12,6 +13,7 @@
 pub mod arcs;
 pub mod background;
 pub mod blobs;
+pub mod camera;
 pub mod clean;
 pub mod edge;
 pub mod synth;

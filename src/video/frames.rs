@@ -110,6 +110,19 @@ impl Frame<'_> {
     pub fn bgr(&mut self) -> &[u8] {
         self.pixels.rows(0, usize::MAX)
     }
+
+    /// The frame's luma plane, for 8-bit YUV (None otherwise), read in displayed coordinates.
+    pub fn luma(&self) -> Option<crate::track::camera::Luma<'_>> {
+        self.pixels.into.to_bgr.yuv8_subsampling()?;
+        let d = self.pixels.decoded;
+        Some(crate::track::camera::Luma {
+            data: d.data(0),
+            stride: d.stride(0),
+            width: d.width() as usize,
+            height: d.height() as usize,
+            orientation: self.pixels.into.orientation,
+        })
+    }
 }
 
 impl FrameRows for Frame<'_> {

@@ -46,12 +46,12 @@ pub fn write_recording(
     write_atomic(&truth_path, |f| {
         writeln!(
             f,
-            "t_s,frame,x_px,y_px,diameter_px,t_exposed_s,held,visible"
+            "t_s,frame,x_px,y_px,diameter_px,t_exposed_s,held,visible,camera_dx_px,camera_dy_px"
         )?;
         for t in &truth {
             writeln!(
                 f,
-                "{:.9},{},{:.4},{:.4},{:.4},{:.9},{},{:.2}",
+                "{:.9},{},{:.4},{:.4},{:.4},{:.9},{},{:.2},{:.4},{:.4}",
                 t.t_s,
                 t.frame,
                 t.x_px,
@@ -59,7 +59,9 @@ pub fn write_recording(
                 t.diameter_px,
                 t.t_exposed_s,
                 u8::from(t.held),
-                t.visible
+                t.visible,
+                t.camera_dx_px,
+                t.camera_dy_px
             )?;
         }
         Ok(())
@@ -125,6 +127,9 @@ pub fn write_recording(
             "auto_exposure": scene.opts.phone.auto_exposure,
             "outdoor_sound": scene.opts.phone.outdoor_sound,
             "odd_exposure": scene.opts.phone.odd_exposure.map(|(k, f)| serde_json::json!({"frame": k, "fraction": f})),
+            "mic_distance_m": scene.opts.phone.mic_distance_m,
+            "shake_px": scene.opts.phone.shake_px,
+            "room": scene.opts.phone.room,
         },
     });
     write_atomic(&camera_path, |f| {

@@ -3,6 +3,7 @@
 use super::{Recording, VideoInfo, VideoReader};
 use crate::error::{Error, Result};
 use crate::track::background::Background;
+use crate::track::camera::CameraMotion;
 use crate::track::clean::TrackRow;
 use crate::track::tracker::{Tracker, TrackerConfig};
 use std::path::Path;
@@ -17,6 +18,12 @@ const NOISE_FRAMES: usize = 3;
 #[derive(Debug, Clone)]
 pub struct TrackResult {
     pub info: VideoInfo,
+    /// How far a hand-held camera moved the picture, when it moved (the detections are then
+    /// in the background's picture).
+    pub camera_motion: Option<CameraMotionSummary>,
+    /// Each row's camera shift (px, right and down; None where it could not be measured), when
+    /// the camera moved; empty otherwise.
+    pub camera_shifts_px: Vec<Option<(f64, f64)>>,
     pub rows: Vec<TrackRow>,
     pub background: Background,
     /// The ball's colour (BGR), learnt or given.
@@ -108,8 +115,22 @@ pub fn track_frames(
     let mut tracker = Tracker::new(background.clone(), cfg);
     let mut rows: Vec<TrackRow> = Vec::new();
     let mut duplicates = 0;
+    // The camera's motion against the background (the picture of what does not move), each
+    // frame's where its texture tells it.
+    let mut camera = CameraMotion::new(
+        &crate::track::camera::luma_of_bgr(&background.bgr),
+        background.width,
+        background.height,
+    );
+    let mut shifts: Vec<Option<(f64, f64)>> = Vec::new();
     progress.start(info.frame_count);
     while let Some(mut f) = reader.next_frame()? {
+        let shift = match (&mut camera, f.duplicate) {
+            (_, true) => shifts.last().copied().flatten(),
+            (Some(c), false) => f.luma().and_then(|l| c.offset(l)),
+            (None, false) => None,
+        };
+        shifts.push(shift);
         let mut row = TrackRow {
             t_s: f.t_s,
             frame: f.index,
@@ -144,6 +165,14 @@ pub fn track_frames(
     if frames == 0 {
         return Err(no_frames(path, reader.listed_frames()));
     }
+    let mut camera_motion = camera_motion(&shifts);
+    let mut camera_warnings = Vec::new();
+    let shifts = filled_shifts(&shifts);
+    if let Some(m) = camera_motion.as_mut() {
+        m.frames_unmeasured = shifts.iter().filter(|s| s.is_none()).count();
+        take_back_to_the_background(&mut rows, &shifts);
+        warnings_camera(m, &mut camera_warnings);
+    }
     let found = rows.iter().filter(|r| r.detection.is_some()).count();
     if found == 0 && frames < 4 {
         return Err(Error::Video {
@@ -169,6 +198,7 @@ pub fn track_frames(
         info.nominal_fps
     };
     let mut warnings = rec.warnings.clone();
+    warnings.append(&mut camera_warnings);
     if let Some(listed) = reader.listed_frames() {
         // The decoder may hold back the last frame or two of a complete file; and a clip trimmed
         // without re-encoding lists the samples before its cut that its edit list hides, but its
@@ -201,6 +231,12 @@ pub fn track_frames(
     }
     Ok(TrackResult {
         warnings,
+        camera_shifts_px: if camera_motion.is_some() {
+            shifts
+        } else {
+            Vec::new()
+        },
+        camera_motion,
         color_bgr: tracker.color(),
         repaired_timestamps: reader.repaired,
         info,
@@ -210,6 +246,90 @@ pub fn track_frames(
         duplicates,
         effective_fps,
     })
+}
+
+/// The picture moved less than this (px) is a camera on a tripod: its frames are left as they
+/// are (the estimate's own noise on a still camera is a few hundredths of a pixel).
+const CAMERA_MOVED_PX: f64 = 0.25;
+
+/// How far a hand-held camera moved the picture against the first frame.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct CameraMotionSummary {
+    /// The largest shift and the RMS one (px), over the frames it was measured in.
+    pub max_px: f64,
+    pub rms_px: f64,
+    pub frames_measured: usize,
+    /// Frames whose shift could be neither measured nor interpolated from their neighbours':
+    /// their detections are left out.
+    pub frames_unmeasured: usize,
+}
+
+/// The camera's motion, when it moved more than [`CAMERA_MOVED_PX`] in a tenth of the frames
+/// it was measured in (three at least).
+fn camera_motion(shifts: &[Option<(f64, f64)>]) -> Option<CameraMotionSummary> {
+    let sizes: Vec<f64> = shifts.iter().flatten().map(|d| d.0.hypot(d.1)).collect();
+    let moved = sizes.iter().filter(|s| **s > CAMERA_MOVED_PX).count();
+    if moved < 3 || 10 * moved < sizes.len() {
+        return None;
+    }
+    Some(CameraMotionSummary {
+        max_px: sizes.iter().copied().fold(0.0, f64::max),
+        rms_px: (sizes.iter().map(|s| s * s).sum::<f64>() / sizes.len() as f64).sqrt(),
+        frames_measured: sizes.len(),
+        frames_unmeasured: shifts.len() - sizes.len(),
+    })
+}
+
+/// Frames either side of an unmeasured one within which its shift is interpolated.
+const CAMERA_GAP_FRAMES: usize = 3;
+
+/// Each row's shift, an unmeasured one interpolated (in frame order) between measured ones at
+/// most [`CAMERA_GAP_FRAMES`] away on each side.
+fn filled_shifts(shifts: &[Option<(f64, f64)>]) -> Vec<Option<(f64, f64)>> {
+    (0..shifts.len())
+        .map(|i| {
+            shifts[i].or_else(|| {
+                let before =
+                    (1..=CAMERA_GAP_FRAMES.min(i)).find_map(|k| shifts[i - k].map(|s| (k, s)));
+                let after = (1..=CAMERA_GAP_FRAMES)
+                    .find_map(|k| shifts.get(i + k).copied().flatten().map(|s| (k, s)));
+                let ((kb, b), (ka, a)) = (before?, after?);
+                let w = kb as f64 / (kb + ka) as f64;
+                Some((b.0 + w * (a.0 - b.0), b.1 + w * (a.1 - b.1)))
+            })
+        })
+        .collect()
+}
+
+/// Each detection moved back by its frame's camera shift, into the background's picture; a
+/// detection whose frame's shift is unknown cannot be placed, and is left out.
+fn take_back_to_the_background(rows: &mut [TrackRow], shifts: &[Option<(f64, f64)>]) {
+    for (r, s) in rows.iter_mut().zip(shifts) {
+        match (r.detection.as_mut(), s) {
+            (Some(d), Some((dx, dy))) => {
+                d.x_px -= dx;
+                d.y_px -= dy;
+            }
+            (Some(_), None) => r.detection = None,
+            _ => {}
+        }
+    }
+}
+
+fn warnings_camera(m: &CameraMotionSummary, warnings: &mut Vec<String>) {
+    warnings.push(format!(
+        "the camera moved (held in a hand?): the picture shifted by up to {:.1} px (RMS {:.1} px) against the background; the track is taken back to the background's picture by its texture{}. A tripod or a phone resting on something avoids it",
+        m.max_px,
+        m.rms_px,
+        if m.frames_unmeasured > 0 {
+            format!(
+                " ({} frame(s) whose shift could not be measured are left out)",
+                m.frames_unmeasured
+            )
+        } else {
+            String::new()
+        }
+    ));
 }
 
 /// 1, 2 or 5 times a power of ten, the nearest at or above `raw`.
@@ -395,24 +515,36 @@ pub fn write_track_png(result: &TrackResult, path: &Path) -> Result<()> {
 
 /// Writes `track.csv`: `t_s,frame,x_px,y_px,diameter_px,score,streak_px`, gaps as empty fields.
 pub fn write_track_csv(result: &TrackResult, path: &Path) -> Result<()> {
-    write_rows_csv(&result.rows, path)
+    write_rows(&result.rows, path, None, &result.camera_shifts_px)
 }
 
 /// `track.csv` of any track rows (a video's, or an imported track on the analysis's image).
 pub fn write_rows_csv(rows: &[TrackRow], path: &Path) -> Result<()> {
-    write_rows(rows, path, None)
+    write_rows(rows, path, None, &[])
 }
 
 /// When a row's detection was exposed (s), for `track.csv`'s `t_exposed_s`.
 pub type ExposedTime<'a> = &'a dyn Fn(&TrackRow) -> Option<f64>;
 
-/// `track.csv` with a last column `t_exposed_s`: when each detection was exposed (its frame's
-/// time plus the rolling shutter's delay at its place), from `exposed`.
-pub fn write_rows_csv_exposed(rows: &[TrackRow], path: &Path, exposed: ExposedTime) -> Result<()> {
-    write_rows(rows, path, Some(exposed))
+/// `track` as `track.csv` with a column `t_exposed_s`: when each detection was exposed (its
+/// frame's time plus the rolling shutter's delay at its place), from `exposed`.
+pub fn write_track_csv_exposed(
+    track: &TrackResult,
+    path: &Path,
+    exposed: ExposedTime,
+) -> Result<()> {
+    write_rows(&track.rows, path, Some(exposed), &track.camera_shifts_px)
 }
 
-fn write_rows(rows: &[TrackRow], path: &Path, exposed: Option<ExposedTime>) -> Result<()> {
+/// The rows as `track.csv`; with `camera` (one shift a row) two last columns `camera_dx_px`,
+/// `camera_dy_px`: how far the hand-held camera had moved the picture, which x and y are
+/// already taken back from.
+fn write_rows(
+    rows: &[TrackRow],
+    path: &Path,
+    exposed: Option<ExposedTime>,
+    camera: &[Option<(f64, f64)>],
+) -> Result<()> {
     crate::report::write_atomic(path, |w| {
         let mut out = csv::Writer::from_writer(w);
         let mut header = vec![
@@ -429,8 +561,11 @@ fn write_rows(rows: &[TrackRow], path: &Path, exposed: Option<ExposedTime>) -> R
         }
         header.push("held");
         header.push("edge_cut");
+        if !camera.is_empty() {
+            header.extend(["camera_dx_px", "camera_dy_px"]);
+        }
         out.write_record(&header)?;
-        for r in rows {
+        for (i, r) in rows.iter().enumerate() {
             let (x, y, d, s, streak) = match r.detection {
                 Some(d) => (
                     format!("{:.3}", d.x_px),
@@ -458,6 +593,13 @@ fn write_rows(rows: &[TrackRow], path: &Path, exposed: Option<ExposedTime>) -> R
                 Some(d) => u8::from(d.edge_cut).to_string(),
                 None => String::new(),
             });
+            if !camera.is_empty() {
+                let shift = camera.get(i).copied().flatten();
+                record.extend(match shift {
+                    Some((dx, dy)) => [format!("{dx:.3}"), format!("{dy:.3}")],
+                    None => Default::default(),
+                });
+            }
             out.write_record(&record)?;
         }
         out.flush()

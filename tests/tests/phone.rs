@@ -31,6 +31,8 @@ struct Truth {
     t_exposed: f64,
     held: bool,
     visible: f64,
+    /// How far the hand-held camera moved the picture (px; 0 in renders from before it could).
+    camera: (f64, f64),
 }
 
 fn truth(stem: &str) -> (Vec<Truth>, Vec<f64>, Value) {
@@ -49,6 +51,10 @@ fn truth(stem: &str) -> (Vec<Truth>, Vec<f64>, Value) {
                 t_exposed: f(5),
                 held: &r[6] == "1",
                 visible: f(7),
+                camera: match (r.get(8), r.get(9)) {
+                    (Some(x), Some(y)) => (x.parse().unwrap(), y.parse().unwrap()),
+                    _ => (0.0, 0.0),
+                },
             }
         })
         .collect();
@@ -64,19 +70,34 @@ fn truth(stem: &str) -> (Vec<Truth>, Vec<f64>, Value) {
     (frames, impacts, camera)
 }
 
-/// One row of track.csv: frame, position (px) if any, held, cut by the frame's edge.
-type TrackRow = (usize, Option<(f64, f64)>, bool, bool);
+/// One row of track.csv: frame, position in the frame's own picture (px) if any, held, cut by
+/// the frame's edge, and the camera's shift (px) where track.csv gives one.
+type TrackRow = (usize, Option<(f64, f64)>, bool, bool, Option<(f64, f64)>);
 
 fn track(dir: &Path) -> Vec<TrackRow> {
     let mut rdr = csv::Reader::from_path(dir.join("track.csv")).unwrap();
     let headers = rdr.headers().unwrap().clone();
-    let column = |name: &str| headers.iter().position(|h| h == name).unwrap();
-    let (held, cut) = (column("held"), column("edge_cut"));
+    let column = |name: &str| headers.iter().position(|h| h == name);
+    let (held, cut) = (column("held").unwrap(), column("edge_cut").unwrap());
+    let camera = column("camera_dx_px").zip(column("camera_dy_px"));
     rdr.records()
         .map(|r| {
             let r = r.unwrap();
-            let xy = r[2].parse::<f64>().ok().zip(r[3].parse::<f64>().ok());
-            (r[1].parse().unwrap(), xy, &r[held] == "1", &r[cut] == "1")
+            let pair = |i: usize, j: usize| r[i].parse::<f64>().ok().zip(r[j].parse::<f64>().ok());
+            let shift = camera.and_then(|(i, j)| pair(i, j));
+            // x and y are taken back to the background's picture; the frame's own is theirs
+            // plus the camera's shift.
+            let xy = pair(2, 3).map(|(x, y)| {
+                let (dx, dy) = shift.unwrap_or((0.0, 0.0));
+                (x + dx, y + dy)
+            });
+            (
+                r[1].parse().unwrap(),
+                xy,
+                &r[held] == "1",
+                &r[cut] == "1",
+                shift,
+            )
         })
         .collect()
 }
@@ -258,6 +279,81 @@ fn a_frame_exposed_for_its_own_time_is_timed_at_its_own_middle() {
     assert!(
         (t - truth_t).abs() < 2e-3,
         "frame 70 timed {t} s, exposed at {truth_t} s"
+    );
+}
+
+#[test]
+fn a_phone_held_in_a_hand_has_its_cameras_motion_taken_out() {
+    // The picture sways by up to 3.8 px (a hand-held phone after its stabiliser) and the ball's
+    // track with it: before, the flights carried the camera's motion, r̂ 0.8114 (0.011 high)
+    // and α̂ 4.27°, `ok`. The shift of each frame is read off the room's texture and taken out.
+    let stem = "handheld_60fps_720p";
+    let run = assert_floors(stem);
+    let w = run.summary["warnings"].to_string();
+    assert!(w.contains("the camera moved"), "{w}");
+    let motion = &run.summary["input"]["track"]["camera_motion"];
+    assert!(num(&motion["max_px"]) > 2.0, "{motion}");
+    // Each frame's shift against the truth's, both about their means (the background the shifts
+    // are measured against is the picture at no one frame's shift).
+    let (frames, _, _) = truth(stem);
+    // (measured − true) shift of each frame.
+    let errors: Vec<(f64, f64)> = track(run.dir.path())
+        .iter()
+        .filter_map(|r| {
+            let t = frames.iter().find(|t| t.frame == r.0)?;
+            let (m, c) = (r.4?, t.camera);
+            Some((m.0 - c.0, m.1 - c.1))
+        })
+        .collect();
+    assert!(errors.len() >= 170, "{} frames with a shift", errors.len());
+    let n = errors.len() as f64;
+    let (mx, my) = (
+        errors.iter().map(|e| e.0).sum::<f64>() / n,
+        errors.iter().map(|e| e.1).sum::<f64>() / n,
+    );
+    let rms = (errors
+        .iter()
+        .map(|e| (e.0 - mx).powi(2) + (e.1 - my).powi(2))
+        .sum::<f64>()
+        / n)
+        .sqrt();
+    assert!(rms < 0.2, "the shifts are {rms} px RMS off the truth's");
+}
+
+#[test]
+fn a_phone_held_in_a_hand_and_turned_has_its_motion_read_in_the_turned_frame() {
+    // The same clip tagged to be shown a quarter turn round: the picture's shifts are read off
+    // the stored luma in the displayed frame's axes, so the answer is the unturned clip's.
+    let dir = tempfile::tempdir().unwrap();
+    let src = fixture("handheld_60fps_720p.mp4");
+    let turned = dir.path().join("turned.mp4");
+    let out = std::process::Command::new("ffmpeg")
+        .args(["-v", "error", "-nostdin", "-y", "-i"])
+        .arg(&src)
+        .args(["-map", "0", "-c", "copy", "-metadata:s:v:0", "rotate=90"])
+        .arg(&turned)
+        .output()
+        .expect("ffmpeg (scripts/setup installs it)");
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let (s0, s1) = (
+        crate::analyze::run_analyze(&[src.as_os_str()]).summary,
+        crate::analyze::run_analyze(&[turned.as_os_str()]).summary,
+    );
+    assert_eq!(
+        s1["input"]["video"]["width"], 720,
+        "{}",
+        s1["input"]["video"]
+    );
+    assert!(s1["input"]["track"]["camera_motion"].is_object());
+    let (r0, r1) = (num(&s0["restitution"]), num(&s1["restitution"]));
+    let (a0, a1) = (num(&s0["alpha_deg"]), num(&s1["alpha_deg"]));
+    assert!(
+        (r0 - r1).abs() < 0.002 && (a0 - a1).abs() < 0.1,
+        "r̂ {r0} {r1}, α̂ {a0} {a1}"
     );
 }
 

@@ -1,0 +1,323 @@
+//! The hand-held camera's motion: how far the picture has moved against the clip's background
+//! (the picture of what does not move), read off its texture, so that the ball's track can be
+//! taken back to one fixed picture.
+//!
+//! A phone held in a hand moves its picture by a pixel or more (a sway near 1 Hz, a tremor near
+//! 5 Hz, what the stabiliser leaves), and every detection moves with it: a 2 px shake bent the
+//! flights enough to read r̂ 0.02 high and α̂ 0.8° off, with an `ok` verdict.
+//!
+//! The offset d of a frame I against the reference R (the background) is the least-squares
+//! translation with a brightness gain g and offset b (auto exposure): I(p + d) ≈ g·R(p) + b over
+//! a few hundred textured pixels p of R (the strongest gradient in each cell of a grid, spread
+//! over the frame), by Gauss–Newton with R's gradient as the Jacobian, from the previous frame's
+//! d. Pixels the model does not explain (the ball, a hand, a person) are left out by their
+//! residual, beyond three MADs of the rest.
+
+/// One textured pixel of the reference: where it is, its value and gradient.
+#[derive(Debug, Clone, Copy)]
+struct Sample {
+    x: f64,
+    y: f64,
+    value: f64,
+    gx: f64,
+    gy: f64,
+}
+
+/// A picture's luma plane: `width` × `height` bytes in rows `stride` apart, as stored; read in
+/// the displayed frame's coordinates through `orientation`.
+#[derive(Debug, Clone, Copy)]
+pub struct Luma<'a> {
+    pub data: &'a [u8],
+    pub stride: usize,
+    pub width: usize,
+    pub height: usize,
+    pub orientation: crate::orientation::Orientation,
+}
+
+impl Luma<'_> {
+    fn at(&self, x: usize, y: usize) -> f64 {
+        self.data[y * self.stride + x] as f64
+    }
+
+    /// Bilinear value at the displayed point (x, y) (pixel centres at integers); None outside.
+    fn sample(&self, x: f64, y: f64) -> Option<f64> {
+        let o = self.orientation;
+        let (u, v) = if o.transpose { (y, x) } else { (x, y) };
+        let u = if o.flip_x {
+            self.width as f64 - 1.0 - u
+        } else {
+            u
+        };
+        let v = if o.flip_y {
+            self.height as f64 - 1.0 - v
+        } else {
+            v
+        };
+        if !(u >= 0.0 && v >= 0.0) {
+            return None;
+        }
+        let (x0, y0) = (u.floor() as usize, v.floor() as usize);
+        if x0 + 1 >= self.width || y0 + 1 >= self.height {
+            return None;
+        }
+        let (ax, ay) = (u - x0 as f64, v - y0 as f64);
+        let top = self.at(x0, y0) * (1.0 - ax) + self.at(x0 + 1, y0) * ax;
+        let bottom = self.at(x0, y0 + 1) * (1.0 - ax) + self.at(x0 + 1, y0 + 1) * ax;
+        Some(top * (1.0 - ay) + bottom * ay)
+    }
+}
+
+/// The luma of a BGR picture (BT.601 weights, 8 bits), for a reference.
+pub fn luma_of_bgr(bgr: &[u8]) -> Vec<u8> {
+    bgr.chunks_exact(3)
+        .map(|p| ((29 * p[0] as u32 + 150 * p[1] as u32 + 77 * p[2] as u32 + 128) >> 8) as u8)
+        .collect()
+}
+
+/// The grid's cell (px): one sample each.
+const CELL_PX: usize = 24;
+/// The least gradient (levels a pixel) a sample needs: an edge, not sensor noise.
+const MIN_GRADIENT: f64 = 6.0;
+/// Fewer textured samples than this, or too few along a direction, and the motion is not told.
+const MIN_SAMPLES: usize = 40;
+/// The least curvature along the weaker direction, in samples of [`MIN_GRADIENT`]: a frame
+/// textured only along one direction (a bare wall and a floor's edge) cannot tell the other.
+const MIN_WEAK_CURVATURE: f64 = 20.0 * MIN_GRADIENT * MIN_GRADIENT;
+/// The least ratio of the structure tensor's eigenvalues: a room (a picture's frame, a door)
+/// gives 0.2–0.3 on the renders and 0.3–0.45 on the two real clips; a bare wall under 0.04.
+const MIN_ISOTROPY: f64 = 0.1;
+/// Gauss–Newton steps at most, and the step (px) under which the offset has settled.
+const MAX_STEPS: usize = 12;
+const SETTLED_PX: f64 = 1e-3;
+/// The least residual (levels) a sample may have and still count: the codec's and the
+/// sensor's noise.
+const MIN_LIMIT: f64 = 4.0;
+/// The largest offset the estimate follows from one frame to the next (px): beyond it the
+/// linearisation is lost (a pan, a cut).
+const MAX_STEP_PX: f64 = 3.0;
+
+/// The camera's motion against a reference picture.
+pub struct CameraMotion {
+    samples: Vec<Sample>,
+    last: (f64, f64),
+}
+
+impl CameraMotion {
+    /// From the reference picture (a luma plane of `width` × `height`, displayed: the clip's
+    /// background, which leaves out what moves): None when it has too little texture to tell a
+    /// motion in both directions (a bare wall).
+    pub fn new(reference: &[u8], width: usize, height: usize) -> Option<CameraMotion> {
+        let samples = textured_samples(reference, width, height);
+        let all: Vec<&Sample> = samples.iter().collect();
+        (samples.len() >= MIN_SAMPLES && tells_both_directions(&all)).then_some(CameraMotion {
+            samples,
+            last: (0.0, 0.0),
+        })
+    }
+
+    /// How far `frame`'s picture has moved against the reference (px, right and down); None
+    /// when it cannot be told (too few samples agree, or the fit leaves the linear range).
+    pub fn offset(&mut self, frame: Luma<'_>) -> Option<(f64, f64)> {
+        let d = self.fit(frame, self.last)?;
+        self.last = d;
+        Some(d)
+    }
+
+    fn fit(&self, frame: Luma<'_>, start: (f64, f64)) -> Option<(f64, f64)> {
+        let (mut d, mut gain, mut bias) = (start, 1.0, 0.0);
+        for _ in 0..MAX_STEPS {
+            let residuals: Vec<Option<f64>> = self
+                .samples
+                .iter()
+                .map(|s| {
+                    frame
+                        .sample(s.x + d.0, s.y + d.1)
+                        .map(|v| v - gain * s.value - bias)
+                })
+                .collect();
+            let mut sizes: Vec<f64> = residuals.iter().flatten().map(|e| e.abs()).collect();
+            if sizes.len() < MIN_SAMPLES {
+                return None;
+            }
+            sizes.sort_by(f64::total_cmp);
+            let limit = (3.0 * 1.4826 * sizes[sizes.len() / 2]).max(MIN_LIMIT);
+            let mut ata = nalgebra::Matrix4::<f64>::zeros();
+            let mut atb = nalgebra::Vector4::<f64>::zeros();
+            let mut kept = Vec::new();
+            for (s, e) in self.samples.iter().zip(&residuals) {
+                let Some(e) = *e else { continue };
+                if e.abs() > limit {
+                    continue;
+                }
+                kept.push(s);
+                let j = nalgebra::Vector4::new(gain * s.gx, gain * s.gy, s.value, 1.0);
+                ata += j * j.transpose();
+                atb += j * e;
+            }
+            // The samples that agree must still tell both directions (the texture left when
+            // the ball, a hand or a person covers part of it).
+            if kept.len() < MIN_SAMPLES || !tells_both_directions(&kept) {
+                return None;
+            }
+            // e = I(p + d) − gR − b has ∂e/∂d = ∇I ≈ g∇R, ∂e/∂g = −R, ∂e/∂b = −1; with the
+            // last two signs flipped in j, the Gauss–Newton step is (−Δd, Δg, Δb).
+            let step = ata.lu().solve(&atb)?;
+            d = (d.0 - step[0], d.1 - step[1]);
+            gain += step[2];
+            bias += step[3];
+            if (d.0 - start.0).hypot(d.1 - start.1) > MAX_STEP_PX || !gain.is_finite() {
+                return None;
+            }
+            if step[0].hypot(step[1]) < SETTLED_PX {
+                break;
+            }
+        }
+        Some(d)
+    }
+}
+
+/// Whether `samples` tell a shift along every direction: the structure tensor Σ ∇R∇Rᵀ's
+/// smaller eigenvalue is at least [`MIN_WEAK_CURVATURE`] and [`MIN_ISOTROPY`] of its larger. A
+/// straight edge tells only the shift across it; a bare wall and a floor's edge, however many
+/// samples they give, no more (their ratio on the renders: 0.007 to 0.033).
+fn tells_both_directions(samples: &[&Sample]) -> bool {
+    let (sxx, syy, sxy) = samples.iter().fold((0.0, 0.0, 0.0), |(a, b, c), s| {
+        (a + s.gx * s.gx, b + s.gy * s.gy, c + s.gx * s.gy)
+    });
+    let (mean, half_gap) = (
+        0.5 * (sxx + syy),
+        (0.25 * (sxx - syy).powi(2) + sxy * sxy).sqrt(),
+    );
+    let (weak, strong) = (mean - half_gap, mean + half_gap);
+    weak >= MIN_WEAK_CURVATURE && weak >= MIN_ISOTROPY * strong
+}
+
+/// The pixel of strongest gradient in each cell of the grid, where it is strong enough.
+fn textured_samples(r: &[u8], width: usize, height: usize) -> Vec<Sample> {
+    let mut out = Vec::new();
+    if width < 3 || height < 3 || r.len() < width * height {
+        return out;
+    }
+    let at = |x: usize, y: usize| r[y * width + x] as f64;
+    for cy in (1..height - 1).step_by(CELL_PX) {
+        for cx in (1..width - 1).step_by(CELL_PX) {
+            let mut best: Option<Sample> = None;
+            for y in cy..(cy + CELL_PX).min(height - 1) {
+                for x in cx..(cx + CELL_PX).min(width - 1) {
+                    let gx = 0.5 * (at(x + 1, y) - at(x - 1, y));
+                    let gy = 0.5 * (at(x, y + 1) - at(x, y - 1));
+                    let g2 = gx * gx + gy * gy;
+                    if g2 >= MIN_GRADIENT * MIN_GRADIENT
+                        && best.is_none_or(|b| g2 > b.gx * b.gx + b.gy * b.gy)
+                    {
+                        best = Some(Sample {
+                            x: x as f64,
+                            y: y as f64,
+                            value: at(x, y),
+                            gx,
+                            gy,
+                        });
+                    }
+                }
+            }
+            out.extend(best);
+        }
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A room's wall with a framed picture and a door's edge (luma), its edges spread over
+    /// 3 px as a phone's optics and demosaicing spread them, moved by `d` px, the brightness
+    /// scaled by `gain`, with a "ball" disc at `ball`.
+    pub(super) fn scene(w: usize, h: usize, d: (f64, f64), gain: f64, ball: (f64, f64)) -> Vec<u8> {
+        // 0 outside, 1 inside the band lo < u < hi, ramped over 3 px at each end.
+        let band = |u: f64, lo: f64, hi: f64| {
+            ((u - lo) / 3.0 + 0.5)
+                .clamp(0.0, 1.0)
+                .min(((hi - u) / 3.0 + 0.5).clamp(0.0, 1.0))
+        };
+        let value = |x: f64, y: f64| -> f64 {
+            let (x, y) = (x - d.0, y - d.1);
+            let ball_cover = (16.0 - (x - ball.0).hypot(y - ball.1) + 0.5).clamp(0.0, 1.0);
+            let frame = band(x, 60.0, 220.0) * band(y, 40.0, 160.0);
+            let inside = band(x, 72.0, 208.0) * band(y, 52.0, 148.0);
+            let door = band(x, 340.0, 352.0);
+            let floor = band(y, 200.0 + 0.05 * x, 1e9);
+            let mut v = 170.0 + 0.05 * y;
+            v += (40.0 - v) * frame;
+            v += (120.0 - v) * inside;
+            v += (80.0 - v) * door;
+            v += (60.0 - v) * floor;
+            v + (230.0 - v) * ball_cover
+        };
+        let mut out = vec![0u8; w * h];
+        for y in 0..h {
+            for x in 0..w {
+                out[y * w + x] = (gain * value(x as f64, y as f64)).round().clamp(0.0, 255.0) as u8;
+            }
+        }
+        out
+    }
+
+    fn luma(data: &[u8], w: usize, h: usize) -> Luma<'_> {
+        Luma {
+            data,
+            stride: w,
+            width: w,
+            height: h,
+            orientation: crate::orientation::Orientation::IDENTITY,
+        }
+    }
+
+    #[test]
+    fn a_moved_picture_is_measured_to_a_twentieth_of_a_pixel_whatever_the_ball_and_exposure() {
+        let (w, h) = (400, 280);
+        let first = scene(w, h, (0.0, 0.0), 1.0, (120.0, 180.0));
+        let mut motion = CameraMotion::new(&first, w, h).unwrap();
+        // A sway, the ball elsewhere each frame, the exposure drifting by 6 %.
+        for k in 1..30 {
+            let t = k as f64 / 30.0;
+            let d = (1.8 * (6.0 * t).sin(), -1.2 * (4.0 * t).sin());
+            let gain = 1.0 + 0.06 * (3.0 * t).sin();
+            let frame = scene(
+                w,
+                h,
+                d,
+                gain,
+                (120.0 + 6.0 * k as f64, 180.0 - 4.0 * k as f64),
+            );
+            let got = motion.offset(luma(&frame, w, h)).unwrap();
+            assert!(
+                (got.0 - d.0).abs() < 0.05 && (got.1 - d.1).abs() < 0.05,
+                "frame {k}: {got:?} for {d:?}"
+            );
+        }
+    }
+
+    #[test]
+    fn a_bare_wall_cannot_tell_the_motion() {
+        // Only the floor's edge and a vertical light gradient: nothing tells a move along x.
+        let (w, h) = (400, 280);
+        let mut bare = vec![0u8; w * h];
+        for y in 0..h {
+            for x in 0..w {
+                bare[y * w + x] = if y > 200 { 60 } else { (170 + y / 20) as u8 };
+            }
+        }
+        assert!(CameraMotion::new(&bare, w, h).is_none());
+    }
+
+    #[test]
+    fn a_still_camera_reads_no_motion() {
+        let (w, h) = (400, 280);
+        let first = scene(w, h, (0.0, 0.0), 1.0, (120.0, 180.0));
+        let mut motion = CameraMotion::new(&first, w, h).unwrap();
+        let later = scene(w, h, (0.0, 0.0), 1.0, (240.0, 100.0));
+        let d = motion.offset(luma(&later, w, h)).unwrap();
+        assert!(d.0.abs() < 0.01 && d.1.abs() < 0.01, "{d:?}");
+    }
+}
