@@ -102,7 +102,7 @@ pub fn fit_arc_with_drag(
 /// points' mean time. Over a few frames the drag's acceleration changes by little (its change
 /// over 0.1 s of a table-tennis ball at 3 m/s bends the path by under 0.1 mm from the
 /// parabola's), so this is the flight with drag to what a scan for impacts needs, in closed form.
-pub fn fit_arc_with_mean_drag(
+fn fit_arc_with_mean_drag(
     points: &[Point],
     accel: [f64; 2],
     drag_k: f64,

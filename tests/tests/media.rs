@@ -21,7 +21,8 @@ fn plate() -> PathBuf {
 const R_AGREE: f64 = 0.002;
 const ALPHA_AGREE_DEG: f64 = 0.1;
 
-fn ffmpeg(args: &[&str]) {
+/// `ffmpeg -v error -nostdin -y ARGS`, which must succeed.
+pub(crate) fn ffmpeg(args: &[&str]) {
     let out = std::process::Command::new("ffmpeg")
         .args(["-v", "error", "-nostdin", "-y"])
         .args(args)

@@ -327,18 +327,17 @@ fn a_phone_held_in_a_hand_and_turned_has_its_motion_read_in_the_turned_frame() {
     let dir = tempfile::tempdir().unwrap();
     let src = fixture("handheld_60fps_720p.mp4");
     let turned = dir.path().join("turned.mp4");
-    let out = std::process::Command::new("ffmpeg")
-        .args(["-v", "error", "-nostdin", "-y", "-i"])
-        .arg(&src)
-        .args(["-map", "0", "-c", "copy", "-metadata:s:v:0", "rotate=90"])
-        .arg(&turned)
-        .output()
-        .expect("ffmpeg (scripts/setup installs it)");
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    crate::media::ffmpeg(&[
+        "-i",
+        src.to_str().unwrap(),
+        "-map",
+        "0",
+        "-c",
+        "copy",
+        "-metadata:s:v:0",
+        "rotate=90",
+        turned.to_str().unwrap(),
+    ]);
     let (s0, s1) = (
         crate::analyze::run_analyze(&[src.as_os_str()]).summary,
         crate::analyze::run_analyze(&[turned.as_os_str()]).summary,
