@@ -47,11 +47,121 @@ impl Background {
         }
     }
 
+    /// Moves the background toward `img` (BGR of the same size) where nothing is in front of it:
+    /// pixels whose largest channel difference is under `threshold` (the foreground's), and
+    /// outside the circles of radius `keep_out` (px) about `near` (the ball's recent centres), by
+    /// half of each channel's difference beyond `deadband` (rounded up). A static scene is left as
+    /// it is (its differences are noise); a slow change of light is followed before it crosses the
+    /// foreground threshold.
+    pub fn follow(
+        &mut self,
+        img: &[u8],
+        threshold: u8,
+        deadband: u8,
+        near: &[(f64, f64)],
+        keep_out: f64,
+    ) {
+        let (w, h) = (self.width, self.height);
+        if img.len() != self.bgr.len() || w == 0 {
+            return;
+        }
+        let mut excluded: Vec<(usize, usize)> = Vec::new();
+        for (y, (bg_row, img_row)) in self
+            .bgr
+            .chunks_exact_mut(3 * w)
+            .zip(img.chunks_exact(3 * w))
+            .take(h)
+            .enumerate()
+        {
+            excluded_runs(near, keep_out, y, w, &mut excluded);
+            let mut x = 0;
+            for &(x0, x1) in excluded.iter().chain([(w, w)].iter()) {
+                if x0 > x {
+                    follow_run(
+                        &mut bg_row[3 * x..3 * x0],
+                        &img_row[3 * x..3 * x0],
+                        threshold,
+                        deadband,
+                    );
+                }
+                x = x.max(x1);
+            }
+        }
+    }
+
     pub fn image(&self) -> Image<'_> {
         Image {
             bgr: &self.bgr,
             width: self.width,
             height: self.height,
+        }
+    }
+}
+
+/// The pixel runs `[x0, x1)` of row `y` (sorted, merged) whose centres are within `radius` of
+/// one of `centres`: strictly, (x + ½ − cx)² + (y + ½ − cy)² < radius².
+fn excluded_runs(
+    centres: &[(f64, f64)],
+    radius: f64,
+    y: usize,
+    w: usize,
+    out: &mut Vec<(usize, usize)>,
+) {
+    out.clear();
+    let yf = y as f64 + 0.5;
+    for &(cx, cy) in centres {
+        let dy = cy - yf;
+        let half2 = radius * radius - dy * dy;
+        if half2.is_nan() || half2 <= 0.0 {
+            continue;
+        }
+        let half = half2.sqrt();
+        // A run a pixel wider than x + ½ ∈ (cx − half, cx + half), shrunk by the test itself:
+        // the disc's pixels in a row are one run.
+        let inside = |x: usize| (cx - (x as f64 + 0.5)).powi(2) + dy * dy < radius * radius;
+        let mut x0 = (cx - half - 1.5).floor().max(0.0) as usize;
+        let mut x1 = ((cx + half + 0.5).ceil().max(0.0) as usize).min(w);
+        while x0 < x1 && !inside(x0) {
+            x0 += 1;
+        }
+        while x1 > x0 && !inside(x1 - 1) {
+            x1 -= 1;
+        }
+        if x1 > x0 {
+            out.push((x0, x1));
+        }
+    }
+    out.sort_unstable();
+    let mut kept = 0;
+    for i in 0..out.len() {
+        if kept > 0 && out[i].0 <= out[kept - 1].1 {
+            out[kept - 1].1 = out[kept - 1].1.max(out[i].1);
+        } else {
+            out[kept] = out[i];
+            kept += 1;
+        }
+    }
+    out.truncate(kept);
+}
+
+/// [`Background::follow`] over one run of BGR pixels.
+fn follow_run(bg: &mut [u8], img: &[u8], threshold: u8, deadband: u8) {
+    for (b, p) in bg.chunks_exact_mut(3).zip(img.chunks_exact(3)) {
+        let d = [
+            p[0].abs_diff(b[0]),
+            p[1].abs_diff(b[1]),
+            p[2].abs_diff(b[2]),
+        ];
+        if d[0].max(d[1]).max(d[2]) >= threshold {
+            continue;
+        }
+        for k in 0..3 {
+            let step = d[k].saturating_sub(deadband).div_ceil(2);
+            b[k] = if p[k] > b[k] {
+                b[k] + step
+            } else {
+                b[k] - step
+            };
         }
     }
 }
@@ -113,6 +223,90 @@ fn median_into(frames: &[&[u8]], start: usize, out: &mut [u8]) {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The update pixel by pixel, as [`Background::follow`] states it.
+    fn follow_each_pixel(
+        bg: &mut Background,
+        img: &[u8],
+        threshold: u8,
+        deadband: u8,
+        near: &[(f64, f64)],
+        keep_out: f64,
+    ) {
+        let w = bg.width;
+        for y in 0..bg.height {
+            for x in 0..w {
+                let (xf, yf) = (x as f64 + 0.5, y as f64 + 0.5);
+                if near
+                    .iter()
+                    .any(|p| (p.0 - xf).powi(2) + (p.1 - yf).powi(2) < keep_out * keep_out)
+                {
+                    continue;
+                }
+                let i = 3 * (y * w + x);
+                let d = (0..3)
+                    .map(|k| img[i + k].abs_diff(bg.bgr[i + k]))
+                    .max()
+                    .unwrap();
+                if d >= threshold {
+                    continue;
+                }
+                for k in 0..3 {
+                    let (b, p) = (bg.bgr[i + k] as i16, img[i + k] as i16);
+                    let beyond = (p - b).abs() - deadband as i16;
+                    if beyond > 0 {
+                        bg.bgr[i + k] = (b + (p - b).signum() * ((beyond + 1) / 2)) as u8;
+                    }
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn the_background_follows_the_frame_where_nothing_is_in_front_of_it() {
+        let mut seed = 99u64;
+        let mut byte = || {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (seed >> 56) as u8
+        };
+        let (w, h) = (53, 41);
+        for trial in 0..40 {
+            let bgr: Vec<u8> = (0..3 * w * h).map(|_| byte()).collect();
+            // Frames near the background (a change of light and noise), with foreground.
+            let img: Vec<u8> = bgr
+                .iter()
+                .map(|&b| match byte() {
+                    0..=9 => byte(),
+                    r => b.saturating_add(r % 9).saturating_sub(4 + (trial % 3) as u8),
+                })
+                .collect();
+            // Centres inside, at the edges and off the frame; radii down to under a pixel and
+            // centres on pixel boundaries, where the strict inequality decides.
+            let near: Vec<(f64, f64)> = (0..trial % 5)
+                .map(|k| match k {
+                    0 => (f64::from(byte()) / 4.0 - 5.0, f64::from(byte()) / 5.0 - 3.0),
+                    1 => (20.5, 10.5),
+                    2 => (-3.0, 7.5),
+                    _ => (f64::from(byte() % 60), f64::from(byte() % 45)),
+                })
+                .collect();
+            let keep_out = [8.0, 0.7, 3.0, 12.5, 2.0][trial % 5];
+            let (threshold, deadband) = (12 + (trial % 7) as u8, 1 + (trial % 3) as u8);
+            let mut fast = Background {
+                bgr: bgr.clone(),
+                width: w,
+                height: h,
+                noise: 1.0,
+            };
+            let mut each = fast.clone();
+            fast.follow(&img, threshold, deadband, &near, keep_out);
+            follow_each_pixel(&mut each, &img, threshold, deadband, &near, keep_out);
+            assert_eq!(fast.bgr, each.bgr, "trial {trial}");
+            assert_ne!(fast.bgr, bgr, "trial {trial}: nothing followed");
+        }
+    }
 
     #[test]
     fn the_lane_sort_median_is_the_median_of_every_byte() {

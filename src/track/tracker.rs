@@ -440,44 +440,13 @@ impl Tracker {
             _ => {}
         }
         self.bg_updated_t = Some(t);
-        let img = &frame.rows(0, self.bg.height);
+        let img = frame.rows(0, self.bg.height);
         let d = self.typical_diameter().unwrap_or(0.0);
         let keep_out = (2.0 * d + self.last_streak).max(8.0);
         let near_ball: Vec<(f64, f64)> = self.recent.iter().map(|p| (p.x, p.y)).collect();
-        let (w, h) = (self.bg.width, self.bg.height);
-        let threshold = self.threshold;
-        let deadband = (2.0 * self.bg.noise).ceil() as i16 + 1;
-        for y in 0..h {
-            let yf = y as f64 + 0.5;
-            // Rows far from every recent position need no distance test per pixel.
-            let row_near: Vec<(f64, f64)> = near_ball
-                .iter()
-                .copied()
-                .filter(|p| (p.1 - yf).abs() < keep_out)
-                .collect();
-            for x in 0..w {
-                if !row_near.is_empty() {
-                    let xf = x as f64 + 0.5;
-                    if row_near
-                        .iter()
-                        .any(|p| (p.0 - xf).powi(2) + (p.1 - yf).powi(2) < keep_out * keep_out)
-                    {
-                        continue;
-                    }
-                }
-                if fg_diff(img, &self.bg, x, y) >= threshold {
-                    continue;
-                }
-                let i = 3 * (y * w + x);
-                for k in 0..3 {
-                    let (b, p) = (self.bg.bgr[i + k] as i16, img.bgr[i + k] as i16);
-                    let beyond = (p - b).abs() - deadband;
-                    if beyond > 0 {
-                        self.bg.bgr[i + k] = (b + (p - b).signum() * ((beyond + 1) / 2)) as u8;
-                    }
-                }
-            }
-        }
+        let deadband = ((2.0 * self.bg.noise).ceil() + 1.0).min(255.0) as u8;
+        self.bg
+            .follow(img.bgr, self.threshold, deadband, &near_ball, keep_out);
     }
 
     /// True when the ball has not moved by a quarter of its diameter for half a second: a static
