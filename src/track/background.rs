@@ -144,25 +144,53 @@ fn excluded_runs(
     out.truncate(kept);
 }
 
-/// [`Background::follow`] over one run of BGR pixels.
+/// [`Background::follow`] over one run of BGR pixels, in blocks of byte-wise steps the compiler
+/// makes vector instructions of: a pixel's three bytes are told apart by their place in the
+/// block, and no step branches (the sign of a difference is noise, a branch on it mispredicted
+/// half the time). A pixel-by-pixel loop took five times as long.
 fn follow_run(bg: &mut [u8], img: &[u8], threshold: u8, deadband: u8) {
-    for (b, p) in bg.chunks_exact_mut(3).zip(img.chunks_exact(3)) {
-        let d = [
-            p[0].abs_diff(b[0]),
-            p[1].abs_diff(b[1]),
-            p[2].abs_diff(b[2]),
-        ];
-        if d[0].max(d[1]).max(d[2]) >= threshold {
-            continue;
+    const BYTES: usize = 3 * 64;
+    // Which bytes of a block are a pixel's first, second and third.
+    let channel =
+        |c: usize| -> [u8; BYTES] { std::array::from_fn(|i| u8::from(i % 3 == c).wrapping_neg()) };
+    let (first, second, third) = (channel(0), channel(1), channel(2));
+    let block = |b: &mut [u8; BYTES], p: &[u8; BYTES]| {
+        // over[2 + i]: byte i is at or over the threshold (0xFF), with two bytes of room each
+        // side.
+        let mut over = [0u8; BYTES + 4];
+        let mut step = [0u8; BYTES];
+        for i in 0..BYTES {
+            let d = p[i].abs_diff(b[i]);
+            over[2 + i] = u8::from(d >= threshold).wrapping_neg();
+            step[i] = d.saturating_sub(deadband).div_ceil(2);
         }
-        for k in 0..3 {
-            let step = d[k].saturating_sub(deadband).div_ceil(2);
-            b[k] = if p[k] > b[k] {
-                b[k] + step
-            } else {
-                b[k] - step
-            };
+        for i in 0..BYTES {
+            // Any of its pixel's bytes over the threshold: the bytes i..i+3, i-1..i+2 or
+            // i-2..i+1 as i is the pixel's first, second or third.
+            let pixel_over = (first[i] & (over[i + 2] | over[i + 3] | over[i + 4]))
+                | (second[i] & (over[i + 1] | over[i + 2] | over[i + 3]))
+                | (third[i] & (over[i] | over[i + 1] | over[i + 2]));
+            let s = step[i] & !pixel_over;
+            let up = u8::from(p[i] > b[i]).wrapping_neg();
+            b[i] = b[i].wrapping_add(s & up).wrapping_sub(s & !up);
         }
+    };
+    let n = bg.len().min(img.len());
+    let (bg, img) = (&mut bg[..n], &img[..n]);
+    for (b, p) in bg.chunks_exact_mut(BYTES).zip(img.chunks_exact(BYTES)) {
+        block(
+            b.try_into().expect("a block"),
+            p.try_into().expect("a block"),
+        );
+    }
+    // The last part block, padded with pixels that stay as they are.
+    let tail = n % BYTES;
+    if tail > 0 {
+        let (mut b, mut p) = ([0u8; BYTES], [0u8; BYTES]);
+        b[..tail].copy_from_slice(&bg[n - tail..]);
+        p[..tail].copy_from_slice(&img[n - tail..]);
+        block(&mut b, &p);
+        bg[n - tail..].copy_from_slice(&b[..tail]);
     }
 }
 
@@ -271,7 +299,8 @@ mod tests {
                 .wrapping_add(1442695040888963407);
             (seed >> 56) as u8
         };
-        let (w, h) = (53, 41);
+        // Rows of two whole blocks of 64 pixels and a part one.
+        let (w, h) = (150, 31);
         for trial in 0..40 {
             let bgr: Vec<u8> = (0..3 * w * h).map(|_| byte()).collect();
             // Frames near the background (a change of light and noise), with foreground.
@@ -279,7 +308,9 @@ mod tests {
                 .iter()
                 .map(|&b| match byte() {
                     0..=9 => byte(),
-                    r => b.saturating_add(r % 9).saturating_sub(4 + (trial % 3) as u8),
+                    r => b
+                        .saturating_add(r % 9)
+                        .saturating_sub(4 + (trial % 3) as u8),
                 })
                 .collect();
             // Centres inside, at the edges and off the frame; radii down to under a pixel and
