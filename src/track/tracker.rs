@@ -43,6 +43,12 @@ impl Default for TrackerConfig {
     }
 }
 
+/// Recent detections over which a followed object's size is compared…
+const SIZE_SWING_DETECTIONS: usize = 6;
+
+/// …and the most its largest may be of its smallest for it to be a ball.
+const SIZE_SWING: f64 = 2.0;
+
 /// Frames a candidate must be followed, moving steadily, before it is taken for the ball.
 const CHAIN: usize = 4;
 
@@ -458,6 +464,33 @@ impl Tracker {
         last.t - self.moved_t > 0.5
     }
 
+    /// Whether what is followed changed size by more than [`SIZE_SWING`] over the recent
+    /// detections: a ball's image keeps its size (the diameter is the coverage's short axis,
+    /// which motion blur does not widen); bits of one between fingers, or of a hand, do not.
+    fn size_swings(&self) -> bool {
+        if self.recent.len() < SIZE_SWING_DETECTIONS {
+            return false;
+        }
+        let (lo, hi) = self
+            .recent
+            .iter()
+            .fold((f64::INFINITY, 0.0f64), |(lo, hi), p| {
+                (lo.min(p.d), hi.max(p.d))
+            });
+        hi > SIZE_SWING * lo
+    }
+
+    /// Drops a track of something that is not the ball: its colour (unless given) and its
+    /// having flown, so that the ball is searched for afresh and its hold is told again.
+    fn forget_what_was_followed(&mut self) {
+        self.confirmed = false;
+        if self.cfg.color_bgr.is_none() {
+            self.color = None;
+        }
+        self.before_found.get_or_insert_with(Vec::new);
+        self.lose_track();
+    }
+
     fn accept(&mut self, t: f64, m: &Moments) {
         let start = *self.run_start.get_or_insert((m.cx, m.cy));
         self.last_streak = m.streak;
@@ -566,6 +599,10 @@ impl Tracker {
                     // Followed something that has stopped for eight frames: a static object, or
                     // the ball come to rest; either way no flight to measure. Search afresh.
                     self.lose_track();
+                    return Vec::new();
+                }
+                if self.size_swings() {
+                    self.forget_what_was_followed();
                     return Vec::new();
                 }
                 vec![(

@@ -151,27 +151,27 @@ fn assert_floors(stem: &str) -> crate::analyze::Run {
     run
 }
 
-#[test]
-fn a_ball_held_under_a_swaying_hand_is_found_when_it_is_let_go() {
-    // The hand sways the ball by a quarter diameter at about 1 Hz for 1.5 s: the tracker once
-    // locked on to pieces of it, kept their colour and never saw the ball fall (r̂ 1.04,
-    // doubtful).
-    let stem = "hold_60fps_720p";
+/// The floors on a render of a ball held under a swaying hand, and its hold: every frame the ball
+/// is in the hand is reported held, with no position; the held run ends where the ball is first
+/// seen falling, within six frames of the release (the ball is first clear of its hand there).
+fn assert_held_then_let_go(stem: &str) {
     let run = assert_floors(stem);
     let (frames, _, _) = truth(stem);
     let rows = track(run.dir.path());
-    // Every frame the ball is in the hand is reported held, with no position; the held run
-    // ends where the ball is first seen falling.
     for t in frames.iter().filter(|t| t.held) {
         let row = rows.iter().find(|r| r.0 == t.frame).unwrap();
-        assert!(row.2 && row.1.is_none(), "frame {}: {row:?}", t.frame);
+        assert!(
+            row.2 && row.1.is_none(),
+            "{stem} frame {}: {row:?}",
+            t.frame
+        );
     }
     let first_seen = rows.iter().find(|r| r.1.is_some()).unwrap().0;
     assert!(rows.iter().all(|r| !r.2 || r.0 < first_seen));
     let release = frames.iter().filter(|t| t.held).count();
     assert!(
         first_seen - release <= 6,
-        "first seen {first_seen}, released {release}"
+        "{stem}: first seen {first_seen}, released {release}"
     );
     // The summary and the terminal say so.
     let track = &run.summary["input"]["track"];
@@ -181,6 +181,25 @@ fn a_ball_held_under_a_swaying_hand_is_found_when_it_is_let_go() {
         "{}",
         run.stderr
     );
+}
+
+#[test]
+fn a_ball_held_under_a_swaying_hand_is_found_when_it_is_let_go() {
+    // The hand sways the ball by a quarter diameter at about 1 Hz for 1.5 s: the tracker once
+    // locked on to pieces of it, kept their colour and never saw the ball fall (r̂ 1.04,
+    // doubtful).
+    assert_held_then_let_go("hold_60fps_720p");
+}
+
+#[test]
+fn a_ball_held_for_three_seconds_is_not_taken_for_the_bits_of_it_between_the_fingers() {
+    // Held for 3 s, the 60 px ball (45 % of it in view between the fingers) is part of the
+    // background, and the tracker, before it knew the ball's size, followed bits of it 2–15 px
+    // wide from frame 27 to the release: 91 of them were reported as flight, the ball was first
+    // seen a frame later than the floor allows (113 of 119 free frames), and the analysis read
+    // r̂ 0.814 with the flights at 1.15 g, doubtful. A followed object whose size swings by more
+    // than twice over six detections is no ball, and is dropped.
+    assert_held_then_let_go("hold_3s_60fps_720p");
 }
 
 #[test]
