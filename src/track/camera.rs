@@ -96,10 +96,26 @@ const MIN_LIMIT: f64 = 4.0;
 /// linearisation is lost (a pan, a cut).
 const MAX_STEP_PX: f64 = 3.0;
 
+/// The brightness gains a frame may have against the reference: auto exposure changes it by
+/// tens of percent; a gain near 0 fits any featureless frame (a cut to grey) with its offset.
+const GAIN_RANGE: (f64, f64) = (0.5, 2.0);
+
+/// How far from the reference a frame with no lock is searched for (px, each way)…
+const SEARCH_PX: usize = 12;
+/// …with each sample's residual capped at this (levels)…
+const SEARCH_CAP: f64 = 40.0;
+/// …and, when nothing was found, again after this many frames (the search costs a few
+/// hundred fits' worth of samples).
+const SEARCH_EVERY_FRAMES: usize = 5;
+
 /// The camera's motion against a reference picture.
 pub struct CameraMotion {
     samples: Vec<Sample>,
-    last: (f64, f64),
+    /// The last offset measured, and whether it was the last frame's (the lock holds).
+    last: Option<(f64, f64)>,
+    locked: bool,
+    /// Frames to wait before the next wide search, after one that found nothing.
+    search_in: usize,
 }
 
 impl CameraMotion {
@@ -111,16 +127,68 @@ impl CameraMotion {
         let all: Vec<&Sample> = samples.iter().collect();
         (samples.len() >= MIN_SAMPLES && tells_both_directions(&all)).then_some(CameraMotion {
             samples,
-            last: (0.0, 0.0),
+            last: None,
+            locked: false,
+            search_in: 0,
         })
     }
 
     /// How far `frame`'s picture has moved against the reference (px, right and down); None
     /// when it cannot be told (too few samples agree, or the fit leaves the linear range).
+    /// Followed from the last frame's offset; the first frame, and the first after the lock was
+    /// lost, are searched for over whole pixels first (the reference is the median of half a
+    /// second's frames, which a hand-held phone's first frame can be several px from).
     pub fn offset(&mut self, frame: Luma<'_>) -> Option<(f64, f64)> {
-        let d = self.fit(frame, self.last)?;
-        self.last = d;
-        Some(d)
+        let start = if self.locked {
+            self.last
+        } else if self.search_in == 0 {
+            self.search_in = SEARCH_EVERY_FRAMES - 1;
+            self.nearest_whole_shift(frame)
+        } else {
+            // Between searches, from where it was last (the camera may have come back).
+            self.search_in -= 1;
+            self.last
+        };
+        let d = start.and_then(|start| self.fit(frame, start));
+        self.locked = d.is_some();
+        if d.is_some() {
+            self.last = d;
+            self.search_in = 0;
+        }
+        d
+    }
+
+    /// The whole-pixel shift within [`SEARCH_PX`] that best matches the samples: least sum of
+    /// absolute residuals, each capped (the ball, a hand), about their mean (a change of
+    /// exposure).
+    fn nearest_whole_shift(&self, frame: Luma<'_>) -> Option<(f64, f64)> {
+        let r = SEARCH_PX as i32;
+        let mut best: Option<(f64, (f64, f64))> = None;
+        let mut e = Vec::with_capacity(self.samples.len());
+        for dy in -r..=r {
+            for dx in -r..=r {
+                let d = (dx as f64, dy as f64);
+                e.clear();
+                e.extend(
+                    self.samples
+                        .iter()
+                        .filter_map(|s| frame.sample(s.x + d.0, s.y + d.1).map(|v| v - s.value)),
+                );
+                if e.len() < MIN_SAMPLES {
+                    continue;
+                }
+                let mean = e.iter().sum::<f64>() / e.len() as f64;
+                let cost = e
+                    .iter()
+                    .map(|v| (v - mean).abs().min(SEARCH_CAP))
+                    .sum::<f64>()
+                    / e.len() as f64;
+                if best.is_none_or(|b| cost < b.0) {
+                    best = Some((cost, d));
+                }
+            }
+        }
+        best.map(|b| b.1)
     }
 
     fn fit(&self, frame: Luma<'_>, start: (f64, f64)) -> Option<(f64, f64)> {
@@ -165,7 +233,9 @@ impl CameraMotion {
             d = (d.0 - step[0], d.1 - step[1]);
             gain += step[2];
             bias += step[3];
-            if (d.0 - start.0).hypot(d.1 - start.1) > MAX_STEP_PX || !gain.is_finite() {
+            if (d.0 - start.0).hypot(d.1 - start.1) > MAX_STEP_PX
+                || !(GAIN_RANGE.0..=GAIN_RANGE.1).contains(&gain)
+            {
                 return None;
             }
             if step[0].hypot(step[1]) < SETTLED_PX {
@@ -319,5 +389,26 @@ mod tests {
         let later = scene(w, h, (0.0, 0.0), 1.0, (240.0, 100.0));
         let d = motion.offset(luma(&later, w, h)).unwrap();
         assert!(d.0.abs() < 0.01 && d.1.abs() < 0.01, "{d:?}");
+    }
+
+    #[test]
+    fn a_first_frame_several_pixels_off_is_found_and_a_lost_lock_found_again() {
+        // The reference is half a second's median: a hand-held phone's first frame can be 7 px
+        // from it, beyond the 3 px a frame's fit follows (it was unmeasured until the sway came
+        // back within 3 px of none).
+        let (w, h) = (400, 280);
+        let reference = scene(w, h, (0.0, 0.0), 1.0, (120.0, 180.0));
+        let mut motion = CameraMotion::new(&reference, w, h).unwrap();
+        let near = |got: Option<(f64, f64)>, d: (f64, f64)| {
+            got.is_some_and(|g| (g.0 - d.0).abs() < 0.05 && (g.1 - d.1).abs() < 0.05)
+        };
+        let d = (6.3, -4.6);
+        let got = motion.offset(luma(&scene(w, h, d, 1.04, (200.0, 90.0)), w, h));
+        assert!(near(got, d), "{got:?} for {d:?}");
+        // A frame that tells nothing (a cut to grey), then the picture 5 px further on.
+        assert!(motion.offset(luma(&vec![128u8; w * h], w, h)).is_none());
+        let d = (-2.2, 8.1);
+        let got = motion.offset(luma(&scene(w, h, d, 1.0, (150.0, 60.0)), w, h));
+        assert!(near(got, d), "{got:?} for {d:?}");
     }
 }

@@ -301,12 +301,9 @@ fn a_frame_exposed_for_its_own_time_is_timed_at_its_own_middle() {
     );
 }
 
-#[test]
-fn a_phone_held_in_a_hand_has_its_cameras_motion_taken_out() {
-    // The picture sways by up to 3.8 px (a hand-held phone after its stabiliser) and the ball's
-    // track with it: before, the flights carried the camera's motion, r̂ 0.8114 (0.011 high)
-    // and α̂ 4.27°, `ok`. The shift of each frame is read off the room's texture and taken out.
-    let stem = "handheld_60fps_720p";
+/// The floors on a render filmed by a phone held in a hand, and the camera's shift of every frame
+/// within 0.2 px RMS of the truth's.
+fn assert_camera_taken_out(stem: &str) {
     let run = assert_floors(stem);
     let w = run.summary["warnings"].to_string();
     assert!(w.contains("the camera moved"), "{w}");
@@ -337,6 +334,24 @@ fn a_phone_held_in_a_hand_has_its_cameras_motion_taken_out() {
         / n)
         .sqrt();
     assert!(rms < 0.2, "the shifts are {rms} px RMS off the truth's");
+}
+
+#[test]
+fn a_phone_held_in_a_hand_has_its_cameras_motion_taken_out() {
+    // The picture sways by up to 3.8 px (a hand-held phone after its stabiliser) and the ball's
+    // track with it: before, the flights carried the camera's motion, r̂ 0.8114 (0.011 high)
+    // and α̂ 4.27°, `ok`. The shift of each frame is read off the room's texture and taken out.
+    assert_camera_taken_out("handheld_60fps_720p");
+}
+
+#[test]
+fn a_wider_sway_is_locked_on_to_from_the_first_frame() {
+    // Up to 11 px between the sway's extremes: the first frame is 5 px from the background's
+    // picture (the median of half a second's frames), beyond the 3 px a frame's fit follows, so
+    // the first 12 frames went unmeasured and their detections were left out: 130 of 143 free
+    // frames tracked (under the 95 % floor), r̂ 0.7972. The first frame is now searched for
+    // over whole pixels first.
+    assert_camera_taken_out("handheld_6px_60fps_720p");
 }
 
 #[test]
