@@ -252,6 +252,16 @@ fn median_into(frames: &[&[u8]], start: usize, out: &mut [u8]) {
 mod tests {
     use super::*;
 
+    /// Bytes from a linear congruential generator seeded with `seed`.
+    fn random_bytes(mut seed: u64) -> impl FnMut() -> u8 {
+        move || {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (seed >> 56) as u8
+        }
+    }
+
     /// The update pixel by pixel, as [`Background::follow`] states it.
     fn follow_each_pixel(
         bg: &mut Background,
@@ -292,13 +302,7 @@ mod tests {
 
     #[test]
     fn the_background_follows_the_frame_where_nothing_is_in_front_of_it() {
-        let mut seed = 99u64;
-        let mut byte = || {
-            seed = seed
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            (seed >> 56) as u8
-        };
+        let mut byte = random_bytes(99);
         // Rows of two whole blocks of 64 pixels and a part one.
         let (w, h) = (150, 31);
         for trial in 0..40 {
@@ -341,13 +345,7 @@ mod tests {
 
     #[test]
     fn the_lane_sort_median_is_the_median_of_every_byte() {
-        let mut seed = 12345u64;
-        let mut byte = || {
-            seed = seed
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            (seed >> 56) as u8
-        };
+        let mut byte = random_bytes(12345);
         for n in 1..=16 {
             // A length that is no multiple of the lanes, from an offset inside the frame.
             let len = 3 * 70 + 1;

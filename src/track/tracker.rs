@@ -43,7 +43,8 @@ impl Default for TrackerConfig {
     }
 }
 
-/// Recent detections over which a followed object's size is compared…
+/// Recent detections (of the eight kept) a followed object must have before its size is
+/// compared over them…
 const SIZE_SWING_DETECTIONS: usize = 6;
 
 /// …and the most its largest may be of its smallest for it to be a ball.
@@ -480,13 +481,11 @@ impl Tracker {
         hi > SIZE_SWING * lo
     }
 
-    /// Drops a track of something that is not the ball: its colour (unless given) and its
-    /// having flown, so that the ball is searched for afresh and its hold is told again.
+    /// Drops a track of something that is not the ball: its having flown, and with it (in
+    /// [`Self::lose_track`]) its colour unless given, so that the ball is searched for afresh
+    /// and its hold is told again.
     fn forget_what_was_followed(&mut self) {
         self.confirmed = false;
-        if self.cfg.color_bgr.is_none() {
-            self.color = None;
-        }
         self.before_found.get_or_insert_with(Vec::new);
         self.lose_track();
     }
