@@ -89,12 +89,99 @@ impl Background {
         }
     }
 
+    /// This background as a camera moved by `shift` (px, right and down) sees it, into `out`
+    /// (of the same size): out(x, y) = self(x − dx, y − dy), bilinear, the edges' pixels
+    /// repeated beyond them. A hand-held phone's frame is compared with this, not with the
+    /// background's own picture, whose edges would all be foreground at a few px of sway.
+    pub fn moved_into(&self, shift: (f64, f64), out: &mut Background) {
+        out.width = self.width;
+        out.height = self.height;
+        out.noise = self.noise;
+        out.bgr.resize(self.bgr.len(), 0);
+        shift_bgr(&self.bgr, self.width, self.height, shift, &mut out.bgr);
+    }
+
     pub fn image(&self) -> Image<'_> {
         Image {
             bgr: &self.bgr,
             width: self.width,
             height: self.height,
         }
+    }
+}
+
+/// Weights of the bilinear blend are in 1/[`SUBPIXEL`] px: 1/256 px, an error far under a
+/// level at any edge a camera resolves.
+const SUBPIXEL: u32 = 256;
+
+/// `out` = `src` (BGR, `w` × `h`) moved by `(dx, dy)` px: out(x, y) = src(x − dx, y − dy),
+/// bilinear, with the nearest edge pixel outside `src`. The blend's weights are the same for
+/// every pixel (the shift is), so the inside of each row is four byte slices blended at once,
+/// which the compiler makes vector instructions of.
+pub fn shift_bgr(src: &[u8], w: usize, h: usize, (dx, dy): (f64, f64), out: &mut [u8]) {
+    if src.len() != 3 * w * h
+        || out.len() != src.len()
+        || w == 0
+        || !dx.is_finite()
+        || !dy.is_finite()
+    {
+        return;
+    }
+    // The source of output pixel x is x + kx + fx (and likewise in y), 0 ≤ fx < 1.
+    let (kx, ky) = ((-dx).floor(), (-dy).floor());
+    let fx = ((-dx - kx) * SUBPIXEL as f64).round() as u32;
+    let fy = ((-dy - ky) * SUBPIXEL as f64).round() as u32;
+    let (kx, ky) = (
+        kx.clamp(-(w as f64), w as f64) as isize,
+        ky.clamp(-(h as f64), h as f64) as isize,
+    );
+    let weights = [
+        (SUBPIXEL - fx) * (SUBPIXEL - fy),
+        fx * (SUBPIXEL - fy),
+        (SUBPIXEL - fx) * fy,
+        fx * fy,
+    ];
+    let clamp = |v: isize, n: usize| v.clamp(0, n as isize - 1) as usize;
+    // Output columns whose two source columns are both inside.
+    let x_lo = (-kx).clamp(0, w as isize) as usize;
+    let x_hi = (w as isize - 1 - kx).clamp(x_lo as isize, w as isize) as usize;
+    for (y, row) in out.chunks_exact_mut(3 * w).enumerate() {
+        let r0 = &src[3 * w * clamp(y as isize + ky, h)..][..3 * w];
+        let r1 = &src[3 * w * clamp(y as isize + ky + 1, h)..][..3 * w];
+        if x_hi > x_lo {
+            let s = 3 * (x_lo as isize + kx) as usize;
+            let n = 3 * (x_hi - x_lo);
+            blend_run(
+                [
+                    &r0[s..s + n],
+                    &r0[s + 3..s + 3 + n],
+                    &r1[s..s + n],
+                    &r1[s + 3..s + 3 + n],
+                ],
+                weights,
+                &mut row[3 * x_lo..3 * x_hi],
+            );
+        }
+        for x in (0..x_lo).chain(x_hi..w) {
+            let (a, b) = (clamp(x as isize + kx, w), clamp(x as isize + kx + 1, w));
+            for c in 0..3 {
+                let taps = [r0[3 * a + c], r0[3 * b + c], r1[3 * a + c], r1[3 * b + c]];
+                row[3 * x + c] = blend(taps, weights);
+            }
+        }
+    }
+}
+
+#[inline]
+fn blend(taps: [u8; 4], weights: [u32; 4]) -> u8 {
+    let sum: u32 = taps.iter().zip(weights).map(|(&t, w)| t as u32 * w).sum();
+    ((sum + SUBPIXEL * SUBPIXEL / 2) / (SUBPIXEL * SUBPIXEL)) as u8
+}
+
+fn blend_run(taps: [&[u8]; 4], weights: [u32; 4], out: &mut [u8]) {
+    let [a, b, c, d] = taps;
+    for ((((o, &a), &b), &c), &d) in out.iter_mut().zip(a).zip(b).zip(c).zip(d) {
+        *o = blend([a, b, c, d], weights);
     }
 }
 
@@ -340,6 +427,75 @@ mod tests {
             follow_each_pixel(&mut each, &img, threshold, deadband, &near, keep_out);
             assert_eq!(fast.bgr, each.bgr, "trial {trial}");
             assert_ne!(fast.bgr, bgr, "trial {trial}: nothing followed");
+        }
+    }
+
+    /// The shift as stated: bilinear in f64, the nearest edge pixel outside.
+    fn shifted_each_pixel(src: &[u8], w: usize, h: usize, (dx, dy): (f64, f64)) -> Vec<u8> {
+        let at = |x: isize, y: isize, c: usize| {
+            let (x, y) = (
+                x.clamp(0, w as isize - 1) as usize,
+                y.clamp(0, h as isize - 1) as usize,
+            );
+            src[3 * (y * w + x) + c] as f64
+        };
+        let mut out = vec![0u8; src.len()];
+        for y in 0..h {
+            for x in 0..w {
+                let (sx, sy) = (x as f64 - dx, y as f64 - dy);
+                let (x0, y0) = (sx.floor(), sy.floor());
+                let (fx, fy) = (sx - x0, sy - y0);
+                let (x0, y0) = (x0 as isize, y0 as isize);
+                for c in 0..3 {
+                    let v = (1.0 - fx) * (1.0 - fy) * at(x0, y0, c)
+                        + fx * (1.0 - fy) * at(x0 + 1, y0, c)
+                        + (1.0 - fx) * fy * at(x0, y0 + 1, c)
+                        + fx * fy * at(x0 + 1, y0 + 1, c);
+                    out[3 * (y * w + x) + c] = v.round() as u8;
+                }
+            }
+        }
+        out
+    }
+
+    #[test]
+    fn a_moved_background_is_the_bilinear_shift_of_its_picture() {
+        let mut byte = random_bytes(7);
+        let (w, h) = (37, 23);
+        let src: Vec<u8> = (0..3 * w * h).map(|_| byte()).collect();
+        let shifts = [
+            (0.0, 0.0),
+            (3.0, -2.0),
+            (0.5, 0.25),
+            (-4.3, 6.7),
+            (11.99, -0.01),
+            (-36.5, 0.0),
+            (60.0, -40.0),
+        ];
+        for &shift in &shifts {
+            let mut fast = vec![0u8; src.len()];
+            shift_bgr(&src, w, h, shift, &mut fast);
+            let each = shifted_each_pixel(&src, w, h, shift);
+            let worst = fast
+                .iter()
+                .zip(&each)
+                .map(|(a, b)| a.abs_diff(*b))
+                .max()
+                .unwrap();
+            // Whole-pixel shifts are copies; others differ by the weights' 1/256 px rounding.
+            let whole = shift.0.fract() == 0.0 && shift.1.fract() == 0.0;
+            assert!(worst <= u8::from(!whole), "shift {shift:?}: off by {worst}");
+        }
+        // Moving by a shift and back leaves the inside as it was, to the blend's rounding.
+        let mut there = vec![0u8; src.len()];
+        let mut back = vec![0u8; src.len()];
+        shift_bgr(&src, w, h, (2.0, 1.0), &mut there);
+        shift_bgr(&there, w, h, (-2.0, -1.0), &mut back);
+        for y in 0..h - 1 {
+            for x in 0..w - 2 {
+                let i = 3 * (y * w + x);
+                assert_eq!(back[i..i + 3], src[i..i + 3], "({x}, {y})");
+            }
         }
     }
 

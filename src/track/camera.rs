@@ -67,6 +67,24 @@ impl Luma<'_> {
     }
 }
 
+impl Luma<'_> {
+    /// The plane as displayed, rows packed: (bytes, width, height).
+    pub fn displayed(&self) -> (Vec<u8>, usize, usize) {
+        let packed: Vec<u8> = self
+            .data
+            .chunks(self.stride.max(1))
+            .take(self.height)
+            .flat_map(|row| &row[..self.width.min(row.len())])
+            .copied()
+            .collect();
+        let mut out = Vec::new();
+        self.orientation
+            .apply(&packed, self.width, self.height, 1, &mut out);
+        let (w, h) = self.orientation.displayed_size(self.width, self.height);
+        (out, w, h)
+    }
+}
+
 /// The luma of a BGR picture (BT.601 weights, 8 bits), for a reference.
 pub fn luma_of_bgr(bgr: &[u8]) -> Vec<u8> {
     bgr.chunks_exact(3)
@@ -131,6 +149,16 @@ impl CameraMotion {
             locked: false,
             search_in: 0,
         })
+    }
+
+    /// The same reference with nothing measured yet: the next frame is searched for afresh.
+    pub fn restarted(self) -> CameraMotion {
+        CameraMotion {
+            last: None,
+            locked: false,
+            search_in: 0,
+            ..self
+        }
     }
 
     /// How far `frame`'s picture has moved against the reference (px, right and down); None
@@ -263,34 +291,42 @@ fn tells_both_directions(samples: &[&Sample]) -> bool {
 }
 
 /// The pixel of strongest gradient in each cell of the grid, where it is strong enough.
+///
+/// The central differences are compared as whole numbers, (2∇)² in levels², which orders the
+/// pixels as ∇² does (the first of equals kept): the scan visits every pixel of the picture.
 fn textured_samples(r: &[u8], width: usize, height: usize) -> Vec<Sample> {
     let mut out = Vec::new();
     if width < 3 || height < 3 || r.len() < width * height {
         return out;
     }
-    let at = |x: usize, y: usize| r[y * width + x] as f64;
+    let at = |x: usize, y: usize| i32::from(r[y * width + x]);
+    // ∇² ≥ MIN_GRADIENT² ⇔ (2∇)² ≥ 4·MIN_GRADIENT².
+    let least = (4.0 * MIN_GRADIENT * MIN_GRADIENT).ceil() as i32;
     for cy in (1..height - 1).step_by(CELL_PX) {
         for cx in (1..width - 1).step_by(CELL_PX) {
-            let mut best: Option<Sample> = None;
+            let mut best: Option<(i32, usize, usize)> = None;
             for y in cy..(cy + CELL_PX).min(height - 1) {
+                let (up, row, down) = (
+                    &r[(y - 1) * width..],
+                    &r[y * width..],
+                    &r[(y + 1) * width..],
+                );
                 for x in cx..(cx + CELL_PX).min(width - 1) {
-                    let gx = 0.5 * (at(x + 1, y) - at(x - 1, y));
-                    let gy = 0.5 * (at(x, y + 1) - at(x, y - 1));
-                    let g2 = gx * gx + gy * gy;
-                    if g2 >= MIN_GRADIENT * MIN_GRADIENT
-                        && best.is_none_or(|b| g2 > b.gx * b.gx + b.gy * b.gy)
-                    {
-                        best = Some(Sample {
-                            x: x as f64,
-                            y: y as f64,
-                            value: at(x, y),
-                            gx,
-                            gy,
-                        });
+                    let gx2 = i32::from(row[x + 1]) - i32::from(row[x - 1]);
+                    let gy2 = i32::from(down[x]) - i32::from(up[x]);
+                    let g2 = gx2 * gx2 + gy2 * gy2;
+                    if g2 >= least && best.is_none_or(|b| g2 > b.0) {
+                        best = Some((g2, x, y));
                     }
                 }
             }
-            out.extend(best);
+            out.extend(best.map(|(_, x, y)| Sample {
+                x: x as f64,
+                y: y as f64,
+                value: at(x, y) as f64,
+                gx: 0.5 * (at(x + 1, y) - at(x - 1, y)) as f64,
+                gy: 0.5 * (at(x, y + 1) - at(x, y - 1)) as f64,
+            }));
         }
     }
     out

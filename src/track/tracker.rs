@@ -11,7 +11,7 @@
 //!   a consistent size is the ball, measured by its α moments to a fraction of a pixel.
 //! - A frame without a confident detection is a gap: no position is ever invented.
 
-use super::background::Background;
+use super::background::{shift_bgr, Background};
 use super::blobs::{components, coverage, fg_diff, foreground_blobs, moments, Moments, Rect};
 use super::{Detection, FrameRows, Image};
 use std::collections::VecDeque;
@@ -75,7 +75,11 @@ struct Point {
 #[derive(Debug, Clone)]
 pub struct Tracker {
     cfg: TrackerConfig,
+    /// The background as the frame being processed should show it without the ball: the
+    /// model itself, or, once the camera has moved, the model moved by the camera's shift.
     bg: Background,
+    /// Once the camera has moved: the model in its own picture, and the shift `bg` shows it at.
+    moved: Option<(Background, (f64, f64))>,
     threshold: u8,
     color: Option<[f64; 3]>,
     /// Candidate chains while searching.
@@ -122,6 +126,11 @@ const CONFIRMING_TRAVEL: f64 = 2.0;
 /// moves half-way to the current frame.
 pub const BACKGROUND_REFRESH_S: f64 = 0.5;
 
+/// A change of the camera's shift under this (px) leaves the moved background as it is: an
+/// edge of 100 levels a pixel is then off by under 5 levels, well inside the foreground's
+/// threshold.
+const MOVED_BY_PX: f64 = 0.05;
+
 /// BGR → HSV on OpenCV's scale (H 0–180).
 pub fn bgr_to_hsv(c: [f64; 3]) -> [f64; 3] {
     let (b, g, r) = (c[0] / 255.0, c[1] / 255.0, c[2] / 255.0);
@@ -163,6 +172,7 @@ impl Tracker {
             misses: 0,
             step,
             bg,
+            moved: None,
             moved_at: (f64::NAN, f64::NAN),
             last_streak: 0.0,
             last_index: None,
@@ -215,8 +225,27 @@ impl Tracker {
         self.color
     }
 
+    /// The background model, in its own picture (not moved by the camera).
     pub fn background(&self) -> &Background {
-        &self.bg
+        self.moved.as_ref().map_or(&self.bg, |(model, _)| model)
+    }
+
+    /// How far the camera has moved the next frame's picture against the background's (px,
+    /// right and down), when that is known: the frame is then compared with the background
+    /// moved as far. Unknown, the last shift holds.
+    pub fn set_camera_shift(&mut self, shift: Option<(f64, f64)>) {
+        let Some(shift) = shift else {
+            return;
+        };
+        let at = self.moved.as_ref().map_or((0.0, 0.0), |m| m.1);
+        if (shift.0 - at.0).abs() < MOVED_BY_PX && (shift.1 - at.1).abs() < MOVED_BY_PX {
+            return;
+        }
+        let (model, at) = self
+            .moved
+            .get_or_insert_with(|| (self.bg.clone(), (0.0, 0.0)));
+        model.moved_into(shift, &mut self.bg);
+        *at = shift;
     }
 
     /// The median of `of` over the recent detections.
@@ -450,10 +479,25 @@ impl Tracker {
         let img = frame.rows(0, self.bg.height);
         let d = self.typical_diameter().unwrap_or(0.0);
         let keep_out = (2.0 * d + self.last_streak).max(8.0);
-        let near_ball: Vec<(f64, f64)> = self.recent.iter().map(|p| (p.x, p.y)).collect();
         let deadband = ((2.0 * self.bg.noise).ceil() + 1.0).min(255.0) as u8;
-        self.bg
-            .follow(img.bgr, self.threshold, deadband, &near_ball, keep_out);
+        match self.moved.as_mut() {
+            None => {
+                let near_ball: Vec<(f64, f64)> = self.recent.iter().map(|p| (p.x, p.y)).collect();
+                self.bg
+                    .follow(img.bgr, self.threshold, deadband, &near_ball, keep_out);
+            }
+            Some((model, (dx, dy))) => {
+                // The frame is taken back to the model's picture and followed there, and the
+                // model moved again.
+                let (dx, dy) = (*dx, *dy);
+                let mut back = vec![0u8; img.bgr.len()];
+                shift_bgr(img.bgr, img.width, img.height, (-dx, -dy), &mut back);
+                let near_ball: Vec<(f64, f64)> =
+                    self.recent.iter().map(|p| (p.x - dx, p.y - dy)).collect();
+                model.follow(&back, self.threshold, deadband, &near_ball, keep_out);
+                model.moved_into((dx, dy), &mut self.bg);
+            }
+        }
     }
 
     /// True when the ball has not moved by a quarter of its diameter for half a second: a static

@@ -113,16 +113,23 @@ impl Frame<'_> {
 
     /// The frame's luma plane, for 8-bit YUV (None otherwise), read in displayed coordinates.
     pub fn luma(&self) -> Option<crate::track::camera::Luma<'_>> {
-        self.pixels.into.to_bgr.yuv8_subsampling()?;
-        let d = self.pixels.decoded;
-        Some(crate::track::camera::Luma {
-            data: d.data(0),
-            stride: d.stride(0),
-            width: d.width() as usize,
-            height: d.height() as usize,
-            orientation: self.pixels.into.orientation,
-        })
+        luma_of(self.pixels.decoded, self.pixels.into)
     }
+}
+
+/// A decoded frame's luma plane, read as displayed, when `into` converts it as 8-bit YUV.
+fn luma_of<'a>(
+    decoded: &'a ff::frame::Video,
+    into: &Converter,
+) -> Option<crate::track::camera::Luma<'a>> {
+    into.to_bgr.yuv8_subsampling()?;
+    Some(crate::track::camera::Luma {
+        data: decoded.data(0),
+        stride: decoded.stride(0),
+        width: decoded.width() as usize,
+        height: decoded.height() as usize,
+        orientation: into.orientation,
+    })
 }
 
 impl FrameRows for Frame<'_> {
@@ -156,8 +163,10 @@ pub struct VideoReader {
     first_frame_is_zero: bool,
     info: VideoInfo,
     decoded: ff::frame::Video,
-    /// Frames decoded by [`VideoReader::median_ahead`], to be read again in order.
+    /// Frames decoded by [`VideoReader::median_ahead`], to be read again in order, and the
+    /// places among them of those its median was taken over.
     ahead: std::collections::VecDeque<ff::frame::Video>,
+    sampled: Vec<usize>,
     into: Converter,
     finished: bool,
     /// The previous frame's sampled rows and the last four frames' changes, for the duplicate
@@ -404,6 +413,7 @@ impl VideoReader {
             info: rec.info.clone(),
             decoded: ff::frame::Video::empty(),
             ahead: Default::default(),
+            sampled: Vec::new(),
             into: Converter {
                 to_bgr: ToBgr::new(),
                 stored: Vec::new(),
@@ -486,6 +496,7 @@ impl VideoReader {
         noise_samples: usize,
     ) -> Result<Option<MedianFrame>> {
         let picked = self.read_ahead(count, stride);
+        self.sampled = picked.clone();
         if picked.is_empty() {
             return Ok(None);
         }
@@ -526,6 +537,36 @@ impl VideoReader {
             bgr,
             samples_bgr,
         }))
+    }
+
+    /// The luma planes (displayed) of the frames [`Self::median_ahead`]'s median was taken
+    /// over, before any frame is read; None for frames that are not 8-bit YUV.
+    pub fn sampled_luma(&self) -> Option<Vec<crate::track::camera::Luma<'_>>> {
+        if self.index > 0 {
+            return None;
+        }
+        self.sampled
+            .iter()
+            .map(|&k| luma_of(&self.ahead[k], &self.into))
+            .collect()
+    }
+
+    /// The displayed BGR of those frames (none once a frame has been read).
+    pub fn sampled_bgr(&mut self) -> Result<Vec<Vec<u8>>> {
+        if self.index > 0 {
+            return Ok(Vec::new());
+        }
+        let path = self.info.path.clone();
+        let mut out = Vec::with_capacity(self.sampled.len());
+        for &k in &self.sampled {
+            out.push(
+                self.into
+                    .start(&self.ahead[k], &path)?
+                    .rows(0, usize::MAX)
+                    .to_vec(),
+            );
+        }
+        Ok(out)
     }
 
     /// Reads up to `count` frames one every `stride` (closer if they would not fit in

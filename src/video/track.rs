@@ -3,7 +3,8 @@
 use super::{Recording, VideoInfo, VideoReader};
 use crate::error::{Error, Result};
 use crate::track::background::Background;
-use crate::track::camera::CameraMotion;
+use crate::track::background::{median_bytes, shift_bgr};
+use crate::track::camera::{luma_of_bgr, CameraMotion};
 use crate::track::clean::TrackRow;
 use crate::track::tracker::{Tracker, TrackerConfig};
 use std::path::Path;
@@ -66,15 +67,129 @@ pub struct Silent;
 impl Progress for Silent {}
 
 /// The background model from frames of the clip's first half-second, read ahead by `reader`
-/// (they are tracked after).
-fn build_background(reader: &mut VideoReader) -> Result<Background> {
+/// (they are tracked after), and the camera's motion against it (None when the background has
+/// too little texture to tell it: a bare wall).
+fn build_background(reader: &mut VideoReader) -> Result<(Background, Option<CameraMotion>)> {
     let fps = reader.info().nominal_fps;
     let stride = ((fps / 30.0).round() as usize).max(1);
     let Some(m) = reader.median_ahead(BACKGROUND_FRAMES, stride, NOISE_FRAMES)? else {
         return Err(no_frames(&reader.path(), reader.listed_frames()));
     };
     let samples: Vec<&[u8]> = m.samples_bgr.iter().map(|f| f.as_slice()).collect();
-    Ok(Background::with_noise(m.bgr, m.width, m.height, &samples))
+    let plain = Background::with_noise(m.bgr, m.width, m.height, &samples);
+    let (w, h) = (plain.width, plain.height);
+    let mut camera = CameraMotion::new(&luma_of_bgr(&plain.bgr), w, h);
+    if let Some(shifts) = camera
+        .as_mut()
+        .and_then(|c| shifts_while_sampled(reader, c))
+    {
+        if let Some(aligned) = aligned_median(reader, &shifts, w, h)? {
+            let camera = CameraMotion::new(&luma_of_bgr(&aligned.bgr), w, h);
+            return Ok((aligned, camera));
+        }
+    }
+    Ok((plain, camera.map(CameraMotion::restarted)))
+}
+
+/// The sampled frames' camera shifts must spread this far (px) from their median before they
+/// are aligned for the background: under it the median of the frames as they are is as sharp.
+const ALIGN_SPREAD_PX: f64 = 0.5;
+
+/// The camera's shift in each frame the background's median was taken over, when the camera
+/// moved while they were sampled (a hand-held phone); None when it stayed within
+/// [`ALIGN_SPREAD_PX`], or its motion cannot be told. Measured against the median itself
+/// (`camera`, whose texture shows that the scene's can tell a motion) first; where a wide sway
+/// made of the median a picture too blurred to measure against, against the middle frame
+/// sampled.
+fn shifts_while_sampled(
+    reader: &VideoReader,
+    camera: &mut CameraMotion,
+) -> Option<Vec<Option<(f64, f64)>>> {
+    let lumas = reader.sampled_luma()?;
+    let shifts: Vec<Option<(f64, f64)>> = lumas.iter().map(|l| camera.offset(*l)).collect();
+    match spread_of(&shifts) {
+        Some(spread) if spread < ALIGN_SPREAD_PX => return None,
+        Some(_) => return Some(shifts),
+        None => {}
+    }
+    let (reference, w, h) = lumas.get(lumas.len() / 2)?.displayed();
+    let mut camera = CameraMotion::new(&reference, w, h)?;
+    let shifts: Vec<Option<(f64, f64)>> = lumas.iter().map(|l| camera.offset(*l)).collect();
+    spread_of(&shifts)
+        .filter(|&s| s >= ALIGN_SPREAD_PX)
+        .map(|_| shifts)
+}
+
+/// The componentwise median of the measured `shifts`, when at least three and half of them
+/// were measured.
+fn median_shift(shifts: &[Option<(f64, f64)>]) -> Option<(f64, f64)> {
+    let measured: Vec<(f64, f64)> = shifts.iter().flatten().copied().collect();
+    if measured.len() < 3 || 2 * measured.len() < shifts.len() {
+        return None;
+    }
+    let median = |of: fn(&(f64, f64)) -> f64| {
+        let mut v: Vec<f64> = measured.iter().map(of).collect();
+        v.sort_by(f64::total_cmp);
+        v[v.len() / 2]
+    };
+    Some((median(|s| s.0), median(|s| s.1)))
+}
+
+/// How far the measured `shifts` reach from their median (px), when [`median_shift`] has one.
+fn spread_of(shifts: &[Option<(f64, f64)>]) -> Option<f64> {
+    let c = median_shift(shifts)?;
+    Some(
+        shifts
+            .iter()
+            .flatten()
+            .map(|s| (s.0 - c.0).hypot(s.1 - c.1))
+            .fold(0.0, f64::max),
+    )
+}
+
+/// The median of the sampled frames each moved back by its camera shift to the picture of the
+/// one whose shift is nearest the median shift (frames whose shift is unknown left out). The
+/// median of frames as they were is no picture the camera ever saw: a corner swaying by a few
+/// px comes out rounded and displaced, and what differs from it at the scene's edges is
+/// foreground in every frame.
+fn aligned_median(
+    reader: &mut VideoReader,
+    shifts: &[Option<(f64, f64)>],
+    w: usize,
+    h: usize,
+) -> Result<Option<Background>> {
+    let Some(c) = median_shift(shifts) else {
+        return Ok(None);
+    };
+    let off = |s: &(f64, f64)| (s.0 - c.0).hypot(s.1 - c.1);
+    let Some(reference) = shifts
+        .iter()
+        .flatten()
+        .min_by(|a, b| off(a).total_cmp(&off(b)))
+        .copied()
+    else {
+        return Ok(None);
+    };
+    let frames = reader.sampled_bgr()?;
+    let aligned: Vec<Vec<u8>> = frames
+        .iter()
+        .zip(shifts)
+        .filter(|(f, _)| f.len() == 3 * w * h)
+        .filter_map(|(f, s)| {
+            let s = (*s)?;
+            let mut out = vec![0u8; f.len()];
+            shift_bgr(f, w, h, (reference.0 - s.0, reference.1 - s.1), &mut out);
+            Some(out)
+        })
+        .collect();
+    let refs: Vec<&[u8]> = aligned.iter().map(|f| f.as_slice()).collect();
+    let Some(bgr) = median_bytes(&refs) else {
+        return Ok(None);
+    };
+    // The noise against three of them spread over the samples, as for the plain median.
+    let k = refs.len() - 1;
+    let noise_frames = [refs[0], refs[k / 2], refs[k]];
+    Ok(Some(Background::with_noise(bgr, w, h, &noise_frames)))
 }
 
 /// No frame could be decoded; `listed` is the container's frame count when it has a table.
@@ -110,18 +225,13 @@ pub fn track_frames(
     progress: &mut dyn Progress,
 ) -> Result<TrackResult> {
     let path = &rec.path();
-    let background = build_background(&mut reader)?;
+    // The camera's motion against the background (the picture of what does not move), each
+    // frame's where its texture tells it.
+    let (background, mut camera) = build_background(&mut reader)?;
     let info = reader.info().clone();
     let mut tracker = Tracker::new(background.clone(), cfg);
     let mut rows: Vec<TrackRow> = Vec::new();
     let mut duplicates = 0;
-    // The camera's motion against the background (the picture of what does not move), each
-    // frame's where its texture tells it.
-    let mut camera = CameraMotion::new(
-        &crate::track::camera::luma_of_bgr(&background.bgr),
-        background.width,
-        background.height,
-    );
     let mut shifts: Vec<Option<(f64, f64)>> = Vec::new();
     progress.start(info.frame_count);
     while let Some(mut f) = reader.next_frame()? {
@@ -142,6 +252,7 @@ pub fn track_frames(
             duplicates += 1;
         } else {
             let (index, t_s) = (f.index, f.t_s);
+            tracker.set_camera_shift(shift);
             for (idx, det) in tracker.process(index, t_s, &mut f) {
                 if idx == index {
                     row.detection = Some(det);

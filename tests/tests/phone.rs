@@ -309,8 +309,8 @@ fn assert_camera_taken_out(stem: &str) {
     assert!(w.contains("the camera moved"), "{w}");
     let motion = &run.summary["input"]["track"]["camera_motion"];
     assert!(num(&motion["max_px"]) > 2.0, "{motion}");
-    // Each frame's shift against the truth's, both about their means (the background the shifts
-    // are measured against is the picture at no one frame's shift).
+    // Each frame's shift against the truth's, both about their means (the shifts are measured
+    // against the background's picture, the truth's against the scene's).
     let (frames, _, _) = truth(stem);
     // (measured − true) shift of each frame.
     let errors: Vec<(f64, f64)> = track(run.dir.path())
@@ -352,6 +352,73 @@ fn a_wider_sway_is_locked_on_to_from_the_first_frame() {
     // frames tracked (under the 95 % floor), r̂ 0.7972. The first frame is now searched for
     // over whole pixels first.
     assert_camera_taken_out("handheld_6px_60fps_720p");
+}
+
+#[test]
+fn a_sway_that_blurs_the_median_of_the_first_frames_is_taken_out_against_a_picture_it_showed() {
+    // A 10 px sway (25 px between its extremes): the median of half a second's frames, which
+    // the background was, is a picture no frame shows (a corner swaying by 18 px comes out
+    // rounded), no frame's shift could be measured against it, and every edge of the room was
+    // foreground: 9 of 143 free frames tracked, r̂ 1.099, doubtful. The frames sampled are now
+    // each moved back by their shift (measured against the middle one) before their median,
+    // and each frame is compared with the background moved as far as the camera moved it.
+    assert_camera_taken_out("handheld_10px_60fps_720p");
+}
+
+#[test]
+fn a_hand_held_clip_that_starts_in_flight_has_no_held_frames() {
+    // The 6 px sway's clip cut at 0.5 s, the ball in flight from its first frame. Compared
+    // with the background as it was, the room's edges in the swayed frames merged into boxes
+    // as wide as the frame, the ball was not found for 11 frames, and those were reported as
+    // held in a hand that is not there.
+    let stem = "handheld_6px_60fps_720p";
+    let dir = tempfile::tempdir().unwrap();
+    let cut = dir.path().join("cut.mp4");
+    let src = fixture(&format!("{stem}.mp4"));
+    crate::media::ffmpeg(&[
+        "-ss",
+        "0.5",
+        "-i",
+        src.to_str().unwrap(),
+        "-c:v",
+        "libx264",
+        "-crf",
+        "16",
+        "-c:a",
+        "copy",
+        cut.to_str().unwrap(),
+    ]);
+    let run = crate::analyze::run_analyze(&[cut.as_os_str()]);
+    let rows = track(run.dir.path());
+    assert!(
+        rows.iter().all(|r| !r.2),
+        "held rows in a clip without a hand"
+    );
+    assert!(!run.stderr.contains("was held"), "{}", run.stderr);
+    // The cut's frame k is the render's frame k + 30.
+    let (frames, impacts, _) = truth(stem);
+    let rest = (1..impacts.len())
+        .find(|&k| impacts[k] - impacts[k - 1] < 3.0 / 60.0)
+        .map_or(f64::INFINITY, |k| impacts[k]);
+    let (mut free, mut tracked) = (0, 0);
+    for r in &rows {
+        let Some(t) = frames.iter().find(|t| t.frame == r.0 + 30) else {
+            continue;
+        };
+        if t.visible < 0.5 || t.t_s >= rest {
+            continue;
+        }
+        free += 1;
+        if r.1
+            .is_some_and(|(x, y)| (x - t.x).hypot(y - t.y) < 0.25 * t.d)
+        {
+            tracked += 1;
+        }
+    }
+    assert!(
+        tracked as f64 >= 0.95 * free as f64,
+        "tracked on {tracked} of {free} free frames"
+    );
 }
 
 #[test]
