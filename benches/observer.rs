@@ -150,7 +150,7 @@ fn bench_analysis(c: &mut Criterion) {
     use ricochet::pipeline::timing::{CameraTiming, ReadoutOption};
     use ricochet::pipeline::{analyze, analyze_with_camera, AnalyzeOptions, DragOption};
     use ricochet::track::{clean::TrackRow, Detection};
-    let ex = ricochet::hybrid::examples::drop_onto_line(0.0, 0.9, 0.9, 0.2);
+    let ex = ricochet::hybrid::examples::drop_onto_line(0.0, 0.9, 0.9, (0.2, 0.0));
     let arc =
         ricochet::drag::DragArc::solve(&ex.plant, &ex.x0, ricochet::drag::drag_constant(8.5), 3.0)
             .unwrap();

@@ -17,7 +17,7 @@ use ricochet::track::Detection;
 
 fn main() {
     let (px_per_m, rows_h, floor_row, fps, r, duration) = (1000.0, 1080.0, 1000.0, 60.0, 0.8, 3.0);
-    let ex = drop_onto_line(0.0, r, 0.6, 0.3);
+    let ex = drop_onto_line(0.0, r, 0.6, (0.3, 0.0));
     let arc = solve(
         &ex.plant,
         0.0,

@@ -618,7 +618,7 @@ mod tests {
 
     #[test]
     fn a_drop_with_drag_bounces_on_the_floor_with_its_restitution() {
-        let ex = crate::hybrid::examples::drop_onto_line(0.0, 0.9, 0.9, 0.0);
+        let ex = crate::hybrid::examples::drop_onto_line(0.0, 0.9, 0.9, (0.0, 0.0));
         let vt = 8.5;
         let arc = DragArc::solve(&ex.plant, &ex.x0, drag_constant(vt), 3.0).unwrap();
         let flight = VerticalFlight {

@@ -192,7 +192,7 @@ mod tests {
 
     #[test]
     fn the_drag_correction_recovers_r_from_the_flight_times_of_a_ball_with_drag() {
-        let ex = crate::hybrid::examples::drop_onto_line(0.0, 0.85, 1.0, 0.0);
+        let ex = crate::hybrid::examples::drop_onto_line(0.0, 0.85, 1.0, (0.0, 0.0));
         let arc =
             crate::drag::DragArc::solve(&ex.plant, &ex.x0, crate::drag::drag_constant(8.5), 4.0)
                 .unwrap();

@@ -346,6 +346,10 @@ pub struct RenderArgs {
     /// The dropped ball's horizontal speed (m/s) (with --alpha-deg).
     #[arg(long, default_value_t = 0.0)]
     pub vx: f64,
+    /// The ball's upward speed at the start (m/s): a toss (with --alpha-deg; from the hand with
+    /// --hold).
+    #[arg(long, default_value_t = 0.0)]
+    pub vy: f64,
     /// Write the impacts' sound beside the video (OUT's stem + .wav, 48 kHz).
     #[arg(long)]
     pub audio: bool,
@@ -461,6 +465,7 @@ impl RenderArgs {
                 restitution: self.restitution,
                 height_m: self.height,
                 vx_mps: self.vx,
+                vy_mps: self.vy,
             }),
             clap_at_s: self.clap_at,
             write_audio: self.audio || self.clap_at.is_some() || self.outdoor_sound,

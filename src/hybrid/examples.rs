@@ -251,13 +251,19 @@ pub fn example(name: ExampleName) -> Example {
 /// A ball dropped onto one straight surface: not one of the paper's examples but the scene of a
 /// real experiment, as `ricochet render --alpha-deg … --restitution …` films it. The surface is
 /// the line sin α q₁ − cos α q₂ ≤ 0 through the origin (the ball's centre at contact), the ball
-/// starts at height `height_m` above the origin with horizontal speed `vx_mps`.
-pub fn drop_onto_line(alpha_rad: f64, restitution: f64, height_m: f64, vx_mps: f64) -> Example {
+/// starts at height `height_m` above the origin with horizontal speed `vx_mps` and upward speed
+/// `vy_mps` (a toss).
+pub fn drop_onto_line(
+    alpha_rad: f64,
+    restitution: f64,
+    height_m: f64,
+    (vx_mps, vy_mps): (f64, f64),
+) -> Example {
     Example {
         name: ExampleName::Va,
         title: "a ball dropped onto a straight surface",
         plant: point_mass([0.0, -G], &[(alpha_rad, 0.0, restitution)]),
-        x0: state(&[0.0, height_m], &[vx_mps, 0.0]),
+        x0: state(&[0.0, height_m], &[vx_mps, vy_mps]),
         duration_s: 3.0,
         observer: ObserverKind::Eq11,
         eps: 0.05,

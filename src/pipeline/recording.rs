@@ -40,7 +40,7 @@ pub fn load(
     }
     // The sound first: it is cheap, and a bad --audio file should fail before a long decode.
     let sound_file = audio.map(crate::audio::decode::decode).transpose()?;
-    let mut rec = crate::video::Recording::open(video)?;
+    let rec = crate::video::Recording::open(video)?;
     let reader = rec.frames()?;
     let rec = &rec;
     // The video's own sound is decoded and searched while the frames are read (the decoder

@@ -65,6 +65,8 @@ pub struct DropScene {
     pub restitution: f64,
     pub height_m: f64,
     pub vx_mps: f64,
+    /// Upward speed at the start (m/s): a toss (from the hand, with a hold).
+    pub vy_mps: f64,
 }
 
 impl Default for RenderOptions {
@@ -216,18 +218,19 @@ impl Scene {
                     && (0.05..=1.0).contains(&d.restitution)
                     && d.height_m > 0.0
                     && d.height_m < 20.0
-                    && d.vx_mps.abs() < 20.0;
+                    && d.vx_mps.abs() < 20.0
+                    && d.vy_mps.abs() < 20.0;
                 if !ok {
                     return Err(Error::invalid(
                         "drop",
                         format!(
-                            "α {} rad, r {}, h {} m, vx {} m/s",
-                            d.alpha_rad, d.restitution, d.height_m, d.vx_mps
+                            "α {} rad, r {}, h {} m, vx {} m/s, vy {} m/s",
+                            d.alpha_rad, d.restitution, d.height_m, d.vx_mps, d.vy_mps
                         ),
-                        "|α| < 1.2 rad (69°), r in [0.05, 1], 0 < h < 20 m, |vx| < 20 m/s",
+                        "|α| < 1.2 rad (69°), r in [0.05, 1], 0 < h < 20 m, |vx| and |vy| < 20 m/s",
                     ));
                 }
-                drop_onto_line(d.alpha_rad, d.restitution, d.height_m, d.vx_mps)
+                drop_onto_line(d.alpha_rad, d.restitution, d.height_m, (d.vx_mps, d.vy_mps))
             }
         };
         if ex.plant.planar_masses != 1 {
@@ -513,7 +516,8 @@ impl Scene {
         if ph.hold_s > 0.0 && t < ph.hold_s + 0.5 {
             let at_release = self.to_px_at(ph.hold_s);
             let grip = if ph.held(t) { ball } else { at_release };
-            shapes.extend(phone::hand(grip, d, t - ph.hold_s));
+            let tossed = self.opts.drop.is_some_and(|d| d.vy_mps > 0.0);
+            shapes.extend(phone::hand(grip, d, t - ph.hold_s, tossed));
         }
         if let (Some(t_arm), Some((row, stop_x))) = (ph.arm_at_s, self.arm) {
             if t >= t_arm {

@@ -325,15 +325,21 @@ fn paint_capsule(buf: &mut [u8], width: usize, a: (f64, f64), b: (f64, f64), r: 
 
 /// A hand gripping a ball of diameter `d` centred at `ball` from above: the palm over it and four
 /// fingers down its front to below its middle. After the release (`since_release_s` ≥ 0) the
-/// fingers open and the hand rises out of the frame at 2.5 ball diameters per 0.1 s.
-pub fn hand(ball: (f64, f64), d: f64, since_release_s: f64) -> Vec<Capsule> {
-    let rise = if since_release_s > 0.0 {
+/// fingers open and the hand moves out of the frame at 2.5 ball diameters per 0.1 s: up, or,
+/// when it `tossed` the ball up, to the side (a hand rising after the ball it tossed would
+/// overtake it).
+pub fn hand(ball: (f64, f64), d: f64, since_release_s: f64, tossed: bool) -> Vec<Capsule> {
+    let away = if since_release_s > 0.0 {
         25.0 * d * since_release_s
     } else {
         0.0
     };
     let open = (since_release_s / 0.08).clamp(0.0, 1.0);
-    let (cx, cy) = (ball.0, ball.1 - rise);
+    let (cx, cy) = if tossed {
+        (ball.0 + away, ball.1)
+    } else {
+        (ball.0, ball.1 - away)
+    };
     // The palm: a wide capsule above the ball.
     let mut shapes = vec![Capsule {
         a: (cx - 0.45 * d, cy - 0.75 * d),

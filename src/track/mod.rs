@@ -5,6 +5,7 @@
 //! - [`camera`]: a hand-held camera's motion, from the background's texture;
 //! - [`tracker`]: acquisition of the moving round object, its colour, and windowed tracking;
 //! - [`edge`]: a ball cut by the frame's edge, centred from the area seen;
+//! - [`ghost`]: the background re-learnt where a held ball and its hand left it;
 //! - [`clean`]: what a track looks like to a user (gaps, rows).
 //!
 //! No OpenCV type appears here: frames are BGR byte slices, so the tracking is tested on images
@@ -16,6 +17,7 @@ pub mod blobs;
 pub mod camera;
 pub mod clean;
 pub mod edge;
+pub mod ghost;
 pub mod synth;
 pub mod tracker;
 

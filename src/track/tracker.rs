@@ -50,6 +50,10 @@ const SIZE_SWING_DETECTIONS: usize = 6;
 /// …and the most its largest may be of its smallest for it to be a ball.
 const SIZE_SWING: f64 = 2.0;
 
+/// Frames a let-go ball may take to clear its hand and be seen: where it was held is looked
+/// for back along its first step over as many.
+const RELEASE_FRAMES: usize = 4;
+
 /// Frames a candidate must be followed, moving steadily, before it is taken for the ball.
 const CHAIN: usize = 4;
 
@@ -98,6 +102,8 @@ pub struct Tracker {
     /// The frames the ball was held in, once it is found: the run of frames before its first
     /// detection with foreground where it first appeared.
     held: Vec<usize>,
+    /// Where the held ball was first seen free (px) and its diameter there (px).
+    released_at: Option<((f64, f64), f64)>,
     /// Length of the last measured blur streak (px).
     last_streak: f64,
     /// The index of the last frame processed.
@@ -184,6 +190,7 @@ impl Tracker {
             before_found: Some(Vec::new()),
             last_search: None,
             held: Vec::new(),
+            released_at: None,
         }
     }
 
@@ -193,31 +200,72 @@ impl Tracker {
         &self.held
     }
 
-    /// The frames up to `first` (the ball's first detection, at `at` with diameter `d`) from
-    /// the earliest of the run of searched frames before it in which a foreground box reaches
-    /// within a diameter of where it appeared (frames between them were spent following
-    /// something else there, a part of the hand). Until a track confirms the ball, a later
-    /// acquisition says again.
-    fn mark_held(&mut self, first: usize, at: (f64, f64), d: f64) {
+    /// The frames before the ball's first detection (the first of `chain`, the candidates it
+    /// was found by) in which it was held: from the earliest of the run of searched frames
+    /// before it in which a foreground box reaches within a diameter of where it appeared or
+    /// of where it was over the [`RELEASE_FRAMES`] before (frames between them were spent
+    /// following something else there, a part of the hand; a tossed ball is seen a diameter or
+    /// two from the hand). None when what stood there is ball-sized in every frame of the run:
+    /// that is the ball alone, at rest or in flight, seen late (a drop from rest at the clip's
+    /// start, a clip started mid-flight), and no hand held it. Until a track confirms the ball,
+    /// a later acquisition says again.
+    fn mark_held(&mut self, chain: &[Candidate]) {
         let Some(seen) = self.before_found.as_ref() else {
             return;
         };
-        let near = |r: &Rect| {
-            let dx = (r.x0 as f64 - at.0).max(at.0 - r.x1 as f64).max(0.0);
-            let dy = (r.y0 as f64 - at.1).max(at.1 - r.y1 as f64).max(0.0);
-            dx.hypot(dy) <= d
+        let [c0, c1, ..] = chain else {
+            return;
         };
-        let start = seen
+        let (first, at, d) = (c0.index, (c0.m.cx, c0.m.cy), c0.m.diameter);
+        // Where the ball was over the frames it took to clear the hand: back along its first
+        // step from where it was first seen.
+        let frames = c1.index.saturating_sub(first).max(1) as f64;
+        let step = ((c1.m.cx - at.0) / frames, (c1.m.cy - at.1) / frames);
+        let path: Vec<(f64, f64)> = (0..=RELEASE_FRAMES)
+            .map(|k| (at.0 - k as f64 * step.0, at.1 - k as f64 * step.1))
+            .collect();
+        let within = |r: &Rect, p: (f64, f64), reach: f64| {
+            let dx = (r.x0 as f64 - p.0).max(p.0 - r.x1 as f64).max(0.0);
+            let dy = (r.y0 as f64 - p.1).max(p.1 - r.y1 as f64).max(0.0);
+            dx.hypot(dy) <= reach
+        };
+        let near = |r: &&Rect| path.iter().any(|p| within(r, *p, d));
+        let run: Vec<&(usize, Vec<Rect>)> = seen
             .iter()
             .rev()
             .filter(|(index, _)| *index < first)
-            .take_while(|(_, boxes)| boxes.iter().any(near))
-            .last()
-            .map(|(index, _)| *index);
+            .take_while(|(_, boxes)| boxes.iter().any(|r| near(&r)))
+            .collect();
+        // Ball-sized (its blur streak a frame's step at most, the grid's cells about it).
+        let ball_sized = |r: &&Rect| {
+            let most = 1.5 * d + step.0.hypot(step.1) + 2.0 * self.step as f64;
+            r.width().max(r.height()) as f64 <= most
+        };
+        let alone = run
+            .iter()
+            .all(|(_, boxes)| boxes.iter().filter(near).all(|r| ball_sized(&r)));
+        let start = run.last().map(|(index, _)| *index).filter(|_| !alone);
         // A frame or two before the ball moved is no hand's hold (a clip started at the release).
         self.held = start
             .filter(|&s| first - s >= 3)
             .map_or_else(Vec::new, |s| (s..first).collect());
+        self.released_at = (!self.held.is_empty()).then_some((at, d));
+    }
+
+    /// Where a held ball was first seen free (px, in the frame's picture) and its diameter
+    /// (px); None when it was not seen held.
+    pub fn released_at(&self) -> Option<((f64, f64), f64)> {
+        self.released_at
+    }
+
+    /// Whether the track has flown (the ball is found, not a part of what held it).
+    pub fn has_flown(&self) -> bool {
+        self.confirmed
+    }
+
+    /// The least channel difference from the background that counts as foreground.
+    pub fn foreground_threshold(&self) -> u8 {
+        self.threshold
     }
 
     /// The learnt (or given) colour of the ball, BGR.
@@ -825,8 +873,7 @@ impl Tracker {
         let c = ch[CHAIN - 1];
         let color = self.color.unwrap_or(c.color);
         self.color = Some(color);
-        let first = ch[0];
-        self.mark_held(first.index, (first.m.cx, first.m.cy), first.m.diameter);
+        self.mark_held(&ch);
         self.recent.clear();
         self.start_run();
         let mut out = Vec::new();

@@ -336,12 +336,8 @@ impl Recording {
 
     /// A reader of the video's frames: the first call uses the demuxer opened by
     /// [`Recording::open`], later ones (another pass) open it anew.
-    pub fn frames(&mut self) -> Result<VideoReader> {
-        let taken = self
-            .input
-            .get_mut()
-            .unwrap_or_else(|e| e.into_inner())
-            .take();
+    pub fn frames(&self) -> Result<VideoReader> {
+        let taken = self.input.lock().unwrap_or_else(|e| e.into_inner()).take();
         let input = match taken {
             Some(i) => i,
             None => open_input(&self.path())?,

@@ -211,29 +211,56 @@ pub fn track_video(
     cfg: TrackerConfig,
     progress: &mut dyn Progress,
 ) -> Result<TrackResult> {
-    let mut rec = Recording::open(path)?;
+    let rec = Recording::open(path)?;
     let reader = rec.frames()?;
     track_frames(reader, &rec, cfg, progress)
 }
 
-/// Tracks the ball through the frames `reader` reads of `rec`: its first half-second read
-/// ahead for the background, then every frame.
-pub fn track_frames(
-    mut reader: VideoReader,
-    rec: &Recording,
+/// A held ball must be this many diameters from where it was let go for a frame to show the
+/// wall it and its hand hid.
+const CLEAR_DIAMETERS: f64 = 4.0;
+
+/// One pass of the tracker over every frame of a clip.
+struct Pass {
+    rows: Vec<TrackRow>,
+    shifts: Vec<Option<(f64, f64)>>,
+    duplicates: usize,
+    tracker: Tracker,
+    /// Once a held ball has flown [`CLEAR_DIAMETERS`] from where it was let go: that frame
+    /// (BGR, in the background's picture) with the ball's centre in it (px), where the ball was
+    /// first seen free (px, there) and its diameter (px).
+    clear_of_the_hand: Option<ClearFrame>,
+}
+
+impl Pass {
+    /// The background with the ghost of a held ball and its hand re-learnt from the frame
+    /// clear of them, when there was one.
+    fn background_without_the_ghost(&self, background: &Background) -> Option<Background> {
+        let c = self.clear_of_the_hand.as_ref()?;
+        crate::track::ghost::without_ghost(
+            background,
+            (&c.bgr, c.ball),
+            c.released_at,
+            c.diameter,
+            self.tracker.foreground_threshold(),
+        )
+    }
+}
+
+/// Tracks every frame `reader` reads against `background`.
+fn track_pass(
+    reader: &mut VideoReader,
+    background: &Background,
+    mut camera: Option<CameraMotion>,
     cfg: TrackerConfig,
     progress: &mut dyn Progress,
-) -> Result<TrackResult> {
-    let path = &rec.path();
-    // The camera's motion against the background (the picture of what does not move), each
-    // frame's where its texture tells it.
-    let (background, mut camera) = build_background(&mut reader)?;
-    let info = reader.info().clone();
+) -> Result<Pass> {
     let mut tracker = Tracker::new(background.clone(), cfg);
     let mut rows: Vec<TrackRow> = Vec::new();
     let mut duplicates = 0;
     let mut shifts: Vec<Option<(f64, f64)>> = Vec::new();
-    progress.start(info.frame_count);
+    let mut clear_of_the_hand = None;
+    progress.start(reader.info().frame_count);
     while let Some(mut f) = reader.next_frame()? {
         let shift = match (&mut camera, f.duplicate) {
             (_, true) => shifts.last().copied().flatten(),
@@ -260,11 +287,104 @@ pub fn track_frames(
                     r.detection = Some(det);
                 }
             }
+            if clear_of_the_hand.is_none() {
+                clear_of_the_hand = frame_clear_of_the_hand(&tracker, &row, &shifts, &mut f);
+            }
         }
         rows.push(row);
         progress.advance(1);
     }
     progress.finish();
+    Ok(Pass {
+        rows,
+        shifts,
+        duplicates,
+        tracker,
+        clear_of_the_hand,
+    })
+}
+
+/// A frame after a held ball has flown clear of where it was let go, in the background's
+/// picture.
+struct ClearFrame {
+    bgr: Vec<u8>,
+    /// The ball's centre in it (px).
+    ball: (f64, f64),
+    /// Where the ball was first seen free (px) and its diameter (px).
+    released_at: (f64, f64),
+    diameter: f64,
+}
+
+/// The frame `f` once the held ball has flown [`CLEAR_DIAMETERS`] from where it was first
+/// seen free; None before, or when the ball was not held.
+fn frame_clear_of_the_hand(
+    tracker: &Tracker,
+    row: &TrackRow,
+    shifts: &[Option<(f64, f64)>],
+    f: &mut super::Frame<'_>,
+) -> Option<ClearFrame> {
+    let ((x, y), d) = tracker.released_at()?;
+    let det = row.detection?;
+    if !tracker.has_flown() || (det.x_px - x).hypot(det.y_px - y) < CLEAR_DIAMETERS * d {
+        return None;
+    }
+    // Where it was let go, and this frame, in the background's picture.
+    let first_free = tracker.held_frames().last()? + 1;
+    let (sx, sy) = shifts
+        .get(first_free)
+        .copied()
+        .flatten()
+        .unwrap_or((0.0, 0.0));
+    let (w, h) = (f.width, f.height);
+    let bgr = f.bgr();
+    let (dx, dy) = shifts.last().copied().flatten().unwrap_or((0.0, 0.0));
+    let picture = if dx.hypot(dy) > 0.05 {
+        let mut back = vec![0u8; bgr.len()];
+        shift_bgr(bgr, w, h, (-dx, -dy), &mut back);
+        back
+    } else {
+        bgr.to_vec()
+    };
+    Some(ClearFrame {
+        bgr: picture,
+        ball: (det.x_px - dx, det.y_px - dy),
+        released_at: (x - sx, y - sy),
+        diameter: d,
+    })
+}
+
+/// Tracks the ball through the frames `reader` reads of `rec`: its first half-second read
+/// ahead for the background, then every frame.
+pub fn track_frames(
+    reader: VideoReader,
+    rec: &Recording,
+    cfg: TrackerConfig,
+    progress: &mut dyn Progress,
+) -> Result<TrackResult> {
+    let path = &rec.path();
+    let mut reader = reader;
+    // The camera's motion against the background (the picture of what does not move), each
+    // frame's where its texture tells it.
+    let (mut background, camera) = build_background(&mut reader)?;
+    let info = reader.info().clone();
+    let mut pass = track_pass(&mut reader, &background, camera, cfg.clone(), progress)?;
+    if let Some(relearnt) = pass.background_without_the_ghost(&background) {
+        // A ball held still was in the background with its hand: with the wall they hid
+        // re-learnt, a second pass sees them held from the first frame and the ball let go
+        // without its ghost.
+        reader = rec.frames()?;
+        let camera =
+            CameraMotion::new(&luma_of_bgr(&relearnt.bgr), relearnt.width, relearnt.height);
+        background = relearnt;
+        pass = track_pass(&mut reader, &background, camera, cfg, progress)?;
+    }
+    let Pass {
+        mut rows,
+        shifts,
+        duplicates,
+        tracker,
+        ..
+    } = pass;
     // Whatever was followed while the ball was held (a part of the hand) is no flight.
     for r in rows.iter_mut() {
         r.held = tracker.held_frames().binary_search(&r.frame).is_ok();

@@ -146,7 +146,7 @@ fn every_display_matrix_is_shown_as_ffmpeg_shows_it_and_analysed_as_the_original
     // A mirror: FFmpeg 5.1's player ignores it (it shows a half turn), so the oracle is the
     // original rendered with an explicit left–right flip, which is what the matrix means.
     let clip = mirrored_copy(dir.path());
-    let mut rec = ricochet::video::Recording::open(&clip).unwrap();
+    let rec = ricochet::video::Recording::open(&clip).unwrap();
     assert!(rec.info.mirrored);
     let oracle = crate::video::ffmpeg_frames_bgr(&plate(), 12, Some("hflip"));
     let mut r = rec.frames().unwrap();
@@ -233,7 +233,7 @@ fn every_container_gives_the_same_times_sound_and_estimates() {
         a.extend_from_slice(args);
         a.push(out.to_str().unwrap());
         ffmpeg(&a);
-        let mut rec = ricochet::video::Recording::open(&out).unwrap();
+        let rec = ricochet::video::Recording::open(&out).unwrap();
         assert!(rec.audio.is_some(), "{name}: no sound stream found");
         let mut reader = rec.frames().unwrap();
         let mut times = Vec::new();
@@ -381,7 +381,7 @@ fn a_file_that_grows_while_it_is_read_is_read_without_a_panic() {
     let dir = tempfile::tempdir().unwrap();
     let growing = dir.path().join("growing.mp4");
     std::fs::write(&growing, &bytes[..bytes.len() * 9 / 10]).unwrap();
-    let mut rec = ricochet::video::Recording::open(&growing).unwrap();
+    let rec = ricochet::video::Recording::open(&growing).unwrap();
     let listed = rec.info.frame_count;
     assert_eq!(listed, 60);
     let mut r = rec.frames().unwrap();

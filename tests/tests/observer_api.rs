@@ -162,7 +162,7 @@ fn the_exact_scheme_tracks_a_parabola_exactly_from_samples() {
 /// r̂ after each impact of a drop with drag (v_t = 8.5 m/s, r = 0.9) sampled exactly at `fps`,
 /// for an observer whose model has drag `model_k`.
 fn drag_drop_estimates(fps: f64, model_k: f64, scheme: Scheme) -> Vec<f64> {
-    let ex = ricochet::hybrid::examples::drop_onto_line(0.0, 0.9, 0.9, 0.2);
+    let ex = ricochet::hybrid::examples::drop_onto_line(0.0, 0.9, 0.9, (0.2, 0.0));
     let arc =
         ricochet::drag::DragArc::solve(&ex.plant, &ex.x0, ricochet::drag::drag_constant(8.5), 2.5)
             .unwrap();

@@ -203,6 +203,17 @@ fn a_ball_held_for_three_seconds_is_not_taken_for_the_bits_of_it_between_the_fin
 }
 
 #[test]
+fn a_ball_tossed_out_of_a_still_hand_is_held_from_the_first_frame_and_followed_past_its_ghost() {
+    // Held for 1.5 s, then tossed up at 1.5 m/s: the ball rises out of the hand and falls back
+    // past where it was held. Ball and hand were in the background (the median of the first
+    // half-second), so nothing stood in front of it where the ball was until the hand began to
+    // move: frames 0-11 were not reported held (81 of the 90), and the ball was lost in 3
+    // frames crossing the ghost they left. The wall they hid is now re-learnt from a frame the
+    // ball has flown clear of, and a second pass sees them held from frame 0.
+    assert_held_then_let_go("toss_60fps_720p");
+}
+
+#[test]
 fn an_arm_reaching_in_after_the_bounces_is_never_the_ball() {
     assert_floors("arm_60fps_720p");
 }

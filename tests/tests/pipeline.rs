@@ -25,7 +25,7 @@ struct Scene {
 
 /// The track of a drop at `fps` with `noise_px` of centre noise (and 2 % diameter noise).
 fn film(alpha_deg: f64, r: f64, fps: f64, duration: f64, noise_px: f64, seed: u64) -> Scene {
-    let ex = drop_onto_line(alpha_deg.to_radians(), r, 0.6, 0.3);
+    let ex = drop_onto_line(alpha_deg.to_radians(), r, 0.6, (0.3, 0.0));
     let arc = solve(
         &ex.plant,
         0.0,
@@ -56,7 +56,7 @@ fn film_with_drag(
     duration: f64,
     noise_px: f64,
 ) -> Scene {
-    let ex = drop_onto_line(alpha_deg.to_radians(), r, height, 0.3);
+    let ex = drop_onto_line(alpha_deg.to_radians(), r, height, (0.3, 0.0));
     let arc = ricochet::drag::DragArc::solve(
         &ex.plant,
         &ex.x0,

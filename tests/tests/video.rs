@@ -113,6 +113,39 @@ fn the_ball_of_trackers_example_is_tracked_through_its_flight() {
     // A parabola through the flight leaves < 2 px RMS.
     let rms = parabola_rms_px(flight).unwrap();
     assert!(rms < 2.0, "parabola RMS {rms} px");
+    // The hand and arm that hold it before (larger than the ball, where it is first seen free)
+    // make the frames before it leaves the hand held, and none after (a frame's leeway).
+    let held: Vec<usize> = res
+        .rows
+        .iter()
+        .filter(|r| r.held)
+        .map(|r| r.frame)
+        .collect();
+    assert!(
+        (0..9).all(|k| held.contains(&k)) && held.iter().all(|&k| k <= 9),
+        "held frames {held:?}"
+    );
+}
+
+#[test]
+fn a_ball_alone_at_rest_before_it_falls_is_not_held() {
+    // Renders dropped from rest at the clip's start, no hand: the ball is slow for its first
+    // frames and found when it has moved, and the foreground where it was (the ball itself)
+    // was reported as held, 18 frames at 240 fps and 3 at 30 fps.
+    for rel in [
+        "video/va_240fps_720p_clean.mp4",
+        "video/va_30fps_360p_hevc.mp4",
+    ] {
+        let res = track_video(&fixture(rel), TrackerConfig::default(), &mut Silent).unwrap();
+        let held: Vec<usize> = res
+            .rows
+            .iter()
+            .filter(|r| r.held)
+            .map(|r| r.frame)
+            .collect();
+        assert!(held.is_empty(), "{rel}: held frames {held:?}");
+        assert!(res.held_line().is_none());
+    }
 }
 
 /// Truth rows (frame → x, y, diameter) of a rendered fixture.
