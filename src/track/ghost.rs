@@ -9,11 +9,15 @@
 //! there.
 
 use super::background::Background;
-use super::blobs::components;
+use super::blobs::{components, Rect};
 
-/// The ghost may cover at most this fraction of the frame: a larger change between the start
-/// and the clean frame is a change of light or of the scene, not what a hand held.
-const MOST_OF_THE_FRAME: f64 = 0.25;
+/// The ghost is looked for within this many diameters of where the ball was first seen free
+/// (a square twice as wide): a hand's size about a ball it holds.
+pub const WINDOW_DIAMETERS: f64 = 4.0;
+
+/// The ghost may cover at most this fraction of that window: a larger change between the
+/// start and the clean frame is a change of light or of the scene, not what a hand held.
+const MOST_OF_THE_WINDOW: f64 = 0.5;
 
 /// The ghost must cover at least this fraction of the ball's disc to be re-learnt: less is the
 /// noise of one frame against a median.
@@ -29,10 +33,11 @@ pub const GHOST_REACH_DIAMETERS: f64 = 2.0;
 
 /// `bg` with its ghost about `at` (where a ball of diameter `d` px was first seen free, in the
 /// background's picture) taken from `clean` (BGR of the same size, a frame after the ball and
-/// what held it have left; the ball is at `ball` in it): the pixels whose largest channel
-/// difference from `clean` exceeds `threshold`, in the connected regions that reach within
-/// [`GHOST_REACH_DIAMETERS`] of `at` (but the ball's own), and [`EDGE_PX`] about them. None when
-/// there is no such ghost, or too large a one to be a hand's.
+/// what held it have left, its rows within [`WINDOW_DIAMETERS`] of `at` made; the ball is at
+/// `ball` in it): within that window, the pixels whose largest channel difference from `clean`
+/// exceeds `threshold`, in the connected regions that reach within [`GHOST_REACH_DIAMETERS`] of
+/// `at` (but the ball's own), and [`EDGE_PX`] about them. None when there is no such ghost, or
+/// too large a one to be a hand's.
 pub fn without_ghost(
     bg: &Background,
     (clean, ball): (&[u8], (f64, f64)),
@@ -44,18 +49,29 @@ pub fn without_ghost(
     if clean.len() != bg.bgr.len() || w == 0 || d.is_nan() || d <= 0.0 {
         return None;
     }
-    let differs: Vec<bool> = bg
-        .bgr
-        .chunks_exact(3)
-        .zip(clean.chunks_exact(3))
-        .map(|(b, c)| (0..3).any(|k| b[k].abs_diff(c[k]) > threshold))
-        .collect();
-    let distance = |r: &super::blobs::Rect, p: (f64, f64)| {
+    let win = Rect::around(at.0, at.1, WINDOW_DIAMETERS * d, w, h)?;
+    let (ww, wh) = (win.width(), win.height());
+    let mut differs = vec![false; ww * wh];
+    for (y, mask) in differs.chunks_exact_mut(ww).enumerate() {
+        let row = 3 * ((win.y0 + y) * w + win.x0);
+        let (b, c) = (&bg.bgr[row..row + 3 * ww], &clean[row..row + 3 * ww]);
+        for ((m, b), c) in mask
+            .iter_mut()
+            .zip(b.chunks_exact(3))
+            .zip(c.chunks_exact(3))
+        {
+            *m = (0..3).any(|k| b[k].abs_diff(c[k]) > threshold);
+        }
+    }
+    // In the window's pixels from here on.
+    let local = |p: (f64, f64)| (p.0 - win.x0 as f64, p.1 - win.y0 as f64);
+    let (at, ball) = (local(at), local(ball));
+    let distance = |r: &Rect, p: (f64, f64)| {
         let dx = (r.x0 as f64 - p.0).max(p.0 - r.x1 as f64).max(0.0);
         let dy = (r.y0 as f64 - p.1).max(p.1 - r.y1 as f64).max(0.0);
         dx.hypot(dy)
     };
-    let ghosts: Vec<_> = components(&differs, w, h)
+    let ghosts: Vec<_> = components(&differs, ww, wh)
         .into_iter()
         .filter(|c| {
             distance(&c.rect, at) <= GHOST_REACH_DIAMETERS * d && distance(&c.rect, ball) > 0.0
@@ -64,17 +80,17 @@ pub fn without_ghost(
     let count: usize = ghosts.iter().map(|c| c.count).sum();
     let disc = std::f64::consts::PI * d * d / 4.0;
     if (count as f64) < LEAST_OF_THE_BALL * disc
-        || count as f64 > MOST_OF_THE_FRAME * (w * h) as f64
+        || count as f64 > MOST_OF_THE_WINDOW * (ww * wh) as f64
     {
         return None;
     }
     let mut out = bg.clone();
     for g in &ghosts {
-        let r = g.rect.grow(EDGE_PX, w, h);
+        let r = g.rect.grow(EDGE_PX, ww, wh);
         for y in r.y0..r.y1 {
             for x in r.x0..r.x1 {
-                if near_a_difference(&differs, w, h, x, y) {
-                    let i = 3 * (y * w + x);
+                if near_a_difference(&differs, ww, wh, x, y) {
+                    let i = 3 * ((win.y0 + y) * w + win.x0 + x);
                     out.bgr[i..i + 3].copy_from_slice(&clean[i..i + 3]);
                 }
             }

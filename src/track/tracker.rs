@@ -102,8 +102,8 @@ pub struct Tracker {
     /// The frames the ball was held in, once it is found: the run of frames before its first
     /// detection with foreground where it first appeared.
     held: Vec<usize>,
-    /// Where the held ball was first seen free (px) and its diameter there (px).
-    released_at: Option<((f64, f64), f64)>,
+    /// Where the ball was first seen free: its frame, centre (px) and diameter (px).
+    first_seen: Option<(usize, (f64, f64), f64)>,
     /// Length of the last measured blur streak (px).
     last_streak: f64,
     /// The index of the last frame processed.
@@ -190,7 +190,7 @@ impl Tracker {
             before_found: Some(Vec::new()),
             last_search: None,
             held: Vec::new(),
-            released_at: None,
+            first_seen: None,
         }
     }
 
@@ -217,6 +217,7 @@ impl Tracker {
             return;
         };
         let (first, at, d) = (c0.index, (c0.m.cx, c0.m.cy), c0.m.diameter);
+        self.first_seen = Some((first, at, d));
         // Where the ball was over the frames it took to clear the hand: back along its first
         // step from where it was first seen.
         let frames = c1.index.saturating_sub(first).max(1) as f64;
@@ -249,13 +250,12 @@ impl Tracker {
         self.held = start
             .filter(|&s| first - s >= 3)
             .map_or_else(Vec::new, |s| (s..first).collect());
-        self.released_at = (!self.held.is_empty()).then_some((at, d));
     }
 
-    /// Where a held ball was first seen free (px, in the frame's picture) and its diameter
-    /// (px); None when it was not seen held.
-    pub fn released_at(&self) -> Option<((f64, f64), f64)> {
-        self.released_at
+    /// Where the ball was first seen free, once found: its frame, centre (px, in the frame's
+    /// picture) and diameter (px).
+    pub fn first_seen(&self) -> Option<(usize, (f64, f64), f64)> {
+        self.first_seen
     }
 
     /// Whether the track has flown (the ball is found, not a part of what held it).

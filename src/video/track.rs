@@ -216,8 +216,8 @@ pub fn track_video(
     track_frames(reader, &rec, cfg, progress)
 }
 
-/// A held ball must be this many diameters from where it was let go for a frame to show the
-/// wall it and its hand hid.
+/// The ball must be this many diameters from where it was first seen free for a frame to show
+/// the wall it and a hand that held it hid.
 const CLEAR_DIAMETERS: f64 = 4.0;
 
 /// One pass of the tracker over every frame of a clip.
@@ -226,21 +226,29 @@ struct Pass {
     shifts: Vec<Option<(f64, f64)>>,
     duplicates: usize,
     tracker: Tracker,
-    /// Once a held ball has flown [`CLEAR_DIAMETERS`] from where it was let go: that frame
-    /// (BGR, in the background's picture) with the ball's centre in it (px), where the ball was
-    /// first seen free (px, there) and its diameter (px).
+    /// Once the ball has flown [`CLEAR_DIAMETERS`] from where it was first seen free: that
+    /// frame about there, in the background's picture.
     clear_of_the_hand: Option<ClearFrame>,
 }
 
 impl Pass {
-    /// The background with the ghost of a held ball and its hand re-learnt from the frame
-    /// clear of them, when there was one.
+    /// The frames the ball was found in (not held: what is followed in the hand is no flight).
+    fn found(&self) -> usize {
+        let held = self.tracker.held_frames();
+        self.rows
+            .iter()
+            .filter(|r| r.detection.is_some() && held.binary_search(&r.frame).is_err())
+            .count()
+    }
+
+    /// The background with the ghost of a ball held still and its hand re-learnt from the
+    /// frame clear of them, when there was one.
     fn background_without_the_ghost(&self, background: &Background) -> Option<Background> {
         let c = self.clear_of_the_hand.as_ref()?;
         crate::track::ghost::without_ghost(
             background,
             (&c.bgr, c.ball),
-            c.released_at,
+            c.first_seen_at,
             c.diameter,
             self.tracker.foreground_threshold(),
         )
@@ -304,40 +312,42 @@ fn track_pass(
     })
 }
 
-/// A frame after a held ball has flown clear of where it was let go, in the background's
+/// A frame after the ball has flown clear of where it was first seen free, in the background's
 /// picture.
 struct ClearFrame {
+    /// The frame's BGR (the rows about where the ball was first seen free made, the others
+    /// not).
     bgr: Vec<u8>,
     /// The ball's centre in it (px).
     ball: (f64, f64),
     /// Where the ball was first seen free (px) and its diameter (px).
-    released_at: (f64, f64),
+    first_seen_at: (f64, f64),
     diameter: f64,
 }
 
-/// The frame `f` once the held ball has flown [`CLEAR_DIAMETERS`] from where it was first
-/// seen free; None before, or when the ball was not held.
+/// The frame `f` once the ball has flown [`CLEAR_DIAMETERS`] from where it was first seen free
+/// (only its rows about there made); None before.
 fn frame_clear_of_the_hand(
     tracker: &Tracker,
     row: &TrackRow,
     shifts: &[Option<(f64, f64)>],
     f: &mut super::Frame<'_>,
 ) -> Option<ClearFrame> {
-    let ((x, y), d) = tracker.released_at()?;
+    let (first, (x, y), d) = tracker.first_seen()?;
     let det = row.detection?;
     if !tracker.has_flown() || (det.x_px - x).hypot(det.y_px - y) < CLEAR_DIAMETERS * d {
         return None;
     }
-    // Where it was let go, and this frame, in the background's picture.
-    let first_free = tracker.held_frames().last()? + 1;
-    let (sx, sy) = shifts
-        .get(first_free)
-        .copied()
-        .flatten()
-        .unwrap_or((0.0, 0.0));
-    let (w, h) = (f.width, f.height);
-    let bgr = f.bgr();
+    // Where it was first seen, and this frame, in the background's picture.
+    let (sx, sy) = shifts.get(first).copied().flatten().unwrap_or((0.0, 0.0));
     let (dx, dy) = shifts.last().copied().flatten().unwrap_or((0.0, 0.0));
+    let (w, h) = (f.width, f.height);
+    let reach = crate::track::ghost::WINDOW_DIAMETERS * d + dx.hypot(dy) + 4.0;
+    let rows = (
+        (y - reach).max(0.0) as usize,
+        ((y + reach).max(0.0) as usize).min(h),
+    );
+    let bgr = crate::track::FrameRows::rows(f, rows.0, rows.1).bgr;
     let picture = if dx.hypot(dy) > 0.05 {
         let mut back = vec![0u8; bgr.len()];
         shift_bgr(bgr, w, h, (-dx, -dy), &mut back);
@@ -348,7 +358,7 @@ fn frame_clear_of_the_hand(
     Some(ClearFrame {
         bgr: picture,
         ball: (det.x_px - dx, det.y_px - dy),
-        released_at: (x - sx, y - sy),
+        first_seen_at: (x - sx, y - sy),
         diameter: d,
     })
 }
@@ -371,12 +381,14 @@ pub fn track_frames(
     if let Some(relearnt) = pass.background_without_the_ghost(&background) {
         // A ball held still was in the background with its hand: with the wall they hid
         // re-learnt, a second pass sees them held from the first frame and the ball let go
-        // without its ghost.
-        reader = rec.frames()?;
+        // without its ghost. It is kept if it finds the ball in as many frames.
+        let mut again = rec.frames()?;
         let camera =
             CameraMotion::new(&luma_of_bgr(&relearnt.bgr), relearnt.width, relearnt.height);
-        background = relearnt;
-        pass = track_pass(&mut reader, &background, camera, cfg, progress)?;
+        let second = track_pass(&mut again, &relearnt, camera, cfg, progress)?;
+        if second.found() >= pass.found() {
+            (reader, background, pass) = (again, relearnt, second);
+        }
     }
     let Pass {
         mut rows,
