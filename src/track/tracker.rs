@@ -237,10 +237,12 @@ impl Tracker {
             .filter(|(index, _)| *index < first)
             .take_while(|(_, boxes)| boxes.iter().any(|r| near(&r)))
             .collect();
-        // Ball-sized (its blur streak a frame's step at most, the grid's cells about it).
+        // Ball-sized: as wide as the ball across the motion, and longer along it by its blur
+        // streak, a frame's step at most (with the grid's cells about it).
         let ball_sized = |r: &&Rect| {
-            let most = 1.5 * d + step.0.hypot(step.1) + 2.0 * self.step as f64;
-            r.width().max(r.height()) as f64 <= most
+            let (short, long) = (r.width().min(r.height()), r.width().max(r.height()));
+            let cells = 2.0 * self.step as f64;
+            short as f64 <= 1.5 * d + cells && long as f64 <= 1.5 * d + step.0.hypot(step.1) + cells
         };
         let alone = run
             .iter()

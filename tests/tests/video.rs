@@ -302,6 +302,18 @@ fn white_and_yellow_green_balls_are_tracked_in_video_without_flags() {
     }
 }
 
+#[test]
+fn the_tennis_ball_is_held_until_it_clears_the_hand() {
+    // Di Vita's clip: the hand comes in at the left edge with the ball, which is clear of it
+    // from frame 3 (read off the frames). The hand around the ball is larger than the ball, so
+    // frames 0-2 are held; the hold was missed while the toss's fast first step counted toward
+    // the size a lone ball's box may have.
+    let clip = real("tennisball_toss_noBounce_divita.mp4");
+    let res = track_video(&clip, TrackerConfig::default(), &mut Silent).unwrap();
+    let held: Vec<usize> = res.rows.iter().filter(|r| r.held).map(|r| r.frame).collect();
+    assert_eq!(held, vec![0, 1, 2]);
+}
+
 fn tennis_flight() -> Vec<ricochet::track::clean::TrackRow> {
     // Luca Di Vita's clip (MIT, fixtures/real): a motion-blurred yellow-green ball crossing a
     // framed picture, in view (clear of the hand at the left edge) from frame 3 to the last.
