@@ -106,15 +106,17 @@ fn shifts_while_sampled(
     camera: &mut CameraMotion,
 ) -> Option<Vec<Option<(f64, f64)>>> {
     let lumas = reader.sampled_luma()?;
-    let shifts: Vec<Option<(f64, f64)>> = lumas.iter().map(|l| camera.offset(*l)).collect();
+    let shifts_against = |camera: &mut CameraMotion| -> Vec<Option<(f64, f64)>> {
+        lumas.iter().map(|l| camera.offset(*l)).collect()
+    };
+    let shifts = shifts_against(camera);
     match spread_of(&shifts) {
         Some(spread) if spread < ALIGN_SPREAD_PX => return None,
         Some(_) => return Some(shifts),
         None => {}
     }
     let (reference, w, h) = lumas.get(lumas.len() / 2)?.displayed();
-    let mut camera = CameraMotion::new(&reference, w, h)?;
-    let shifts: Vec<Option<(f64, f64)>> = lumas.iter().map(|l| camera.offset(*l)).collect();
+    let shifts = shifts_against(&mut CameraMotion::new(&reference, w, h)?);
     spread_of(&shifts)
         .filter(|&s| s >= ALIGN_SPREAD_PX)
         .map(|_| shifts)
@@ -366,13 +368,12 @@ fn frame_clear_of_the_hand(
 /// Tracks the ball through the frames `reader` reads of `rec`: its first half-second read
 /// ahead for the background, then every frame.
 pub fn track_frames(
-    reader: VideoReader,
+    mut reader: VideoReader,
     rec: &Recording,
     cfg: TrackerConfig,
     progress: &mut dyn Progress,
 ) -> Result<TrackResult> {
     let path = &rec.path();
-    let mut reader = reader;
     // The camera's motion against the background (the picture of what does not move), each
     // frame's where its texture tells it.
     let (mut background, camera) = build_background(&mut reader)?;

@@ -115,12 +115,7 @@ fn the_ball_of_trackers_example_is_tracked_through_its_flight() {
     assert!(rms < 2.0, "parabola RMS {rms} px");
     // The hand and arm that hold it before (larger than the ball, where it is first seen free)
     // make the frames before it leaves the hand held, and none after (a frame's leeway).
-    let held: Vec<usize> = res
-        .rows
-        .iter()
-        .filter(|r| r.held)
-        .map(|r| r.frame)
-        .collect();
+    let held = held_frames(&res);
     assert!(
         (0..9).all(|k| held.contains(&k)) && held.iter().all(|&k| k <= 9),
         "held frames {held:?}"
@@ -137,15 +132,19 @@ fn a_ball_alone_at_rest_before_it_falls_is_not_held() {
         "video/va_30fps_360p_hevc.mp4",
     ] {
         let res = track_video(&fixture(rel), TrackerConfig::default(), &mut Silent).unwrap();
-        let held: Vec<usize> = res
-            .rows
-            .iter()
-            .filter(|r| r.held)
-            .map(|r| r.frame)
-            .collect();
+        let held = held_frames(&res);
         assert!(held.is_empty(), "{rel}: held frames {held:?}");
         assert!(res.held_line().is_none());
     }
+}
+
+/// The frames a track reports held.
+fn held_frames(res: &ricochet::video::track::TrackResult) -> Vec<usize> {
+    res.rows
+        .iter()
+        .filter(|r| r.held)
+        .map(|r| r.frame)
+        .collect()
 }
 
 /// Truth rows (frame → x, y, diameter) of a rendered fixture.
@@ -310,7 +309,7 @@ fn the_tennis_ball_is_held_until_it_clears_the_hand() {
     // the size a lone ball's box may have.
     let clip = real("tennisball_toss_noBounce_divita.mp4");
     let res = track_video(&clip, TrackerConfig::default(), &mut Silent).unwrap();
-    let held: Vec<usize> = res.rows.iter().filter(|r| r.held).map(|r| r.frame).collect();
+    let held = held_frames(&res);
     assert_eq!(held, vec![0, 1, 2]);
 }
 
