@@ -14,6 +14,30 @@ pub struct Background {
     pub noise: f64,
 }
 
+/// The absolute differences of frames from the background over a sparse sample of their bytes
+/// (every 97th), gathered a frame at a time, so that no frame need be kept for them: their
+/// median is the background's noise.
+#[derive(Debug, Default)]
+pub struct Deviations(Vec<u8>);
+
+impl Deviations {
+    /// Adds the sampled bytes of `frame` (BGR, the size of `bgr`) against the background `bgr`.
+    pub fn add(&mut self, frame: &[u8], bgr: &[u8]) {
+        for (a, b) in frame.iter().zip(bgr).step_by(97) {
+            self.0.push(a.abs_diff(*b));
+        }
+    }
+
+    /// Their median (grey levels); 0 when none was added.
+    pub fn median(mut self) -> f64 {
+        if self.0.is_empty() {
+            return 0.0;
+        }
+        let k = self.0.len() / 2;
+        *self.0.select_nth_unstable(k).1 as f64
+    }
+}
+
 impl Background {
     /// The median of `frames` (each BGR of `width`×`height`). At least one frame.
     pub fn median(frames: &[&[u8]], width: usize, height: usize) -> Option<Self> {
@@ -25,25 +49,17 @@ impl Background {
     }
 
     /// The background `bgr` (BGR of `width`×`height`), its noise measured against `frames`
-    /// (the median absolute deviation of a sparse sample of their bytes; 0 without frames).
+    /// (see [`Deviations`]; 0 without frames).
     pub fn with_noise(bgr: Vec<u8>, width: usize, height: usize, frames: &[&[u8]]) -> Self {
-        let mut dev: Vec<u8> = Vec::new();
+        let mut dev = Deviations::default();
         for f in frames {
-            for (a, b) in f.iter().zip(&bgr).step_by(97) {
-                dev.push(a.abs_diff(*b));
-            }
+            dev.add(f, &bgr);
         }
-        let noise = if dev.is_empty() {
-            0.0
-        } else {
-            let k = dev.len() / 2;
-            *dev.select_nth_unstable(k).1 as f64
-        };
         Background {
+            noise: dev.median(),
             bgr,
             width,
             height,
-            noise,
         }
     }
 

@@ -201,12 +201,13 @@ fn frame_bytes(f: &ff::frame::Video) -> usize {
     size.max(0) as usize
 }
 
-/// The per-byte median of frames read ahead, and some of them (all in displayed BGR).
+/// The per-byte median of frames read ahead (displayed BGR), with the noise of some of them
+/// against it.
 pub struct MedianFrame {
     pub width: usize,
     pub height: usize,
     pub bgr: Vec<u8>,
-    pub samples_bgr: Vec<Vec<u8>>,
+    pub noise: f64,
 }
 
 /// A frame whose every plane is the per-byte median of the planes of `frames` (8-bit YUV, the
@@ -482,7 +483,7 @@ impl VideoReader {
     /// Reads frames ahead, to be read again by [`Self::next_frame`], and returns the per-byte
     /// median of `count` of them in displayed BGR (fewer if the clip is shorter), one every
     /// `stride` frames, or closer together if that many frames would hold more than
-    /// [`AHEAD_BYTES`]; with `noise_samples` of them, spread over the span, in displayed BGR. For
+    /// [`AHEAD_BYTES`]; with the noise against it of `noise_samples` of them, spread over the span. For
     /// the background model, which the tracking of the first frames needs, without a second
     /// decoding pass. Call it before reading any frame; None for a clip without frames.
     ///
@@ -525,17 +526,19 @@ impl VideoReader {
                     .ok_or_else(|| fail(Path::new(&path), "the frames change size"))?
             }
         };
+        // Each sample is converted into the converter's own rows and measured there: no copy of
+        // a frame is kept.
         let n = noise_samples.clamp(1, frames.len());
-        let mut samples_bgr = Vec::new();
+        let mut deviations = background::Deviations::default();
         for i in 0..n {
             let f = frames[i * (frames.len() - 1) / (n - 1).max(1)];
-            samples_bgr.push(self.into.start(f, &path)?.rows(0, usize::MAX).to_vec());
+            deviations.add(self.into.start(f, &path)?.rows(0, usize::MAX), &bgr);
         }
         Ok(Some(MedianFrame {
             width: w,
             height: h,
             bgr,
-            samples_bgr,
+            noise: deviations.median(),
         }))
     }
 

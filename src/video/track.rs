@@ -75,8 +75,12 @@ fn build_background(reader: &mut VideoReader) -> Result<(Background, Option<Came
     let Some(m) = reader.median_ahead(BACKGROUND_FRAMES, stride, NOISE_FRAMES)? else {
         return Err(no_frames(&reader.path(), reader.listed_frames()));
     };
-    let samples: Vec<&[u8]> = m.samples_bgr.iter().map(|f| f.as_slice()).collect();
-    let plain = Background::with_noise(m.bgr, m.width, m.height, &samples);
+    let plain = Background {
+        bgr: m.bgr,
+        width: m.width,
+        height: m.height,
+        noise: m.noise,
+    };
     let (w, h) = (plain.width, plain.height);
     let mut camera = CameraMotion::new(&luma_of_bgr(&plain.bgr), w, h);
     if let Some(shifts) = camera
