@@ -405,6 +405,10 @@ pub struct RenderArgs {
     /// near 1.2 Hz and a tremor near 5 Hz).
     #[arg(long, value_name = "PX", default_value_t = 0.0)]
     pub shake: f64,
+    /// Phone footage: the hand-held camera also rolls, turning the picture about its centre by
+    /// up to about DEG (a sway near 0.7 Hz and a tremor near 4 Hz).
+    #[arg(long, value_name = "DEG", default_value_t = 0.0)]
+    pub roll: f64,
     /// Phone footage: a room behind the ball (a framed picture, a door's edge), not a bare wall.
     #[arg(long)]
     pub room: bool,
@@ -492,6 +496,7 @@ impl RenderArgs {
                     .transpose()?,
                 mic_distance_m: self.mic_distance,
                 shake_px: self.shake,
+                roll_deg: self.roll,
                 room: self.room,
             },
         })

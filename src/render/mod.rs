@@ -107,6 +107,9 @@ pub struct FrameTruth {
     /// ball's centre below includes it.
     pub camera_dx_px: f64,
     pub camera_dy_px: f64,
+    /// How far it turned the picture about the frame's centre (°, x toward y), after which it
+    /// moved it.
+    pub camera_roll_deg: f64,
     /// Centre of the ball's image (the mean over the exposure of its centre line) (px).
     pub x_px: f64,
     pub y_px: f64,
@@ -178,7 +181,14 @@ impl Scene {
                 "a hand-held camera's motion from 0 to 50 px",
             ));
         }
-        if ph.shake_px > 0.0 && opts.readout_s > 0.0 {
+        if !(0.0..=5.0).contains(&ph.roll_deg) {
+            return Err(Error::invalid(
+                "roll",
+                ph.roll_deg,
+                "a hand-held camera's roll from 0 to 5°",
+            ));
+        }
+        if (ph.shake_px > 0.0 || ph.roll_deg > 0.0) && opts.readout_s > 0.0 {
             return Err(Error::invalid(
                 "shake",
                 ph.shake_px,
@@ -476,12 +486,13 @@ impl Scene {
         phone::paint_all(buf, self.opts.width, &people);
         let visible =
             phone::visible_fraction((x, y), d, self.opts.width, self.opts.height, &people);
-        // The hand-held camera moves the whole picture, the ball in it.
-        let camera = ph.camera_offset_px(t);
-        if ph.shake_px > 0.0 {
-            phone::shift_picture(buf, self.opts.width, camera);
+        // The hand-held camera moves and turns the whole picture, the ball in it.
+        let (camera, roll) = (ph.camera_offset_px(t), ph.camera_roll_rad(t));
+        if ph.shake_px > 0.0 || roll != 0.0 {
+            phone::move_picture(buf, self.opts.width, camera, roll);
         }
-        let (x, y) = (x + camera.0, y + camera.1);
+        let (w, h) = (self.opts.width, self.opts.height);
+        let (x, y) = phone::moved_point((x, y), w, h, camera, roll);
         phone::apply_gains(buf, ph.gains(t));
         if self.opts.noise > 0.0 {
             add_noise(
@@ -504,6 +515,7 @@ impl Scene {
             visible,
             camera_dx_px: camera.0,
             camera_dy_px: camera.1,
+            camera_roll_deg: roll.to_degrees(),
         }
     }
 

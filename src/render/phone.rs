@@ -34,6 +34,9 @@ pub struct Phone {
     /// The camera held in a hand: the whole picture moves by up to about this much (px), a sway
     /// near 1.2 Hz and a tremor near 5 Hz, as a phone's picture does after its stabiliser.
     pub shake_px: f64,
+    /// The hand-held camera also rolls about its axis by up to about this much (°), a sway near
+    /// 0.7 Hz and a tremor near 4 Hz: the picture turns about its centre.
+    pub roll_deg: f64,
     /// A room behind the ball rather than a bare wall: a framed picture and a door's edge, the
     /// texture that shows the camera's motion.
     pub room: bool,
@@ -86,6 +89,14 @@ impl Phone {
             a * (0.8 * (tau * 1.3 * t).sin() + 0.2 * (tau * 4.7 * t + 0.4).sin()),
             a * (0.8 * (tau * 1.1 * t + 1.2).sin() + 0.2 * (tau * 5.9 * t + 2.1).sin()),
         )
+    }
+
+    /// How far the hand-held camera has turned the picture at `t` (rad, clockwise as displayed:
+    /// x toward y).
+    pub fn camera_roll_rad(&self, t: f64) -> f64 {
+        let a = self.roll_deg.to_radians();
+        let tau = std::f64::consts::TAU;
+        a * (0.8 * (tau * 0.7 * t + 0.5).sin() + 0.2 * (tau * 4.3 * t + 1.7).sin())
     }
 
     /// The gains (B, G, R) of auto exposure and white balance at `t`.
@@ -206,6 +217,63 @@ pub fn shift_picture(buf: &mut [u8], width: usize, offset: (f64, f64)) {
                 let top = at(x0, y0, c) * ax + at(x0 + 1, y0, c) * (1.0 - ax);
                 let bottom = at(x0, y0 + 1, c) * ax + at(x0 + 1, y0 + 1, c) * (1.0 - ax);
                 buf[3 * (y * width + x) + c] = (top * ay + bottom * (1.0 - ay)).round() as u8;
+            }
+        }
+    }
+}
+
+/// Where the camera that moved the picture by `offset` (px, right and down) and turned it by
+/// `roll` (rad, x toward y) about the centre of a `width` × `height` frame shows the point `p` of
+/// the unmoved picture.
+pub fn moved_point(
+    p: (f64, f64),
+    width: usize,
+    height: usize,
+    offset: (f64, f64),
+    roll: f64,
+) -> (f64, f64) {
+    let (cx, cy) = (width as f64 / 2.0, height as f64 / 2.0);
+    let (sin, cos) = roll.sin_cos();
+    let (u, v) = (p.0 - cx, p.1 - cy);
+    (
+        cx + cos * u - sin * v + offset.0,
+        cy + sin * u + cos * v + offset.1,
+    )
+}
+
+/// Moves and turns the whole picture as [`moved_point`] does (bilinear, the edge pixels
+/// repeated outside); without a roll, [`shift_picture`].
+pub fn move_picture(buf: &mut [u8], width: usize, offset: (f64, f64), roll: f64) {
+    if roll == 0.0 {
+        shift_picture(buf, width, offset);
+        return;
+    }
+    let height = buf.len() / (3 * width);
+    let src = buf.to_vec();
+    let at = |x: isize, y: isize, c: usize| -> f64 {
+        let (x, y) = (
+            x.clamp(0, width as isize - 1) as usize,
+            y.clamp(0, height as isize - 1) as usize,
+        );
+        src[3 * (y * width + x) + c] as f64
+    };
+    let (cx, cy) = (width as f64 / 2.0, height as f64 / 2.0);
+    let (sin, cos) = roll.sin_cos();
+    for y in 0..height {
+        for x in 0..width {
+            // The unmoved point this pixel's centre shows (pixel centres at k + 0.5).
+            let (u, v) = (
+                x as f64 + 0.5 - offset.0 - cx,
+                y as f64 + 0.5 - offset.1 - cy,
+            );
+            let (sx, sy) = (cx + cos * u + sin * v - 0.5, cy - sin * u + cos * v - 0.5);
+            let (fx, fy) = (sx.floor(), sy.floor());
+            let (ax, ay) = (sx - fx, sy - fy);
+            let (x0, y0) = (fx as isize, fy as isize);
+            for c in 0..3 {
+                let top = at(x0, y0, c) * (1.0 - ax) + at(x0 + 1, y0, c) * ax;
+                let bottom = at(x0, y0 + 1, c) * (1.0 - ax) + at(x0 + 1, y0 + 1, c) * ax;
+                buf[3 * (y * width + x) + c] = (top * (1.0 - ay) + bottom * ay).round() as u8;
             }
         }
     }
@@ -422,6 +490,52 @@ pub fn add_outdoor_sound(x: &mut [f32], sr: f64, bounce: f64, seed: u64) {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_rolling_camera_turns_the_picture_about_its_centre_where_the_truth_says() {
+        // A soft bright spot away from the centre, the picture turned by 2° and moved: the
+        // spot's centroid lands where `moved_point` puts its centre (the ball's truth does the
+        // same); without a roll the move is the shift's.
+        let (w, h) = (120, 80);
+        let spot = (95.3, 20.6);
+        let mut pic = vec![0u8; 3 * w * h];
+        for y in 0..h {
+            for x in 0..w {
+                let r = (x as f64 + 0.5 - spot.0).hypot(y as f64 + 0.5 - spot.1);
+                let v = (200.0 * (-(r * r) / 8.0).exp()).round() as u8;
+                pic[3 * (y * w + x)..3 * (y * w + x) + 3].fill(v);
+            }
+        }
+        let centroid = |b: &[u8]| {
+            let (mut m, mut mx, mut my) = (0.0, 0.0, 0.0);
+            for y in 0..h {
+                for x in 0..w {
+                    let v = b[3 * (y * w + x)] as f64;
+                    m += v;
+                    mx += v * (x as f64 + 0.5);
+                    my += v * (y as f64 + 0.5);
+                }
+            }
+            (mx / m, my / m)
+        };
+        let (offset, roll) = ((-3.5, 2.25), 2f64.to_radians());
+        let mut turned = pic.clone();
+        move_picture(&mut turned, w, offset, roll);
+        let want = moved_point(spot, w, h, offset, roll);
+        let got = centroid(&turned);
+        assert!(
+            (got.0 - want.0).hypot(got.1 - want.1) < 0.05,
+            "{got:?} for {want:?}"
+        );
+        // 2° about the centre moves this spot, 40 px from it, by 1.4 px more than the shift.
+        let shifted = (spot.0 + offset.0, spot.1 + offset.1);
+        assert!((want.0 - shifted.0).hypot(want.1 - shifted.1) > 1.3);
+        let mut plain = pic.clone();
+        move_picture(&mut plain, w, offset, 0.0);
+        let mut shifted_only = pic.clone();
+        shift_picture(&mut shifted_only, w, offset);
+        assert_eq!(plain, shifted_only);
+    }
 
     #[test]
     fn a_hand_held_camera_moves_the_picture_by_its_offset() {

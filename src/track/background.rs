@@ -1,6 +1,7 @@
 //! The background model: the per-pixel median of frames sampled from the clip, so that a ball
 //! that moves is never part of it and a static object (a box the colour of the ball) always is.
 
+use super::pose::CameraPose;
 use super::Image;
 
 /// A background image (BGR) and the noise level of the frames against it.
@@ -105,16 +106,16 @@ impl Background {
         }
     }
 
-    /// This background as a camera moved by `shift` (px, right and down) sees it, into `out`
-    /// (of the same size): out(x, y) = self(x − dx, y − dy), bilinear, the edges' pixels
-    /// repeated beyond them. A hand-held phone's frame is compared with this, not with the
-    /// background's own picture, whose edges would all be foreground at a few px of sway.
-    pub fn moved_into(&self, shift: (f64, f64), out: &mut Background) {
+    /// This background as a camera at `pose` sees it, into `out` (of the same size): out(q) =
+    /// self(P⁻¹(q)), bilinear, the edges' pixels repeated beyond them (see [`move_bgr`]). A
+    /// hand-held phone's frame is compared with this, not with the background's own picture,
+    /// whose edges would all be foreground at a few px of sway.
+    pub fn moved_into(&self, pose: &CameraPose, out: &mut Background) {
         out.width = self.width;
         out.height = self.height;
         out.noise = self.noise;
         out.bgr.resize(self.bgr.len(), 0);
-        shift_bgr(&self.bgr, self.width, self.height, shift, &mut out.bgr);
+        move_bgr(&self.bgr, self.width, self.height, pose, &mut out.bgr);
     }
 
     pub fn image(&self) -> Image<'_> {
@@ -184,6 +185,82 @@ pub fn shift_bgr(src: &[u8], w: usize, h: usize, (dx, dy): (f64, f64), out: &mut
                 let taps = [r0[3 * a + c], r0[3 * b + c], r1[3 * a + c], r1[3 * b + c]];
                 row[3 * x + c] = blend(taps, weights);
             }
+        }
+    }
+}
+
+/// `out` = `src` (BGR, `w` × `h`) as a camera at `pose` shows it: out(q) = src(P⁻¹(q)),
+/// bilinear, with the nearest edge pixel outside `src`. A pose without a roll is
+/// [`shift_bgr`]; one with a roll is OpenCV's warp where the `video` feature has OpenCV, else
+/// [`turn_bgr`].
+pub fn move_bgr(src: &[u8], w: usize, h: usize, pose: &CameraPose, out: &mut [u8]) {
+    if pose.roll == 0.0 {
+        shift_bgr(src, w, h, pose.shift(), out);
+        return;
+    }
+    #[cfg(feature = "video")]
+    if src.len() == 3 * w * h
+        && out.len() == src.len()
+        && crate::video::warp::move_bgr(src, w, h, pose, out).is_ok()
+    {
+        return;
+    }
+    turn_bgr(src, w, h, pose, out);
+}
+
+/// [`move_bgr`] in 1/[`SUBPIXEL`] px, in Rust: along a row the source point moves by
+/// (cos θ, −sin θ) a pixel, in fixed point of 2⁻²⁰ px (under 10⁻³ px off at the end of a 4K
+/// row).
+pub fn turn_bgr(src: &[u8], w: usize, h: usize, pose: &CameraPose, out: &mut [u8]) {
+    if src.len() != 3 * w * h
+        || out.len() != src.len()
+        || w == 0
+        || ![pose.dx, pose.dy, pose.roll].iter().all(|v| v.is_finite())
+    {
+        return;
+    }
+    const ONE: f64 = (1u64 << 20) as f64;
+    let back = pose.inverse();
+    let (sin, cos) = back.roll.sin_cos();
+    let step = ((cos * ONE).round() as i64, (sin * ONE).round() as i64);
+    let to_sub = 20 - SUBPIXEL.trailing_zeros();
+    let clamp = |v: i64, n: usize| v.clamp(0, n as i64 - 1) as usize;
+    for (y, row) in out.chunks_exact_mut(3 * w).enumerate() {
+        // The source of pixel (0, y)'s centre, in the source's pixel indices (centres at k).
+        let (sx, sy) = back.to_frame((0.5, y as f64 + 0.5));
+        let (mut fx, mut fy) = (
+            ((sx - 0.5) * ONE).round() as i64,
+            ((sy - 0.5) * ONE).round() as i64,
+        );
+        for px in row.chunks_exact_mut(3) {
+            // Rounded to the nearest 1/SUBPIXEL px (which may carry into the whole pixel).
+            let half = 1i64 << (to_sub - 1);
+            let (qx, qy) = ((fx + half) >> to_sub, (fy + half) >> to_sub);
+            let sub = SUBPIXEL.trailing_zeros();
+            let (ix, iy) = (qx >> sub, qy >> sub);
+            let (ax, ay) = (
+                (qx & (SUBPIXEL as i64 - 1)) as u32,
+                (qy & (SUBPIXEL as i64 - 1)) as u32,
+            );
+            let weights = [
+                (SUBPIXEL - ax) * (SUBPIXEL - ay),
+                ax * (SUBPIXEL - ay),
+                (SUBPIXEL - ax) * ay,
+                ax * ay,
+            ];
+            let (x0, x1) = (clamp(ix, w), clamp(ix + 1, w));
+            let (r0, r1) = (3 * w * clamp(iy, h), 3 * w * clamp(iy + 1, h));
+            for (c, o) in px.iter_mut().enumerate() {
+                let taps = [
+                    src[r0 + 3 * x0 + c],
+                    src[r0 + 3 * x1 + c],
+                    src[r1 + 3 * x0 + c],
+                    src[r1 + 3 * x1 + c],
+                ];
+                *o = blend(taps, weights);
+            }
+            fx += step.0;
+            fy += step.1;
         }
     }
 }
@@ -446,8 +523,9 @@ mod tests {
         }
     }
 
-    /// The shift as stated: bilinear in f64, the nearest edge pixel outside.
-    fn shifted_each_pixel(src: &[u8], w: usize, h: usize, (dx, dy): (f64, f64)) -> Vec<u8> {
+    /// The move as stated: out(q) = src(P⁻¹(q)), bilinear in f64, the nearest edge pixel
+    /// outside.
+    fn moved_each_pixel(src: &[u8], w: usize, h: usize, pose: &CameraPose) -> Vec<u8> {
         let at = |x: isize, y: isize, c: usize| {
             let (x, y) = (
                 x.clamp(0, w as isize - 1) as usize,
@@ -458,7 +536,8 @@ mod tests {
         let mut out = vec![0u8; src.len()];
         for y in 0..h {
             for x in 0..w {
-                let (sx, sy) = (x as f64 - dx, y as f64 - dy);
+                let (sx, sy) = pose.to_background((x as f64 + 0.5, y as f64 + 0.5));
+                let (sx, sy) = (sx - 0.5, sy - 0.5);
                 let (x0, y0) = (sx.floor(), sy.floor());
                 let (fx, fy) = (sx - x0, sy - y0);
                 let (x0, y0) = (x0 as isize, y0 as isize);
@@ -472,6 +551,38 @@ mod tests {
             }
         }
         out
+    }
+
+    #[test]
+    fn a_turned_background_is_the_bilinear_move_of_its_picture() {
+        let mut byte = random_bytes(11);
+        let (w, h) = (41, 29);
+        let src: Vec<u8> = (0..3 * w * h).map(|_| byte()).collect();
+        for (dx, dy, roll_deg) in [
+            (0.0, 0.0, 0.3),
+            (2.5, -1.25, -1.0),
+            (-7.3, 4.1, 2.0),
+            (0.0, 0.0, 90.0),
+            (30.0, -20.0, -5.0),
+        ] {
+            let pose = CameraPose {
+                dx,
+                dy,
+                roll: f64::to_radians(roll_deg),
+                ..CameraPose::still(w, h)
+            };
+            let mut fast = vec![0u8; src.len()];
+            turn_bgr(&src, w, h, &pose, &mut fast);
+            let each = moved_each_pixel(&src, w, h, &pose);
+            let worst = fast
+                .iter()
+                .zip(&each)
+                .map(|(a, b)| a.abs_diff(*b))
+                .max()
+                .unwrap();
+            // The weights' 1/256 px rounding, and the row's fixed-point steps.
+            assert!(worst <= 1, "{pose:?}: off by {worst}");
+        }
     }
 
     #[test]
@@ -491,7 +602,7 @@ mod tests {
         for &shift in &shifts {
             let mut fast = vec![0u8; src.len()];
             shift_bgr(&src, w, h, shift, &mut fast);
-            let each = shifted_each_pixel(&src, w, h, shift);
+            let each = moved_each_pixel(&src, w, h, &CameraPose::shifted(w, h, shift));
             let worst = fast
                 .iter()
                 .zip(&each)

@@ -6,12 +6,16 @@
 //! 5 Hz, what the stabiliser leaves), and every detection moves with it: a 2 px shake bent the
 //! flights enough to read r̂ 0.02 high and α̂ 0.8° off, with an `ok` verdict.
 //!
-//! The offset d of a frame I against the reference R (the background) is the least-squares
-//! translation with a brightness gain g and offset b (auto exposure): I(p + d) ≈ g·R(p) + b over
-//! a few hundred textured pixels p of R (the strongest gradient in each cell of a grid, spread
-//! over the frame), by Gauss–Newton with R's gradient as the Jacobian, from the previous frame's
-//! d. Pixels the model does not explain (the ball, a hand, a person) are left out by their
-//! residual, beyond three MADs of the rest.
+//! The pose P of a frame I against the reference R (the background: [`CameraPose`], a shift d
+//! and a roll θ about the frame's centre) is the least-squares one with a brightness gain g and
+//! offset b (auto exposure): I(P(p)) ≈ g·R(p) + b over a few hundred textured pixels p of R (the
+//! strongest gradient in each cell of a grid, spread over the frame), by Gauss–Newton with R's
+//! gradient as the Jacobian, from the previous frame's pose. Pixels the model does not explain
+//! (the ball, a hand, a person) are left out by their residual, beyond three MADs of the rest.
+//! The roll is fitted where the samples tell it from a shift (texture away from the centre, in
+//! more than one direction); else the pose is a shift alone.
+
+use super::pose::CameraPose;
 
 /// One textured pixel of the reference: where it is, its value and gradient.
 #[derive(Debug, Clone, Copy)]
@@ -104,6 +108,10 @@ const MIN_WEAK_CURVATURE: f64 = 20.0 * MIN_GRADIENT * MIN_GRADIENT;
 /// The least ratio of the structure tensor's eigenvalues: a room (a picture's frame, a door)
 /// gives 0.2–0.3 on the renders and 0.3–0.45 on the two real clips; a bare wall under 0.04.
 const MIN_ISOTROPY: f64 = 0.1;
+/// The least share of the weaker shift's curvature a roll's must have (per ρ px at the corner)
+/// for the roll to be fitted: a room's texture gives 0.6–0.7 on the renders, the room of
+/// Tracker's real clip 0.16, a small picture about the centre alone 0.002.
+const MIN_ROLL_SHARE: f64 = 0.05;
 /// Gauss–Newton steps at most, and the step (px) under which the offset has settled.
 const MAX_STEPS: usize = 12;
 const SETTLED_PX: f64 = 1e-3;
@@ -114,6 +122,10 @@ const MIN_LIMIT: f64 = 4.0;
 /// linearisation is lost (a pan, a cut).
 const MAX_STEP_PX: f64 = 3.0;
 
+/// The largest roll (°) the estimate follows from one frame, or from a search, to the next:
+/// the search's steps between rolls, and five times a hand's tremor in a frame at 30 fps.
+const MAX_ROLL_STEP_DEG: f64 = 0.5;
+
 /// The brightness gains a frame may have against the reference: auto exposure changes it by
 /// tens of percent; a gain near 0 fits any featureless frame (a cut to grey) with its offset.
 const GAIN_RANGE: (f64, f64) = (0.5, 2.0);
@@ -122,6 +134,9 @@ const GAIN_RANGE: (f64, f64) = (0.5, 2.0);
 const SEARCH_PX: usize = 12;
 /// …with each sample's residual capped at this (levels)…
 const SEARCH_CAP: f64 = 40.0;
+/// …at the last roll, then (where the samples tell a roll and nothing fitted) at these off
+/// it (°)…
+const SEARCH_ROLLS_DEG: [f64; 7] = [0.0, -0.5, 0.5, -1.0, 1.0, -1.5, 1.5];
 /// …and, when nothing was found, again after this many frames (the search costs a few
 /// hundred fits' worth of samples).
 const SEARCH_EVERY_FRAMES: usize = 5;
@@ -129,8 +144,12 @@ const SEARCH_EVERY_FRAMES: usize = 5;
 /// The camera's motion against a reference picture.
 pub struct CameraMotion {
     samples: Vec<Sample>,
-    /// The last offset measured, and whether it was the last frame's (the lock holds).
-    last: Option<(f64, f64)>,
+    /// The still pose of the reference's frame (its centre).
+    still: CameraPose,
+    /// Whether the samples tell a roll from a shift.
+    tells_roll: bool,
+    /// The last pose measured, and whether it was the last frame's (the lock holds).
+    last: Option<CameraPose>,
     locked: bool,
     /// Frames to wait before the next wide search, after one that found nothing.
     search_in: usize,
@@ -143,8 +162,12 @@ impl CameraMotion {
     pub fn new(reference: &[u8], width: usize, height: usize) -> Option<CameraMotion> {
         let samples = textured_samples(reference, width, height);
         let all: Vec<&Sample> = samples.iter().collect();
+        let still = CameraPose::still(width, height);
+        let tells_roll = tells_a_roll(&all, &still);
         (samples.len() >= MIN_SAMPLES && tells_both_directions(&all)).then_some(CameraMotion {
             samples,
+            still,
+            tells_roll,
             last: None,
             locked: false,
             search_in: 0,
@@ -161,23 +184,22 @@ impl CameraMotion {
         }
     }
 
-    /// How far `frame`'s picture has moved against the reference (px, right and down); None
-    /// when it cannot be told (too few samples agree, or the fit leaves the linear range).
-    /// Followed from the last frame's offset; the first frame, and the first after the lock was
-    /// lost, are searched for over whole pixels first (the reference is the median of half a
-    /// second's frames, which a hand-held phone's first frame can be several px from).
-    pub fn offset(&mut self, frame: Luma<'_>) -> Option<(f64, f64)> {
-        let start = if self.locked {
-            self.last
+    /// Where `frame`'s picture has been put against the reference: its shift (px, right and
+    /// down) and roll; None when it cannot be told (too few samples agree, or the fit leaves the
+    /// linear range). Followed from the last frame's pose; the first frame, and the first after
+    /// the lock was lost, are searched for over whole pixels first (the reference is the median
+    /// of half a second's frames, which a hand-held phone's first frame can be several px from).
+    pub fn pose(&mut self, frame: Luma<'_>) -> Option<CameraPose> {
+        let d = if self.locked {
+            self.last.and_then(|last| self.fit(frame, last))
         } else if self.search_in == 0 {
             self.search_in = SEARCH_EVERY_FRAMES - 1;
-            self.nearest_whole_shift(frame)
+            self.searched(frame)
         } else {
             // Between searches, from where it was last (the camera may have come back).
             self.search_in -= 1;
-            self.last
+            self.last.and_then(|last| self.fit(frame, last))
         };
-        let d = start.and_then(|start| self.fit(frame, start));
         self.locked = d.is_some();
         if d.is_some() {
             self.last = d;
@@ -186,21 +208,46 @@ impl CameraMotion {
         d
     }
 
-    /// The whole-pixel shift within [`SEARCH_PX`] that best matches the samples: least sum of
-    /// absolute residuals, each capped (the ball, a hand), about their mean (a change of
-    /// exposure).
-    fn nearest_whole_shift(&self, frame: Luma<'_>) -> Option<(f64, f64)> {
+    /// The pose fitted from the best whole-pixel shift, at the last roll, or (when the samples
+    /// tell a roll and none fits there) at each of [`SEARCH_ROLLS_DEG`] off it in turn.
+    fn searched(&self, frame: Luma<'_>) -> Option<CameraPose> {
+        let last = self.last.map_or(0.0, |p| p.roll);
+        let offsets = if self.tells_roll {
+            &SEARCH_ROLLS_DEG[..]
+        } else {
+            &SEARCH_ROLLS_DEG[..1]
+        };
+        offsets.iter().find_map(|off| {
+            let start = self.nearest_whole_shift(frame, last + off.to_radians())?;
+            self.fit(frame, start)
+        })
+    }
+
+    /// The shift alone, of [`Self::pose`].
+    pub fn offset(&mut self, frame: Luma<'_>) -> Option<(f64, f64)> {
+        self.pose(frame).map(|p| p.shift())
+    }
+
+    /// The whole-pixel shift within [`SEARCH_PX`], at `roll`, that best matches the samples:
+    /// least sum of absolute residuals, each capped (the ball, a hand), about their mean (a
+    /// change of exposure).
+    fn nearest_whole_shift(&self, frame: Luma<'_>, roll: f64) -> Option<CameraPose> {
         let r = SEARCH_PX as i32;
-        let mut best: Option<(f64, (f64, f64))> = None;
+        let mut best: Option<(f64, CameraPose)> = None;
         let mut e = Vec::with_capacity(self.samples.len());
         for dy in -r..=r {
             for dx in -r..=r {
-                let d = (dx as f64, dy as f64);
+                let d = CameraPose {
+                    dx: dx as f64,
+                    dy: dy as f64,
+                    roll,
+                    ..self.still
+                };
                 e.clear();
                 e.extend(
                     self.samples
                         .iter()
-                        .filter_map(|s| frame.sample(s.x + d.0, s.y + d.1).map(|v| v - s.value)),
+                        .filter_map(|s| s.seen_in(&frame, &d).map(|v| v - s.value)),
                 );
                 if e.len() < MIN_SAMPLES {
                     continue;
@@ -219,17 +266,14 @@ impl CameraMotion {
         best.map(|b| b.1)
     }
 
-    fn fit(&self, frame: Luma<'_>, start: (f64, f64)) -> Option<(f64, f64)> {
+    /// The pose that best explains `frame` from `start`, by Gauss–Newton (see the module's doc).
+    fn fit(&self, frame: Luma<'_>, start: CameraPose) -> Option<CameraPose> {
         let (mut d, mut gain, mut bias) = (start, 1.0, 0.0);
         for _ in 0..MAX_STEPS {
             let residuals: Vec<Option<f64>> = self
                 .samples
                 .iter()
-                .map(|s| {
-                    frame
-                        .sample(s.x + d.0, s.y + d.1)
-                        .map(|v| v - gain * s.value - bias)
-                })
+                .map(|s| s.seen_in(&frame, &d).map(|v| v - gain * s.value - bias))
                 .collect();
             let mut sizes: Vec<f64> = residuals.iter().flatten().map(|e| e.abs()).collect();
             if sizes.len() < MIN_SAMPLES {
@@ -237,41 +281,156 @@ impl CameraMotion {
             }
             sizes.sort_by(f64::total_cmp);
             let limit = (3.0 * 1.4826 * sizes[sizes.len() / 2]).max(MIN_LIMIT);
-            let mut ata = nalgebra::Matrix4::<f64>::zeros();
-            let mut atb = nalgebra::Vector4::<f64>::zeros();
-            let mut kept = Vec::new();
-            for (s, e) in self.samples.iter().zip(&residuals) {
-                let Some(e) = *e else { continue };
-                if e.abs() > limit {
-                    continue;
-                }
-                kept.push(s);
-                let j = nalgebra::Vector4::new(gain * s.gx, gain * s.gy, s.value, 1.0);
-                ata += j * j.transpose();
-                atb += j * e;
-            }
+            let kept: Vec<(&Sample, f64)> = self
+                .samples
+                .iter()
+                .zip(&residuals)
+                .filter_map(|(s, e)| e.filter(|e| e.abs() <= limit).map(|e| (s, e)))
+                .collect();
             // The samples that agree must still tell both directions (the texture left when
             // the ball, a hand or a person covers part of it).
-            if kept.len() < MIN_SAMPLES || !tells_both_directions(&kept) {
+            let agreeing: Vec<&Sample> = kept.iter().map(|k| k.0).collect();
+            if kept.len() < MIN_SAMPLES || !tells_both_directions(&agreeing) {
                 return None;
             }
-            // e = I(p + d) − gR − b has ∂e/∂d = ∇I ≈ g∇R, ∂e/∂g = −R, ∂e/∂b = −1; with the
-            // last two signs flipped in j, the Gauss–Newton step is (−Δd, Δg, Δb).
-            let step = ata.lu().solve(&atb)?;
-            d = (d.0 - step[0], d.1 - step[1]);
-            gain += step[2];
-            bias += step[3];
-            if (d.0 - start.0).hypot(d.1 - start.1) > MAX_STEP_PX
+            let with_roll = self.tells_roll && tells_a_roll(&agreeing, &self.still);
+            let step = gauss_newton_step(&kept, &d, gain, with_roll)?;
+            let moved = CameraPose {
+                dx: d.dx - step.dx,
+                dy: d.dy - step.dy,
+                roll: d.roll - step.roll,
+                ..d
+            };
+            gain += step.gain;
+            bias += step.bias;
+            let settled = moved.distance_px(&d) < SETTLED_PX;
+            d = moved;
+            if (d.dx - start.dx).hypot(d.dy - start.dy) > MAX_STEP_PX
+                || (d.roll - start.roll).abs() > MAX_ROLL_STEP_DEG.to_radians()
                 || !(GAIN_RANGE.0..=GAIN_RANGE.1).contains(&gain)
             {
                 return None;
             }
-            if step[0].hypot(step[1]) < SETTLED_PX {
+            if settled {
                 break;
             }
         }
         Some(d)
     }
+}
+
+/// One Gauss–Newton step of the pose fit: the shift and roll to take away from the pose, the
+/// gain and offset to add.
+struct Step {
+    dx: f64,
+    dy: f64,
+    roll: f64,
+    gain: f64,
+    bias: f64,
+}
+
+/// The step from the `kept` samples and their residuals e = I(P(p)) − gR(p) − b at pose `d`.
+///
+/// ∂e/∂d = ∇I ≈ g·R(θ)∇R, ∂e/∂θ = ∇I·R′(θ)(p − c) ≈ g·∇R·(−(p − c)ᵧ, (p − c)ₓ) (the rotation
+/// cancels), ∂e/∂g = −R, ∂e/∂b = −1; with the last two signs flipped in the rows, the solution
+/// is (−Δd, −Δθ, Δg, Δb). Without `with_roll` the roll is held where it is.
+fn gauss_newton_step(
+    kept: &[(&Sample, f64)],
+    d: &CameraPose,
+    gain: f64,
+    with_roll: bool,
+) -> Option<Step> {
+    let (sin, cos) = d.roll.sin_cos();
+    let row = |s: &Sample| {
+        let (gx, gy) = (cos * s.gx - sin * s.gy, sin * s.gx + cos * s.gy);
+        let (u, v) = s.off_centre(d);
+        [
+            gain * gx,
+            gain * gy,
+            gain * (-s.gx * v + s.gy * u),
+            s.value,
+            1.0,
+        ]
+    };
+    if with_roll {
+        let mut ata = nalgebra::Matrix5::<f64>::zeros();
+        let mut atb = nalgebra::Vector5::<f64>::zeros();
+        for (s, e) in kept {
+            let j = nalgebra::Vector5::from(row(s));
+            ata += j * j.transpose();
+            atb += j * *e;
+        }
+        let x = ata.lu().solve(&atb)?;
+        Some(Step {
+            dx: x[0],
+            dy: x[1],
+            roll: x[2],
+            gain: x[3],
+            bias: x[4],
+        })
+    } else {
+        let mut ata = nalgebra::Matrix4::<f64>::zeros();
+        let mut atb = nalgebra::Vector4::<f64>::zeros();
+        for (s, e) in kept {
+            let r = row(s);
+            let j = nalgebra::Vector4::new(r[0], r[1], r[3], r[4]);
+            ata += j * j.transpose();
+            atb += j * *e;
+        }
+        let x = ata.lu().solve(&atb)?;
+        Some(Step {
+            dx: x[0],
+            dy: x[1],
+            roll: 0.0,
+            gain: x[2],
+            bias: x[3],
+        })
+    }
+}
+
+impl Sample {
+    /// The sample's pixel centre in the tracker's coordinates (k + 0.5).
+    fn centre(&self) -> (f64, f64) {
+        (self.x + 0.5, self.y + 0.5)
+    }
+
+    /// Its offset from the pose's centre of roll (px).
+    fn off_centre(&self, pose: &CameraPose) -> (f64, f64) {
+        let (x, y) = self.centre();
+        (x - pose.cx, y - pose.cy)
+    }
+
+    /// The frame's value where the camera at `pose` shows it; None outside.
+    fn seen_in(&self, frame: &Luma<'_>, pose: &CameraPose) -> Option<f64> {
+        if pose.roll == 0.0 {
+            return frame.sample(self.x + pose.dx, self.y + pose.dy);
+        }
+        let (x, y) = pose.to_frame(self.centre());
+        frame.sample(x - 0.5, y - 0.5)
+    }
+}
+
+/// Whether `samples` tell a roll about `pose`'s centre apart from a shift: the roll's curvature
+/// Σ(∇R·t)², t = (−(p − c)ᵧ, (p − c)ₓ)/ρ the turn of a point in px per ρ px of the corner's
+/// (ρ the half-diagonal), once what a shift explains of it is taken away, is at least
+/// [`MIN_ROLL_SHARE`] of what a shift along the weaker direction has. Texture only about the
+/// centre, or only along one line through it, tells none.
+fn tells_a_roll(samples: &[&Sample], pose: &CameraPose) -> bool {
+    let rho = pose.cx.hypot(pose.cy).max(1.0);
+    let mut m = nalgebra::Matrix3::<f64>::zeros();
+    for s in samples {
+        let (u, v) = s.off_centre(pose);
+        let j = nalgebra::Vector3::new(s.gx, s.gy, (-s.gx * v + s.gy * u) / rho);
+        m += j * j.transpose();
+    }
+    let shift = m.fixed_view::<2, 2>(0, 0).into_owned();
+    let Some(inv) = shift.try_inverse() else {
+        return false;
+    };
+    let cross = m.fixed_view::<2, 1>(0, 2).into_owned();
+    let own = m[(2, 2)] - (cross.transpose() * inv * cross)[(0, 0)];
+    let weak = nalgebra::SymmetricEigen::new(shift).eigenvalues.min();
+    own >= MIN_ROLL_SHARE * weak
 }
 
 /// Whether `samples` tell a shift along every direction: the structure tensor Σ ∇R∇Rᵀ's
@@ -340,6 +499,11 @@ mod tests {
     /// 3 px as a phone's optics and demosaicing spread them, moved by `d` px, the brightness
     /// scaled by `gain`, with a "ball" disc at `ball`.
     pub(super) fn scene(w: usize, h: usize, d: (f64, f64), gain: f64, ball: (f64, f64)) -> Vec<u8> {
+        posed_scene(w, h, CameraPose::shifted(w, h, d), gain, ball)
+    }
+
+    /// [`scene`] as a camera at `pose` shows it (the ball at `ball` in the scene).
+    fn posed_scene(w: usize, h: usize, pose: CameraPose, gain: f64, ball: (f64, f64)) -> Vec<u8> {
         // 0 outside, 1 inside the band lo < u < hi, ramped over 3 px at each end.
         let band = |u: f64, lo: f64, hi: f64| {
             ((u - lo) / 3.0 + 0.5)
@@ -347,7 +511,9 @@ mod tests {
                 .min(((hi - u) / 3.0 + 0.5).clamp(0.0, 1.0))
         };
         let value = |x: f64, y: f64| -> f64 {
-            let (x, y) = (x - d.0, y - d.1);
+            // The scene's point this pixel shows (pixel centres at k + 0.5).
+            let (x, y) = pose.to_background((x + 0.5, y + 0.5));
+            let (x, y) = (x - 0.5, y - 0.5);
             let ball_cover = (16.0 - (x - ball.0).hypot(y - ball.1) + 0.5).clamp(0.0, 1.0);
             let frame = band(x, 60.0, 220.0) * band(y, 40.0, 160.0);
             let inside = band(x, 72.0, 208.0) * band(y, 52.0, 148.0);
@@ -402,6 +568,66 @@ mod tests {
                 "frame {k}: {got:?} for {d:?}"
             );
         }
+    }
+
+    #[test]
+    fn a_rolled_picture_is_measured_to_a_hundredth_of_a_degree() {
+        // A hand's roll of up to 1.2° with its sway: the corners of this frame move by up to
+        // 5 px against the centre, and by more than a shift alone can explain.
+        let (w, h) = (400, 280);
+        let still = CameraPose::still(w, h);
+        let first = scene(w, h, (0.0, 0.0), 1.0, (120.0, 180.0));
+        let mut motion = CameraMotion::new(&first, w, h).unwrap();
+        assert!(motion.tells_roll);
+        for k in 1..30 {
+            let t = k as f64 / 30.0;
+            let truth = CameraPose {
+                dx: 1.8 * (6.0 * t).sin(),
+                dy: -1.2 * (4.0 * t).sin(),
+                roll: 1.2f64.to_radians() * (5.0 * t).sin(),
+                ..still
+            };
+            let ball = (120.0 + 6.0 * k as f64, 180.0 - 4.0 * k as f64);
+            let frame = posed_scene(w, h, truth, 1.0 + 0.06 * (3.0 * t).sin(), ball);
+            let got = motion.pose(luma(&frame, w, h)).unwrap();
+            assert!(
+                got.distance_px(&truth) < 0.1
+                    && (got.roll - truth.roll).abs() < 0.01f64.to_radians(),
+                "frame {k}: {got:?} for {truth:?}"
+            );
+        }
+        // A first frame 1.3° and 6 px off (beyond one frame's fit) is found by the search.
+        let mut motion = CameraMotion::new(&first, w, h).unwrap();
+        let truth = CameraPose {
+            dx: 6.0,
+            dy: -3.0,
+            roll: -1.3f64.to_radians(),
+            ..still
+        };
+        let got = motion
+            .pose(luma(&posed_scene(w, h, truth, 1.0, (200.0, 90.0)), w, h))
+            .unwrap();
+        assert!(got.distance_px(&truth) < 0.1, "{got:?} for {truth:?}");
+    }
+
+    #[test]
+    fn texture_about_the_centre_alone_tells_no_roll() {
+        // The framed picture alone, shrunk about the frame's centre: its shift is told, its
+        // turn hardly (the samples are all near the centre); the pose is then a shift alone.
+        let (w, h) = (400, 280);
+        let mut small = vec![170u8; w * h];
+        for y in 120..160 {
+            for x in 180..220 {
+                small[y * w + x] = if (125..155).contains(&y) && (185..215).contains(&x) {
+                    120
+                } else {
+                    40
+                };
+            }
+        }
+        let samples = textured_samples(&small, w, h);
+        let all: Vec<&Sample> = samples.iter().collect();
+        assert!(!tells_a_roll(&all, &CameraPose::still(w, h)));
     }
 
     #[test]

@@ -18,6 +18,7 @@ pub mod camera;
 pub mod clean;
 pub mod edge;
 pub mod ghost;
+pub mod pose;
 pub mod synth;
 pub mod tracker;
 

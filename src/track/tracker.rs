@@ -11,8 +11,9 @@
 //!   a consistent size is the ball, measured by its α moments to a fraction of a pixel.
 //! - A frame without a confident detection is a gap: no position is ever invented.
 
-use super::background::{shift_bgr, Background};
+use super::background::{move_bgr, Background};
 use super::blobs::{components, coverage, fg_diff, foreground_blobs, moments, Moments, Rect};
+use super::pose::CameraPose;
 use super::{Detection, FrameRows, Image};
 use std::collections::VecDeque;
 
@@ -80,10 +81,10 @@ struct Point {
 pub struct Tracker {
     cfg: TrackerConfig,
     /// The background as the frame being processed should show it without the ball: the
-    /// model itself, or, once the camera has moved, the model moved by the camera's shift.
+    /// model itself, or, once the camera has moved, the model as the camera's pose shows it.
     bg: Background,
-    /// Once the camera has moved: the model in its own picture, and the shift `bg` shows it at.
-    moved: Option<(Background, (f64, f64))>,
+    /// Once the camera has moved: the model in its own picture, and the pose `bg` shows it at.
+    moved: Option<(Background, CameraPose)>,
     threshold: u8,
     color: Option<[f64; 3]>,
     /// Candidate chains while searching.
@@ -132,7 +133,8 @@ const CONFIRMING_TRAVEL: f64 = 2.0;
 /// moves half-way to the current frame.
 pub const BACKGROUND_REFRESH_S: f64 = 0.5;
 
-/// A change of the camera's shift under this (px) leaves the moved background as it is: an
+/// A change of the camera's shift under this (px) along each axis, and of its roll under this at
+/// the frame's corners, leaves the moved background as it is: an
 /// edge of 100 levels a pixel is then off by under 5 levels, well inside the foreground's
 /// threshold.
 const MOVED_BY_PX: f64 = 0.05;
@@ -280,22 +282,25 @@ impl Tracker {
         self.moved.as_ref().map_or(&self.bg, |(model, _)| model)
     }
 
-    /// How far the camera has moved the next frame's picture against the background's (px,
-    /// right and down), when that is known: the frame is then compared with the background
-    /// moved as far. Unknown, the last shift holds.
-    pub fn set_camera_shift(&mut self, shift: Option<(f64, f64)>) {
-        let Some(shift) = shift else {
+    /// Where the camera has put the next frame's picture against the background's (its shift
+    /// and roll), when that is known: the frame is then compared with the background as the
+    /// camera shows it. Unknown, the last pose holds.
+    pub fn set_camera_pose(&mut self, pose: Option<CameraPose>) {
+        let Some(pose) = pose else {
             return;
         };
-        let at = self.moved.as_ref().map_or((0.0, 0.0), |m| m.1);
-        if (shift.0 - at.0).abs() < MOVED_BY_PX && (shift.1 - at.1).abs() < MOVED_BY_PX {
+        let still = CameraPose::still(self.bg.width, self.bg.height);
+        let at = self.moved.as_ref().map_or(still, |m| m.1);
+        let corner = still.cx.hypot(still.cy);
+        if (pose.dx - at.dx).abs() < MOVED_BY_PX
+            && (pose.dy - at.dy).abs() < MOVED_BY_PX
+            && (pose.roll - at.roll).abs() * corner < MOVED_BY_PX
+        {
             return;
         }
-        let (model, at) = self
-            .moved
-            .get_or_insert_with(|| (self.bg.clone(), (0.0, 0.0)));
-        model.moved_into(shift, &mut self.bg);
-        *at = shift;
+        let (model, at) = self.moved.get_or_insert_with(|| (self.bg.clone(), still));
+        model.moved_into(&pose, &mut self.bg);
+        *at = pose;
     }
 
     /// The median of `of` over the recent detections.
@@ -536,16 +541,19 @@ impl Tracker {
                 self.bg
                     .follow(img.bgr, self.threshold, deadband, &near_ball, keep_out);
             }
-            Some((model, (dx, dy))) => {
+            Some((model, pose)) => {
                 // The frame is taken back to the model's picture and followed there, and the
                 // model moved again.
-                let (dx, dy) = (*dx, *dy);
+                let pose = *pose;
                 let mut back = vec![0u8; img.bgr.len()];
-                shift_bgr(img.bgr, img.width, img.height, (-dx, -dy), &mut back);
-                let near_ball: Vec<(f64, f64)> =
-                    self.recent.iter().map(|p| (p.x - dx, p.y - dy)).collect();
+                move_bgr(img.bgr, img.width, img.height, &pose.inverse(), &mut back);
+                let near_ball: Vec<(f64, f64)> = self
+                    .recent
+                    .iter()
+                    .map(|p| pose.to_background((p.x, p.y)))
+                    .collect();
                 model.follow(&back, self.threshold, deadband, &near_ball, keep_out);
-                model.moved_into((dx, dy), &mut self.bg);
+                model.moved_into(&pose, &mut self.bg);
             }
         }
     }

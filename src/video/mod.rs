@@ -25,6 +25,7 @@ mod bgr;
 mod frames;
 pub mod render;
 pub mod track;
+pub mod warp;
 mod writer;
 
 pub use frames::{Frame, VideoReader};

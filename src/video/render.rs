@@ -46,12 +46,12 @@ pub fn write_recording(
     write_atomic(&truth_path, |f| {
         writeln!(
             f,
-            "t_s,frame,x_px,y_px,diameter_px,t_exposed_s,held,visible,camera_dx_px,camera_dy_px"
+            "t_s,frame,x_px,y_px,diameter_px,t_exposed_s,held,visible,camera_dx_px,camera_dy_px,camera_roll_deg"
         )?;
         for t in &truth {
             writeln!(
                 f,
-                "{:.9},{},{:.4},{:.4},{:.4},{:.9},{},{:.2},{:.4},{:.4}",
+                "{:.9},{},{:.4},{:.4},{:.4},{:.9},{},{:.2},{:.4},{:.4},{:.5}",
                 t.t_s,
                 t.frame,
                 t.x_px,
@@ -61,7 +61,8 @@ pub fn write_recording(
                 u8::from(t.held),
                 t.visible,
                 t.camera_dx_px,
-                t.camera_dy_px
+                t.camera_dy_px,
+                t.camera_roll_deg
             )?;
         }
         Ok(())
@@ -129,6 +130,7 @@ pub fn write_recording(
             "odd_exposure": scene.opts.phone.odd_exposure.map(|(k, f)| serde_json::json!({"frame": k, "fraction": f})),
             "mic_distance_m": scene.opts.phone.mic_distance_m,
             "shake_px": scene.opts.phone.shake_px,
+            "roll_deg": scene.opts.phone.roll_deg,
             "room": scene.opts.phone.room,
         },
     });

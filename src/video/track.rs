@@ -3,9 +3,10 @@
 use super::{Recording, VideoInfo, VideoReader};
 use crate::error::{Error, Result};
 use crate::track::background::Background;
-use crate::track::background::{median_bytes, shift_bgr};
+use crate::track::background::{median_bytes, move_bgr};
 use crate::track::camera::{luma_of_bgr, CameraMotion};
 use crate::track::clean::TrackRow;
+use crate::track::pose::CameraPose;
 use crate::track::tracker::{Tracker, TrackerConfig};
 use std::path::Path;
 
@@ -22,9 +23,9 @@ pub struct TrackResult {
     /// How far a hand-held camera moved the picture, when it moved (the detections are then
     /// in the background's picture).
     pub camera_motion: Option<CameraMotionSummary>,
-    /// Each row's camera shift (px, right and down; None where it could not be measured), when
+    /// Each row's camera pose (its shift and roll; None where it could not be measured), when
     /// the camera moved; empty otherwise.
-    pub camera_shifts_px: Vec<Option<(f64, f64)>>,
+    pub camera_poses: Vec<Option<CameraPose>>,
     pub rows: Vec<TrackRow>,
     pub background: Background,
     /// The ball's colour (BGR), learnt or given.
@@ -83,11 +84,8 @@ fn build_background(reader: &mut VideoReader) -> Result<(Background, Option<Came
     };
     let (w, h) = (plain.width, plain.height);
     let mut camera = CameraMotion::new(&luma_of_bgr(&plain.bgr), w, h);
-    if let Some(shifts) = camera
-        .as_mut()
-        .and_then(|c| shifts_while_sampled(reader, c))
-    {
-        if let Some(aligned) = aligned_median(reader, &shifts, w, h)? {
+    if let Some(poses) = camera.as_mut().and_then(|c| poses_while_sampled(reader, c)) {
+        if let Some(aligned) = aligned_median(reader, &poses, w, h)? {
             let camera = CameraMotion::new(&luma_of_bgr(&aligned.bgr), w, h);
             return Ok((aligned, camera));
         }
@@ -95,80 +93,87 @@ fn build_background(reader: &mut VideoReader) -> Result<(Background, Option<Came
     Ok((plain, camera.map(CameraMotion::restarted)))
 }
 
-/// The sampled frames' camera shifts must spread this far (px) from their median before they
-/// are aligned for the background: under it the median of the frames as they are is as sharp.
+/// The sampled frames' camera poses must spread this far (px, at the frame's corners) from
+/// their median before they are aligned for the background: under it the median of the frames
+/// as they are is as sharp.
 const ALIGN_SPREAD_PX: f64 = 0.5;
 
-/// The camera's shift in each frame the background's median was taken over, when the camera
+/// The camera's pose in each frame the background's median was taken over, when the camera
 /// moved while they were sampled (a hand-held phone); None when it stayed within
 /// [`ALIGN_SPREAD_PX`], or its motion cannot be told. Measured against the median itself
 /// (`camera`, whose texture shows that the scene's can tell a motion) first; where a wide sway
 /// made of the median a picture too blurred to measure against, against the middle frame
 /// sampled.
-fn shifts_while_sampled(
+fn poses_while_sampled(
     reader: &VideoReader,
     camera: &mut CameraMotion,
-) -> Option<Vec<Option<(f64, f64)>>> {
+) -> Option<Vec<Option<CameraPose>>> {
     let lumas = reader.sampled_luma()?;
-    let shifts_against = |camera: &mut CameraMotion| -> Vec<Option<(f64, f64)>> {
-        lumas.iter().map(|l| camera.offset(*l)).collect()
+    let poses_against = |camera: &mut CameraMotion| -> Vec<Option<CameraPose>> {
+        lumas.iter().map(|l| camera.pose(*l)).collect()
     };
-    let shifts = shifts_against(camera);
-    match spread_of(&shifts) {
+    let poses = poses_against(camera);
+    match spread_of(&poses) {
         Some(spread) if spread < ALIGN_SPREAD_PX => return None,
-        Some(_) => return Some(shifts),
+        Some(_) => return Some(poses),
         None => {}
     }
     let (reference, w, h) = lumas.get(lumas.len() / 2)?.displayed();
-    let shifts = shifts_against(&mut CameraMotion::new(&reference, w, h)?);
-    spread_of(&shifts)
+    let poses = poses_against(&mut CameraMotion::new(&reference, w, h)?);
+    spread_of(&poses)
         .filter(|&s| s >= ALIGN_SPREAD_PX)
-        .map(|_| shifts)
+        .map(|_| poses)
 }
 
-/// The componentwise median of the measured `shifts`, when at least three and half of them
-/// were measured.
-fn median_shift(shifts: &[Option<(f64, f64)>]) -> Option<(f64, f64)> {
-    let measured: Vec<(f64, f64)> = shifts.iter().flatten().copied().collect();
-    if measured.len() < 3 || 2 * measured.len() < shifts.len() {
+/// The componentwise median of the measured `poses` (shift and roll), when at least three and
+/// half of them were measured.
+fn median_pose(poses: &[Option<CameraPose>]) -> Option<CameraPose> {
+    let measured: Vec<CameraPose> = poses.iter().flatten().copied().collect();
+    if measured.len() < 3 || 2 * measured.len() < poses.len() {
         return None;
     }
-    let median = |of: fn(&(f64, f64)) -> f64| {
+    let median = |of: fn(&CameraPose) -> f64| {
         let mut v: Vec<f64> = measured.iter().map(of).collect();
         v.sort_by(f64::total_cmp);
         v[v.len() / 2]
     };
-    Some((median(|s| s.0), median(|s| s.1)))
+    Some(CameraPose {
+        dx: median(|p| p.dx),
+        dy: median(|p| p.dy),
+        roll: median(|p| p.roll),
+        ..measured[0]
+    })
 }
 
-/// How far the measured `shifts` reach from their median (px), when [`median_shift`] has one.
-fn spread_of(shifts: &[Option<(f64, f64)>]) -> Option<f64> {
-    let c = median_shift(shifts)?;
+/// How far the measured `poses` reach from their median (px, at the frame's corners), when
+/// [`median_pose`] has one.
+fn spread_of(poses: &[Option<CameraPose>]) -> Option<f64> {
+    let c = median_pose(poses)?;
     Some(
-        shifts
+        poses
             .iter()
             .flatten()
-            .map(|s| (s.0 - c.0).hypot(s.1 - c.1))
+            .map(|p| p.distance_px(&c))
             .fold(0.0, f64::max),
     )
 }
 
-/// The median of the sampled frames each moved back by its camera shift to the picture of the
-/// one whose shift is nearest the median shift (frames whose shift is unknown left out). The
+/// The median of the sampled frames each moved back by its camera pose to the picture of the
+/// one whose pose is nearest the median pose (frames whose pose is unknown left out). The
 /// median of frames as they were is no picture the camera ever saw: a corner swaying by a few
 /// px comes out rounded and displaced, and what differs from it at the scene's edges is
 /// foreground in every frame.
 fn aligned_median(
     reader: &mut VideoReader,
-    shifts: &[Option<(f64, f64)>],
+    poses: &[Option<CameraPose>],
     w: usize,
     h: usize,
 ) -> Result<Option<Background>> {
-    let Some(c) = median_shift(shifts) else {
+    let Some(c) = median_pose(poses) else {
         return Ok(None);
     };
-    let off = |s: &(f64, f64)| (s.0 - c.0).hypot(s.1 - c.1);
-    let Some(reference) = shifts
+    let off = |p: &CameraPose| p.distance_px(&c);
+    let Some(reference) = poses
         .iter()
         .flatten()
         .min_by(|a, b| off(a).total_cmp(&off(b)))
@@ -179,12 +184,14 @@ fn aligned_median(
     let frames = reader.sampled_bgr()?;
     let aligned: Vec<Vec<u8>> = frames
         .iter()
-        .zip(shifts)
+        .zip(poses)
         .filter(|(f, _)| f.len() == 3 * w * h)
-        .filter_map(|(f, s)| {
-            let s = (*s)?;
+        .filter_map(|(f, p)| {
+            // The frame shows the background's point q at p(q), the reference at r(q): moved
+            // by r∘p⁻¹ it is the reference's picture.
+            let p = (*p)?;
             let mut out = vec![0u8; f.len()];
-            shift_bgr(f, w, h, (reference.0 - s.0, reference.1 - s.1), &mut out);
+            move_bgr(f, w, h, &reference.after(&p.inverse()), &mut out);
             Some(out)
         })
         .collect();
@@ -229,7 +236,7 @@ const CLEAR_DIAMETERS: f64 = 4.0;
 /// One pass of the tracker over every frame of a clip.
 struct Pass {
     rows: Vec<TrackRow>,
-    shifts: Vec<Option<(f64, f64)>>,
+    poses: Vec<Option<CameraPose>>,
     duplicates: usize,
     tracker: Tracker,
     /// Once the ball has flown [`CLEAR_DIAMETERS`] from where it was first seen free: that
@@ -272,16 +279,16 @@ fn track_pass(
     let mut tracker = Tracker::new(background.clone(), cfg);
     let mut rows: Vec<TrackRow> = Vec::new();
     let mut duplicates = 0;
-    let mut shifts: Vec<Option<(f64, f64)>> = Vec::new();
+    let mut poses: Vec<Option<CameraPose>> = Vec::new();
     let mut clear_of_the_hand = None;
     progress.start(reader.info().frame_count);
     while let Some(mut f) = reader.next_frame()? {
-        let shift = match (&mut camera, f.duplicate) {
-            (_, true) => shifts.last().copied().flatten(),
-            (Some(c), false) => f.luma().and_then(|l| c.offset(l)),
+        let pose = match (&mut camera, f.duplicate) {
+            (_, true) => poses.last().copied().flatten(),
+            (Some(c), false) => f.luma().and_then(|l| c.pose(l)),
             (None, false) => None,
         };
-        shifts.push(shift);
+        poses.push(pose);
         let mut row = TrackRow {
             t_s: f.t_s,
             frame: f.index,
@@ -293,7 +300,7 @@ fn track_pass(
             duplicates += 1;
         } else {
             let (index, t_s) = (f.index, f.t_s);
-            tracker.set_camera_shift(shift);
+            tracker.set_camera_pose(pose);
             for (idx, det) in tracker.process(index, t_s, &mut f) {
                 if idx == index {
                     row.detection = Some(det);
@@ -302,7 +309,7 @@ fn track_pass(
                 }
             }
             if clear_of_the_hand.is_none() {
-                clear_of_the_hand = frame_clear_of_the_hand(&tracker, &row, &shifts, &mut f);
+                clear_of_the_hand = frame_clear_of_the_hand(&tracker, &row, &poses, &mut f);
             }
         }
         rows.push(row);
@@ -311,7 +318,7 @@ fn track_pass(
     progress.finish();
     Ok(Pass {
         rows,
-        shifts,
+        poses,
         duplicates,
         tracker,
         clear_of_the_hand,
@@ -336,7 +343,7 @@ struct ClearFrame {
 fn frame_clear_of_the_hand(
     tracker: &Tracker,
     row: &TrackRow,
-    shifts: &[Option<(f64, f64)>],
+    poses: &[Option<CameraPose>],
     f: &mut super::Frame<'_>,
 ) -> Option<ClearFrame> {
     let (first, (x, y), d) = tracker.first_seen()?;
@@ -345,26 +352,27 @@ fn frame_clear_of_the_hand(
         return None;
     }
     // Where it was first seen, and this frame, in the background's picture.
-    let (sx, sy) = shifts.get(first).copied().flatten().unwrap_or((0.0, 0.0));
-    let (dx, dy) = shifts.last().copied().flatten().unwrap_or((0.0, 0.0));
     let (w, h) = (f.width, f.height);
-    let reach = crate::track::ghost::WINDOW_DIAMETERS * d + dx.hypot(dy) + 4.0;
+    let still = CameraPose::still(w, h);
+    let then = poses.get(first).copied().flatten().unwrap_or(still);
+    let now = poses.last().copied().flatten().unwrap_or(still);
+    let reach = crate::track::ghost::WINDOW_DIAMETERS * d + now.reach_px() + 4.0;
     let rows = (
         (y - reach).max(0.0) as usize,
         ((y + reach).max(0.0) as usize).min(h),
     );
     let bgr = crate::track::FrameRows::rows(f, rows.0, rows.1).bgr;
-    let picture = if dx.hypot(dy) > 0.05 {
+    let picture = if now.reach_px() > 0.05 {
         let mut back = vec![0u8; bgr.len()];
-        shift_bgr(bgr, w, h, (-dx, -dy), &mut back);
+        move_bgr(bgr, w, h, &now.inverse(), &mut back);
         back
     } else {
         bgr.to_vec()
     };
     Some(ClearFrame {
         bgr: picture,
-        ball: (det.x_px - dx, det.y_px - dy),
-        first_seen_at: (x - sx, y - sy),
+        ball: now.to_background((det.x_px, det.y_px)),
+        first_seen_at: then.to_background((x, y)),
         diameter: d,
     })
 }
@@ -397,7 +405,7 @@ pub fn track_frames(
     }
     let Pass {
         mut rows,
-        shifts,
+        poses,
         duplicates,
         tracker,
         ..
@@ -413,12 +421,17 @@ pub fn track_frames(
     if frames == 0 {
         return Err(no_frames(path, reader.listed_frames()));
     }
-    let mut camera_motion = camera_motion(&shifts);
+    let mut poses = poses;
+    let mut camera_motion = None;
+    if camera_moved(&poses) {
+        turn_to_the_median_roll(&mut poses, &mut background);
+        camera_motion = Some(motion_summary(&poses));
+    }
     let mut camera_warnings = Vec::new();
-    let shifts = filled_shifts(&shifts);
+    let poses = filled_poses(&poses);
     if let Some(m) = camera_motion.as_mut() {
-        m.frames_unmeasured = shifts.iter().filter(|s| s.is_none()).count();
-        take_back_to_the_background(&mut rows, &shifts);
+        m.frames_unmeasured = poses.iter().filter(|s| s.is_none()).count();
+        take_back_to_the_background(&mut rows, &poses);
         warnings_camera(m, &mut camera_warnings);
     }
     let found = rows.iter().filter(|r| r.detection.is_some()).count();
@@ -479,8 +492,8 @@ pub fn track_frames(
     }
     Ok(TrackResult {
         warnings,
-        camera_shifts_px: if camera_motion.is_some() {
-            shifts
+        camera_poses: if camera_motion.is_some() {
+            poses
         } else {
             Vec::new()
         },
@@ -500,63 +513,109 @@ pub fn track_frames(
 /// are (the estimate's own noise on a still camera is a few hundredths of a pixel).
 const CAMERA_MOVED_PX: f64 = 0.25;
 
-/// How far a hand-held camera moved the picture against the first frame.
+/// How far a hand-held camera moved and turned the picture against the background's.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
 pub struct CameraMotionSummary {
-    /// The largest shift and the RMS one (px), over the frames it was measured in.
+    /// The farthest it moved a point of the frame and the RMS of that (px: the shift, and what
+    /// the roll adds at a corner), over the frames it was measured in.
     pub max_px: f64,
     pub rms_px: f64,
+    /// The largest roll and the RMS one (°).
+    pub max_roll_deg: f64,
+    pub rms_roll_deg: f64,
     pub frames_measured: usize,
     /// Frames whose shift could be neither measured nor interpolated from their neighbours':
     /// their detections are left out.
     pub frames_unmeasured: usize,
 }
 
-/// The camera's motion, when it moved more than [`CAMERA_MOVED_PX`] in a tenth of the frames
-/// it was measured in (three at least).
-fn camera_motion(shifts: &[Option<(f64, f64)>]) -> Option<CameraMotionSummary> {
-    let sizes: Vec<f64> = shifts.iter().flatten().map(|d| d.0.hypot(d.1)).collect();
-    let moved = sizes.iter().filter(|s| **s > CAMERA_MOVED_PX).count();
-    if moved < 3 || 10 * moved < sizes.len() {
-        return None;
-    }
-    Some(CameraMotionSummary {
-        max_px: sizes.iter().copied().fold(0.0, f64::max),
-        rms_px: (sizes.iter().map(|s| s * s).sum::<f64>() / sizes.len() as f64).sqrt(),
+/// Whether the camera moved more than [`CAMERA_MOVED_PX`] in a tenth of the frames it was
+/// measured in (three at least).
+fn camera_moved(poses: &[Option<CameraPose>]) -> bool {
+    let measured = poses.iter().flatten().count();
+    let moved = poses
+        .iter()
+        .flatten()
+        .filter(|p| p.reach_px() > CAMERA_MOVED_PX)
+        .count();
+    moved >= 3 && 10 * moved >= measured
+}
+
+/// How far the camera moved, over the frames it was measured in.
+fn motion_summary(poses: &[Option<CameraPose>]) -> CameraMotionSummary {
+    let sizes: Vec<f64> = poses.iter().flatten().map(CameraPose::reach_px).collect();
+    let rolls: Vec<f64> = poses
+        .iter()
+        .flatten()
+        .map(|p| p.roll.to_degrees())
+        .collect();
+    let largest = |v: &[f64]| v.iter().map(|s| s.abs()).fold(0.0, f64::max);
+    let rms = |v: &[f64]| (v.iter().map(|s| s * s).sum::<f64>() / v.len().max(1) as f64).sqrt();
+    CameraMotionSummary {
+        max_px: largest(&sizes),
+        rms_px: rms(&sizes),
+        max_roll_deg: largest(&rolls),
+        rms_roll_deg: rms(&rolls),
         frames_measured: sizes.len(),
-        frames_unmeasured: shifts.len() - sizes.len(),
-    })
+        frames_unmeasured: poses.len() - sizes.len(),
+    }
 }
 
 /// Frames either side of an unmeasured one within which its shift is interpolated.
 const CAMERA_GAP_FRAMES: usize = 3;
 
-/// Each row's shift, an unmeasured one interpolated (in frame order) between measured ones at
+/// Each row's pose, an unmeasured one interpolated (in frame order) between measured ones at
 /// most [`CAMERA_GAP_FRAMES`] away on each side.
-fn filled_shifts(shifts: &[Option<(f64, f64)>]) -> Vec<Option<(f64, f64)>> {
-    (0..shifts.len())
+fn filled_poses(poses: &[Option<CameraPose>]) -> Vec<Option<CameraPose>> {
+    (0..poses.len())
         .map(|i| {
-            shifts[i].or_else(|| {
+            poses[i].or_else(|| {
                 let before =
-                    (1..=CAMERA_GAP_FRAMES.min(i)).find_map(|k| shifts[i - k].map(|s| (k, s)));
+                    (1..=CAMERA_GAP_FRAMES.min(i)).find_map(|k| poses[i - k].map(|s| (k, s)));
                 let after = (1..=CAMERA_GAP_FRAMES)
-                    .find_map(|k| shifts.get(i + k).copied().flatten().map(|s| (k, s)));
+                    .find_map(|k| poses.get(i + k).copied().flatten().map(|s| (k, s)));
                 let ((kb, b), (ka, a)) = (before?, after?);
-                let w = kb as f64 / (kb + ka) as f64;
-                Some((b.0 + w * (a.0 - b.0), b.1 + w * (a.1 - b.1)))
+                Some(CameraPose::between(&b, &a, kb as f64 / (kb + ka) as f64))
             })
         })
         .collect()
 }
 
-/// Each detection moved back by its frame's camera shift, into the background's picture; a
-/// detection whose frame's shift is unknown cannot be placed, and is left out.
-fn take_back_to_the_background(rows: &mut [TrackRow], shifts: &[Option<(f64, f64)>]) {
-    for (r, s) in rows.iter_mut().zip(shifts) {
-        match (r.detection.as_mut(), s) {
-            (Some(d), Some((dx, dy))) => {
-                d.x_px -= dx;
-                d.y_px -= dy;
+/// The background's picture, and each pose against it, turned by the median roll of the
+/// measured poses about the frame's centre: the picture the track is taken back to is then
+/// the camera's over the clip, not the roll of the one frame the background's picture is of
+/// (a hand's roll of ±1° would turn α̂ by as much). Nothing changes where no roll was measured.
+fn turn_to_the_median_roll(poses: &mut [Option<CameraPose>], background: &mut Background) {
+    let mut rolls: Vec<f64> = poses.iter().flatten().map(|p| p.roll).collect();
+    if rolls.is_empty() {
+        return;
+    }
+    let k = rolls.len() / 2;
+    let roll = *rolls.select_nth_unstable_by(k, f64::total_cmp).1;
+    if roll == 0.0 {
+        return;
+    }
+    let turn = CameraPose {
+        roll,
+        ..CameraPose::still(background.width, background.height)
+    };
+    // The frame shows the turned picture's point b at P(T⁻¹(b)).
+    let back = turn.inverse();
+    for p in poses.iter_mut().flatten() {
+        *p = p.after(&back);
+    }
+    let mut turned = background.clone();
+    background.moved_into(&turn, &mut turned);
+    *background = turned;
+}
+
+/// Each detection taken back by its frame's camera pose into the background's picture; a
+/// detection whose frame's pose is unknown cannot be placed, and is left out.
+fn take_back_to_the_background(rows: &mut [TrackRow], poses: &[Option<CameraPose>]) {
+    for (r, p) in rows.iter_mut().zip(poses) {
+        match (r.detection.as_mut(), p) {
+            (Some(d), Some(p)) => {
+                (d.x_px, d.y_px) = p.to_background((d.x_px, d.y_px));
             }
             (Some(_), None) => r.detection = None,
             _ => {}
@@ -566,9 +625,14 @@ fn take_back_to_the_background(rows: &mut [TrackRow], shifts: &[Option<(f64, f64
 
 fn warnings_camera(m: &CameraMotionSummary, warnings: &mut Vec<String>) {
     warnings.push(format!(
-        "the camera moved (held in a hand?): the picture shifted by up to {:.1} px (RMS {:.1} px) against the background; the track is taken back to the background's picture by its texture{}. A tripod or a phone resting on something avoids it",
+        "the camera moved (held in a hand?): the picture shifted by up to {:.1} px (RMS {:.1} px){} against the background; the track is taken back to the background's picture by its texture{}. A tripod or a phone resting on something avoids it",
         m.max_px,
         m.rms_px,
+        if m.max_roll_deg >= 0.05 {
+            format!(" and turned by up to {:.2}°", m.max_roll_deg)
+        } else {
+            String::new()
+        },
         if m.frames_unmeasured > 0 {
             format!(
                 " ({} frame(s) whose shift could not be measured are left out)",
@@ -763,7 +827,7 @@ pub fn write_track_png(result: &TrackResult, path: &Path) -> Result<()> {
 
 /// Writes `track.csv`: `t_s,frame,x_px,y_px,diameter_px,score,streak_px`, gaps as empty fields.
 pub fn write_track_csv(result: &TrackResult, path: &Path) -> Result<()> {
-    write_rows(&result.rows, path, None, &result.camera_shifts_px)
+    write_rows(&result.rows, path, None, &result.camera_poses)
 }
 
 /// `track.csv` of any track rows (a video's, or an imported track on the analysis's image).
@@ -781,17 +845,18 @@ pub fn write_track_csv_exposed(
     path: &Path,
     exposed: ExposedTime,
 ) -> Result<()> {
-    write_rows(&track.rows, path, Some(exposed), &track.camera_shifts_px)
+    write_rows(&track.rows, path, Some(exposed), &track.camera_poses)
 }
 
-/// The rows as `track.csv`; with `camera` (one shift a row) two last columns `camera_dx_px`,
-/// `camera_dy_px`: how far the hand-held camera had moved the picture, which x and y are
+/// The rows as `track.csv`; with `camera` (one pose a row) three last columns `camera_dx_px`,
+/// `camera_dy_px`, `camera_roll_deg`: how far the hand-held camera had moved and turned the
+/// picture (about the frame's centre, then shifted: see [`CameraPose`]), which x and y are
 /// already taken back from.
 fn write_rows(
     rows: &[TrackRow],
     path: &Path,
     exposed: Option<ExposedTime>,
-    camera: &[Option<(f64, f64)>],
+    camera: &[Option<CameraPose>],
 ) -> Result<()> {
     crate::report::write_atomic(path, |w| {
         let mut out = csv::Writer::from_writer(w);
@@ -810,7 +875,7 @@ fn write_rows(
         header.push("held");
         header.push("edge_cut");
         if !camera.is_empty() {
-            header.extend(["camera_dx_px", "camera_dy_px"]);
+            header.extend(["camera_dx_px", "camera_dy_px", "camera_roll_deg"]);
         }
         out.write_record(&header)?;
         for (i, r) in rows.iter().enumerate() {
@@ -842,9 +907,12 @@ fn write_rows(
                 None => String::new(),
             });
             if !camera.is_empty() {
-                let shift = camera.get(i).copied().flatten();
-                record.extend(match shift {
-                    Some((dx, dy)) => [format!("{dx:.3}"), format!("{dy:.3}")],
+                record.extend(match camera.get(i).copied().flatten() {
+                    Some(p) => [
+                        format!("{:.3}", p.dx),
+                        format!("{:.3}", p.dy),
+                        format!("{:.4}", p.roll.to_degrees()),
+                    ],
                     None => Default::default(),
                 });
             }

@@ -7,6 +7,7 @@
 //! impact the camera resolves used and no other, and the verdict `ok`.
 #![cfg(feature = "video")]
 
+use ricochet::track::pose::CameraPose;
 use serde_json::Value;
 use std::path::{Path, PathBuf};
 
@@ -31,8 +32,10 @@ struct Truth {
     t_exposed: f64,
     held: bool,
     visible: f64,
-    /// How far the hand-held camera moved the picture (px; 0 in renders from before it could).
+    /// How far the hand-held camera moved the picture (px; 0 in renders from before it could),
+    /// and turned it about the frame's centre (°; 0 in renders from before it could).
     camera: (f64, f64),
+    roll_deg: f64,
 }
 
 fn truth(stem: &str) -> (Vec<Truth>, Vec<f64>, Value) {
@@ -55,6 +58,7 @@ fn truth(stem: &str) -> (Vec<Truth>, Vec<f64>, Value) {
                     (Some(x), Some(y)) => (x.parse().unwrap(), y.parse().unwrap()),
                     _ => (0.0, 0.0),
                 },
+                roll_deg: r.get(10).map_or(0.0, |v| v.parse().unwrap()),
             }
         })
         .collect();
@@ -71,32 +75,44 @@ fn truth(stem: &str) -> (Vec<Truth>, Vec<f64>, Value) {
 }
 
 /// One row of track.csv: frame, position in the frame's own picture (px) if any, held, cut by
-/// the frame's edge, and the camera's shift (px) where track.csv gives one.
-type TrackRow = (usize, Option<(f64, f64)>, bool, bool, Option<(f64, f64)>);
+/// the frame's edge, and the camera's pose where track.csv gives one.
+type TrackRow = (usize, Option<(f64, f64)>, bool, bool, Option<CameraPose>);
 
 fn track(dir: &Path) -> Vec<TrackRow> {
+    let summary: Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
+    let video = &summary["input"]["video"];
+    let still = CameraPose::still(
+        num(&video["width"]) as usize,
+        num(&video["height"]) as usize,
+    );
     let mut rdr = csv::Reader::from_path(dir.join("track.csv")).unwrap();
     let headers = rdr.headers().unwrap().clone();
     let column = |name: &str| headers.iter().position(|h| h == name);
     let (held, cut) = (column("held").unwrap(), column("edge_cut").unwrap());
     let camera = column("camera_dx_px").zip(column("camera_dy_px"));
+    let roll = column("camera_roll_deg");
     rdr.records()
         .map(|r| {
             let r = r.unwrap();
             let pair = |i: usize, j: usize| r[i].parse::<f64>().ok().zip(r[j].parse::<f64>().ok());
-            let shift = camera.and_then(|(i, j)| pair(i, j));
-            // x and y are taken back to the background's picture; the frame's own is theirs
-            // plus the camera's shift.
-            let xy = pair(2, 3).map(|(x, y)| {
-                let (dx, dy) = shift.unwrap_or((0.0, 0.0));
-                (x + dx, y + dy)
-            });
+            let pose = camera
+                .and_then(|(i, j)| pair(i, j))
+                .map(|(dx, dy)| CameraPose {
+                    dx,
+                    dy,
+                    roll: roll.map_or(0.0, |k| r[k].parse::<f64>().unwrap().to_radians()),
+                    ..still
+                });
+            // x and y are taken back to the background's picture; the frame's own is where the
+            // camera's pose shows them.
+            let xy = pair(2, 3).map(|p| pose.unwrap_or(still).to_frame(p));
             (
                 r[1].parse().unwrap(),
                 xy,
                 &r[held] == "1",
                 &r[cut] == "1",
-                shift,
+                pose,
             )
         })
         .collect()
@@ -314,37 +330,55 @@ fn a_frame_exposed_for_its_own_time_is_timed_at_its_own_middle() {
 
 /// The floors on a render filmed by a phone held in a hand, and the camera's shift of every frame
 /// within 0.2 px RMS of the truth's.
-fn assert_camera_taken_out(stem: &str) {
+fn assert_camera_taken_out(stem: &str) -> crate::analyze::Run {
     let run = assert_floors(stem);
     let w = run.summary["warnings"].to_string();
     assert!(w.contains("the camera moved"), "{w}");
     let motion = &run.summary["input"]["track"]["camera_motion"];
     assert!(num(&motion["max_px"]) > 2.0, "{motion}");
-    // Each frame's shift against the truth's, both about their means (the shifts are measured
-    // against the background's picture, the truth's against the scene's).
+    // Each frame's pose against the truth's: the measured ones are against the background's
+    // picture, the truth's against the scene's, so the point of the background's picture that
+    // each frame's true pose puts at a place of the frame must be the same in every frame (a
+    // constant pose between the two pictures). Checked at the corners and the centre.
     let (frames, _, _) = truth(stem);
-    // (measured − true) shift of each frame.
-    let errors: Vec<(f64, f64)> = track(run.dir.path())
+    let poses: Vec<(CameraPose, CameraPose)> = track(run.dir.path())
         .iter()
         .filter_map(|r| {
             let t = frames.iter().find(|t| t.frame == r.0)?;
-            let (m, c) = (r.4?, t.camera);
-            Some((m.0 - c.0, m.1 - c.1))
+            let measured = r.4?;
+            let truth = CameraPose {
+                dx: t.camera.0,
+                dy: t.camera.1,
+                roll: t.roll_deg.to_radians(),
+                ..measured
+            };
+            Some((measured, truth))
         })
         .collect();
-    assert!(errors.len() >= 170, "{} frames with a shift", errors.len());
-    let n = errors.len() as f64;
-    let (mx, my) = (
-        errors.iter().map(|e| e.0).sum::<f64>() / n,
-        errors.iter().map(|e| e.1).sum::<f64>() / n,
-    );
-    let rms = (errors
-        .iter()
-        .map(|e| (e.0 - mx).powi(2) + (e.1 - my).powi(2))
-        .sum::<f64>()
-        / n)
-        .sqrt();
-    assert!(rms < 0.2, "the shifts are {rms} px RMS off the truth's");
+    assert!(poses.len() >= 170, "{} frames with a pose", poses.len());
+    let (w, h) = (2.0 * poses[0].0.cx, 2.0 * poses[0].0.cy);
+    for place in [(0.0, 0.0), (w, 0.0), (0.0, h), (w, h), (w / 2.0, h / 2.0)] {
+        let seen: Vec<(f64, f64)> = poses
+            .iter()
+            .map(|(m, t)| m.to_background(t.to_frame(place)))
+            .collect();
+        let n = seen.len() as f64;
+        let (mx, my) = (
+            seen.iter().map(|e| e.0).sum::<f64>() / n,
+            seen.iter().map(|e| e.1).sum::<f64>() / n,
+        );
+        let rms = (seen
+            .iter()
+            .map(|e| (e.0 - mx).powi(2) + (e.1 - my).powi(2))
+            .sum::<f64>()
+            / n)
+            .sqrt();
+        assert!(
+            rms < 0.2,
+            "at {place:?} the poses are {rms} px RMS off the truth's"
+        );
+    }
+    run
 }
 
 #[test]
@@ -374,6 +408,29 @@ fn a_sway_that_blurs_the_median_of_the_first_frames_is_taken_out_against_a_pictu
     // each moved back by their shift (measured against the middle one) before their median,
     // and each frame is compared with the background moved as far as the camera moved it.
     assert_camera_taken_out("handheld_10px_60fps_720p");
+}
+
+#[test]
+fn a_camera_that_rolls_as_it_sways_is_taken_out_turn_and_all() {
+    // The 6 px sway with a roll of up to 1° about the lens (a hand turns a phone as it sways):
+    // the corners move by up to 13 px against the centre, which no shift explains. Fitted as a
+    // shift alone, the camera's lock was lost in 99 of 180 frames and their detections left out
+    // (67 of 165 free frames tracked), r̂ 1.130, doubtful; with a roll of 0.3° it held, but the
+    // turn stayed in the track: r̂ 0.8297, α̂ 3.85°, `ok`. The pose now has a roll, and the
+    // track is taken back to the picture at the clip's median roll.
+    let run = assert_camera_taken_out("handheld_roll_60fps_720p");
+    let motion = &run.summary["input"]["track"]["camera_motion"];
+    let (frames, _, _) = truth("handheld_roll_60fps_720p");
+    let most = frames.iter().map(|t| t.roll_deg.abs()).fold(0.0, f64::max);
+    // Against the picture at the median roll, the largest roll is about the truth's largest
+    // (against its level scene, whose median roll is near 0).
+    assert!(
+        (num(&motion["max_roll_deg"]) - most).abs() < 0.2,
+        "{motion} for a largest roll of {most}°"
+    );
+    assert!(run.summary["warnings"]
+        .to_string()
+        .contains("turned by up to"));
 }
 
 #[test]
