@@ -150,6 +150,9 @@ pub struct CameraMotion {
     tells_roll: bool,
     /// The last pose measured, and whether it was the last frame's (the lock holds).
     last: Option<CameraPose>,
+    /// The pose of the frame before the last, when both were measured: the camera's motion
+    /// from one frame to the next, which the next frame's fit starts from.
+    before_last: Option<CameraPose>,
     locked: bool,
     /// Frames to wait before the next wide search, after one that found nothing.
     search_in: usize,
@@ -169,6 +172,7 @@ impl CameraMotion {
             still,
             tells_roll,
             last: None,
+            before_last: None,
             locked: false,
             search_in: 0,
         })
@@ -178,6 +182,7 @@ impl CameraMotion {
     pub fn restarted(self) -> CameraMotion {
         CameraMotion {
             last: None,
+            before_last: None,
             locked: false,
             search_in: 0,
             ..self
@@ -191,7 +196,7 @@ impl CameraMotion {
     /// of half a second's frames, which a hand-held phone's first frame can be several px from).
     pub fn pose(&mut self, frame: Luma<'_>) -> Option<CameraPose> {
         let d = if self.locked {
-            self.last.and_then(|last| self.fit(frame, last))
+            self.predicted().and_then(|start| self.fit(frame, start))
         } else if self.search_in == 0 {
             self.search_in = SEARCH_EVERY_FRAMES - 1;
             self.searched(frame)
@@ -200,12 +205,28 @@ impl CameraMotion {
             self.search_in -= 1;
             self.last.and_then(|last| self.fit(frame, last))
         };
+        self.before_last = if self.locked { self.last } else { None };
         self.locked = d.is_some();
         if d.is_some() {
             self.last = d;
             self.search_in = 0;
         }
         d
+    }
+
+    /// The next frame's pose as the last two measured ones move on (the camera's sway carries
+    /// it 2–4 px a frame when it is wide); the last alone after a search.
+    fn predicted(&self) -> Option<CameraPose> {
+        let last = self.last?;
+        Some(match self.before_last {
+            Some(b) => CameraPose {
+                dx: 2.0 * last.dx - b.dx,
+                dy: 2.0 * last.dy - b.dy,
+                roll: 2.0 * last.roll - b.roll,
+                ..last
+            },
+            None => last,
+        })
     }
 
     /// The pose fitted from the best whole-pixel shift, at the last roll, or (when the samples
@@ -228,39 +249,47 @@ impl CameraMotion {
         self.pose(frame).map(|p| p.shift())
     }
 
-    /// The whole-pixel shift within [`SEARCH_PX`], at `roll`, that best matches the samples:
-    /// least sum of absolute residuals, each capped (the ball, a hand), about their mean (a
-    /// change of exposure).
+    /// The whole-pixel shift within [`SEARCH_PX`] of none, or of the last shift measured, at
+    /// `roll`, that best matches the samples: least sum of absolute residuals, each capped (the
+    /// ball, a hand), about their mean (a change of exposure). A camera lost at the far end of a
+    /// wide sway is still near its last shift; one lost in a cut may be back anywhere.
     fn nearest_whole_shift(&self, frame: Luma<'_>, roll: f64) -> Option<CameraPose> {
         let r = SEARCH_PX as i32;
+        let last = self
+            .last
+            .map(|p| (p.dx.round() as i32, p.dy.round() as i32));
+        let (lx, ly) = last.unwrap_or((0, 0));
         let mut best: Option<(f64, CameraPose)> = None;
         let mut e = Vec::with_capacity(self.samples.len());
-        for dy in -r..=r {
-            for dx in -r..=r {
-                let d = CameraPose {
-                    dx: dx as f64,
-                    dy: dy as f64,
-                    roll,
-                    ..self.still
-                };
-                e.clear();
-                e.extend(
-                    self.samples
-                        .iter()
-                        .filter_map(|s| s.seen_in(&frame, &d).map(|v| v - s.value)),
-                );
-                if e.len() < MIN_SAMPLES {
-                    continue;
-                }
-                let mean = e.iter().sum::<f64>() / e.len() as f64;
-                let cost = e
+        let about_none = (-r..=r).flat_map(|y| (-r..=r).map(move |x| (x, y)));
+        // About the last shift, those not already about none.
+        let about_last = (ly - r..=ly + r)
+            .flat_map(|y| (lx - r..=lx + r).map(move |x| (x, y)))
+            .filter(|&(x, y)| last.is_some() && (x.abs() > r || y.abs() > r));
+        for (dx, dy) in about_none.chain(about_last) {
+            let d = CameraPose {
+                dx: dx as f64,
+                dy: dy as f64,
+                roll,
+                ..self.still
+            };
+            e.clear();
+            e.extend(
+                self.samples
                     .iter()
-                    .map(|v| (v - mean).abs().min(SEARCH_CAP))
-                    .sum::<f64>()
-                    / e.len() as f64;
-                if best.is_none_or(|b| cost < b.0) {
-                    best = Some((cost, d));
-                }
+                    .filter_map(|s| s.seen_in(&frame, &d).map(|v| v - s.value)),
+            );
+            if e.len() < MIN_SAMPLES {
+                continue;
+            }
+            let mean = e.iter().sum::<f64>() / e.len() as f64;
+            let cost = e
+                .iter()
+                .map(|v| (v - mean).abs().min(SEARCH_CAP))
+                .sum::<f64>()
+                / e.len() as f64;
+            if best.is_none_or(|b| cost < b.0) {
+                best = Some((cost, d));
             }
         }
         best.map(|b| b.1)
@@ -667,10 +696,30 @@ mod tests {
         let d = (6.3, -4.6);
         let got = motion.offset(luma(&scene(w, h, d, 1.04, (200.0, 90.0)), w, h));
         assert!(near(got, d), "{got:?} for {d:?}");
-        // A frame that tells nothing (a cut to grey), then the picture 5 px further on.
+        // A frame that tells nothing (a cut to grey), then the picture 13 px from the last
+        // (within 12 px of none, where the search also looks).
         assert!(motion.offset(luma(&vec![128u8; w * h], w, h)).is_none());
         let d = (-2.2, 8.1);
         let got = motion.offset(luma(&scene(w, h, d, 1.0, (150.0, 60.0)), w, h));
+        assert!(near(got, d), "{got:?} for {d:?}");
+        // Followed out to 21 px, lost, and found again 24 px from none (6 px from the last
+        // shift): a wide sway lost at its far end.
+        let walk = [
+            (0.0, 9.5),
+            (2.3, 10.8),
+            (4.6, 12.0),
+            (6.9, 13.2),
+            (9.2, 14.3),
+            (11.5, 15.3),
+            (13.8, 16.0),
+        ];
+        for d in walk {
+            let got = motion.offset(luma(&scene(w, h, d, 1.0, (150.0, 60.0)), w, h));
+            assert!(near(got, d), "{got:?} for {d:?}");
+        }
+        assert!(motion.offset(luma(&vec![128u8; w * h], w, h)).is_none());
+        let d = (19.0, 13.9);
+        let got = motion.offset(luma(&scene(w, h, d, 1.0, (250.0, 200.0)), w, h));
         assert!(near(got, d), "{got:?} for {d:?}");
     }
 }

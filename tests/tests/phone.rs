@@ -411,6 +411,15 @@ fn a_sway_that_blurs_the_median_of_the_first_frames_is_taken_out_against_a_pictu
 }
 
 #[test]
+fn a_camera_lost_at_the_far_end_of_a_wide_sway_is_found_again_there() {
+    // A 14 px sway (28 px between its extremes): once the lock was lost at the far end of the
+    // sway, the search about the background's own picture (12 px each way) could not reach it
+    // again until the camera swung back, and the frames between were left out: 90 of 165 free
+    // frames tracked. The search is now about the last shift measured.
+    assert_camera_taken_out("handheld_14px_60fps_720p");
+}
+
+#[test]
 fn a_camera_that_rolls_as_it_sways_is_taken_out_turn_and_all() {
     // The 6 px sway with a roll of up to 1° about the lens (a hand turns a phone as it sways):
     // the corners move by up to 13 px against the centre, which no shift explains. Fitted as a
