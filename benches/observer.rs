@@ -1,6 +1,8 @@
 //! The observer's per-sample step: the exact scheme (ricochet's default) and the paper's Euler
 //! scheme, on Section V-A samples at 240 Hz; the exact solver of a whole example; the impact
-//! detector; and the whole analysis of a track with and without the air-drag model.
+//! detector; the whole analysis of a track with and without the air-drag model; and the
+//! hand-held camera's move of a 720p background (a shift in Rust, a turn in Rust and by
+//! OpenCV).
 
 use criterion::{black_box, criterion_group, criterion_main, Criterion, Throughput};
 use ricochet::hybrid::examples::{example, ExampleName};
@@ -220,11 +222,45 @@ fn bench_analysis(c: &mut Criterion) {
     g.finish();
 }
 
+/// The background moved as a hand-held camera moved the frame, once a frame: a shift by the
+/// Rust blend, a shift and a roll by the Rust scalar warp and by OpenCV's `warpAffine` (what
+/// the tracker uses with the `video` feature).
+fn bench_warp(c: &mut Criterion) {
+    use ricochet::track::background::{move_bgr, shift_bgr, turn_bgr};
+    use ricochet::track::pose::CameraPose;
+    let (w, h) = (1280, 720);
+    let src: Vec<u8> = (0..3 * w * h).map(|i| (i * 7 % 251) as u8).collect();
+    let mut out = vec![0u8; src.len()];
+    let turned = CameraPose {
+        dx: 3.4,
+        dy: -1.7,
+        roll: 0.4f64.to_radians(),
+        ..CameraPose::still(w, h)
+    };
+    let mut g = c.benchmark_group("warp_720p");
+    g.throughput(Throughput::Elements((w * h) as u64));
+    g.bench_function("shift_rust", |b| {
+        b.iter(|| shift_bgr(black_box(&src), w, h, (3.4, -1.7), &mut out))
+    });
+    let shifted = CameraPose::shifted(w, h, (3.4, -1.7));
+    g.bench_function("shift_opencv", |b| {
+        b.iter(|| ricochet::video::warp::move_bgr(black_box(&src), w, h, &shifted, &mut out))
+    });
+    g.bench_function("turn_rust", |b| {
+        b.iter(|| turn_bgr(black_box(&src), w, h, &turned, &mut out))
+    });
+    g.bench_function("turn_tracker", |b| {
+        b.iter(|| move_bgr(black_box(&src), w, h, &turned, &mut out))
+    });
+    g.finish();
+}
+
 criterion_group!(
     benches,
     bench_observer,
     bench_solver,
     bench_impacts,
-    bench_analysis
+    bench_analysis,
+    bench_warp
 );
 criterion_main!(benches);
