@@ -242,10 +242,13 @@ fn bench_warp(c: &mut Criterion) {
     g.bench_function("shift_rust", |b| {
         b.iter(|| shift_bgr(black_box(&src), w, h, (3.4, -1.7), &mut out))
     });
-    let shifted = CameraPose::shifted(w, h, (3.4, -1.7));
-    g.bench_function("shift_opencv", |b| {
-        b.iter(|| ricochet::video::warp::move_bgr(black_box(&src), w, h, &shifted, &mut out))
-    });
+    #[cfg(feature = "video")]
+    {
+        let shifted = CameraPose::shifted(w, h, (3.4, -1.7));
+        g.bench_function("shift_opencv", |b| {
+            b.iter(|| ricochet::video::warp::move_bgr(black_box(&src), w, h, &shifted, &mut out))
+        });
+    }
     g.bench_function("turn_rust", |b| {
         b.iter(|| turn_bgr(black_box(&src), w, h, &turned, &mut out))
     });

@@ -32,6 +32,7 @@ pub mod audio;
 pub mod batch;
 pub mod camera_tags;
 pub mod cli;
+pub mod clock;
 pub mod drag;
 pub mod error;
 pub mod hybrid;

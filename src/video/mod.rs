@@ -49,6 +49,8 @@ pub struct VideoInfo {
     pub duration_s: f64,
     /// Where the frame times come from.
     pub timestamps: String,
+    /// The tick of the video stream's clock (s): 0.001 for Matroska's milliseconds.
+    pub clock_tick_s: f64,
     /// The container (FFmpeg's demuxer name) and the video codec.
     pub container: String,
     pub codec: String,
@@ -306,6 +308,7 @@ impl Recording {
             frame_count,
             duration_s,
             timestamps: "container timestamps (FFmpeg demuxer)".into(),
+            clock_tick_s: tb,
             container,
             codec,
             rotation_cw_deg: matrix.rotation_cw_deg,

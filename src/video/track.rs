@@ -389,7 +389,7 @@ pub fn track_frames(
     // The camera's motion against the background (the picture of what does not move), each
     // frame's where its texture tells it.
     let (mut background, camera) = build_background(&mut reader)?;
-    let info = reader.info().clone();
+    let mut info = reader.info().clone();
     let mut pass = track_pass(&mut reader, &background, camera, cfg.clone(), progress)?;
     if let Some(relearnt) = pass.background_without_the_ghost(&background) {
         // A ball held still was in the background with its hand: with the wall they hid
@@ -410,6 +410,7 @@ pub fn track_frames(
         tracker,
         ..
     } = pass;
+    put_on_the_frame_grid(&mut rows, &mut info);
     // Whatever was followed while the ball was held (a part of the hand) is no flight.
     for r in rows.iter_mut() {
         r.held = tracker.held_frames().binary_search(&r.frame).is_ok();
@@ -507,6 +508,34 @@ pub fn track_frames(
         duplicates,
         effective_fps,
     })
+}
+
+/// The rows' times back on the frames' regular grid where a coarse clock rounded them (see
+/// [`crate::clock`]); `info.timestamps` says so.
+fn put_on_the_frame_grid(rows: &mut [TrackRow], info: &mut VideoInfo) {
+    let times: Vec<f64> = rows.iter().map(|r| r.t_s).collect();
+    let Some(grid) = crate::clock::on_the_frame_grid(&times, info.clock_tick_s) else {
+        return;
+    };
+    let moved = times
+        .iter()
+        .zip(&grid)
+        .map(|(a, b)| (a - b).abs())
+        .fold(0.0, f64::max);
+    if moved < 1e-6 {
+        // Exact on its clock already (a QuickTime clock of 600 a second at 30 fps).
+        return;
+    }
+    for (r, t) in rows.iter_mut().zip(&grid) {
+        r.t_s = *t;
+    }
+    let interval = (grid[grid.len() - 1] - grid[0]) / (grid.len() - 1) as f64;
+    info.timestamps = format!(
+        "container timestamps on a {:.3} ms clock, put back on the frames' regular grid ({:.4} fps; each time was up to {:.3} ms off it)",
+        info.clock_tick_s * 1e3,
+        1.0 / interval,
+        moved * 1e3
+    );
 }
 
 /// The picture moved less than this (px) is a camera on a tripod: its frames are left as they

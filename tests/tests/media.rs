@@ -412,3 +412,45 @@ fn a_file_that_grows_while_it_is_read_is_read_without_a_panic() {
     }
     assert_eq!(n, 60);
 }
+
+#[test]
+fn a_millisecond_clock_is_put_back_on_the_frames_grid() {
+    // Matroska times frames in whole milliseconds: the 60 fps toss render remuxed into it (its
+    // picture copied bit for bit) had its frames up to 0.5 ms off, and the jitter, 0.4 px at
+    // the ball's speed, was read as air drag: k̂ 0.033 /m (the MP4 shows none), r̂ 0.8047 for the
+    // MP4's 0.8001. The times are put back on the frames' regular grid.
+    let dir = tempfile::tempdir().unwrap();
+    let src = Path::new(env!("CARGO_MANIFEST_DIR")).join("fixtures/phone/toss_60fps_720p.mp4");
+    let mkv = dir.path().join("toss.mkv");
+    let (s, m) = (src.to_str().unwrap(), mkv.to_str().unwrap());
+    ffmpeg(&["-i", s, "-c:v", "copy", "-c:a", "libopus", "-b:a", "96k", m]);
+    let (base, _) = analyze(&src, &dir.path().join("base"));
+    let (summary, stderr) = analyze(&mkv, &dir.path().join("mkv"));
+    let timestamps = summary["input"]["video"]["timestamps"].as_str().unwrap();
+    assert!(timestamps.contains("regular grid"), "{timestamps}");
+    // Each frame's time against the MP4's, on a 1/15360 s clock, from the same first frame.
+    let times = |dir: &Path| -> Vec<f64> {
+        let mut rdr = csv::Reader::from_path(dir.join("track.csv")).unwrap();
+        rdr.records()
+            .map(|r| r.unwrap()[0].parse().unwrap())
+            .collect()
+    };
+    let (ours, theirs) = (
+        times(&dir.path().join("mkv")),
+        times(&dir.path().join("base")),
+    );
+    assert_eq!(ours.len(), theirs.len());
+    let worst = ours
+        .iter()
+        .zip(&theirs)
+        .map(|(a, b)| (a - ours[0] - b).abs())
+        .fold(0.0, f64::max);
+    assert!(worst < 0.05e-3, "frame times {worst} s off the MP4's");
+    assert!(
+        stderr.contains("no measurable air drag"),
+        "the drag: {}",
+        summary["drag"]
+    );
+    let (r, r0) = (f(&summary, "restitution"), f(&base, "restitution"));
+    assert!((r - r0).abs() < R_AGREE, "r̂ {r} vs the MP4's {r0}");
+}
