@@ -189,9 +189,14 @@ impl Scene {
             ));
         }
         if (ph.shake_px > 0.0 || ph.roll_deg > 0.0) && opts.readout_s > 0.0 {
+            let (what, value) = if ph.shake_px > 0.0 {
+                ("shake", ph.shake_px)
+            } else {
+                ("roll", ph.roll_deg)
+            };
             return Err(Error::invalid(
-                "shake",
-                ph.shake_px,
+                what,
+                value,
                 "0 with --readout (each line of a moving camera would need its own time)",
             ));
         }
@@ -669,5 +674,32 @@ mod tests {
             ..RenderOptions::default()
         })
         .is_err());
+    }
+
+    #[test]
+    fn a_roll_out_of_range_or_with_a_rolling_shutter_is_refused_and_named() {
+        let with = |roll_deg: f64, readout_s: f64| {
+            Scene::new(RenderOptions {
+                fps: 60.0,
+                readout_s,
+                phone: phone::Phone {
+                    roll_deg,
+                    ..phone::Phone::default()
+                },
+                ..RenderOptions::default()
+            })
+            .err()
+            .map(|e| e.to_string())
+        };
+        for bad in [-0.5, 6.0, f64::NAN] {
+            let said = with(bad, 0.0).expect("refused");
+            assert!(said.contains("roll"), "{said}");
+        }
+        let said = with(1.0, 0.010).expect("refused");
+        assert!(
+            said.contains("roll") && said.contains("--readout"),
+            "{said}"
+        );
+        assert!(with(1.0, 0.0).is_none());
     }
 }

@@ -198,11 +198,15 @@ pub fn move_bgr(src: &[u8], w: usize, h: usize, pose: &CameraPose, out: &mut [u8
         shift_bgr(src, w, h, pose.shift(), out);
         return;
     }
-    #[cfg(feature = "video")]
-    if src.len() == 3 * w * h
+    let valid = src.len() == 3 * w * h
         && out.len() == src.len()
-        && crate::video::warp::move_bgr(src, w, h, pose, out).is_ok()
-    {
+        && w > 0
+        && [pose.dx, pose.dy, pose.roll].iter().all(|v| v.is_finite());
+    if !valid {
+        return;
+    }
+    #[cfg(feature = "video")]
+    if crate::video::warp::move_bgr(src, w, h, pose, out).is_ok() {
         return;
     }
     turn_bgr(src, w, h, pose, out);

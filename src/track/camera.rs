@@ -112,18 +112,20 @@ const MIN_ISOTROPY: f64 = 0.1;
 /// for the roll to be fitted: a room's texture gives 0.6–0.7 on the renders, the room of
 /// Tracker's real clip 0.16, a small picture about the centre alone 0.002.
 const MIN_ROLL_SHARE: f64 = 0.05;
-/// Gauss–Newton steps at most, and the step (px) under which the offset has settled.
+/// Gauss–Newton steps at most, and the step (px, at the corners) under which the pose has
+/// settled.
 const MAX_STEPS: usize = 12;
 const SETTLED_PX: f64 = 1e-3;
 /// The least residual (levels) a sample may have and still count: the codec's and the
 /// sensor's noise.
 const MIN_LIMIT: f64 = 4.0;
-/// The largest offset the estimate follows from one frame to the next (px): beyond it the
-/// linearisation is lost (a pan, a cut).
+/// The largest shift the estimate follows from where the last frames carry it (px): beyond it
+/// the linearisation is lost (a pan, a cut).
 const MAX_STEP_PX: f64 = 3.0;
 
 /// The largest roll (°) the estimate follows from one frame, or from a search, to the next:
-/// the search's steps between rolls, and five times a hand's tremor in a frame at 30 fps.
+/// the search's steps between rolls, and above the 0.3° a frame at 30 fps that a render's roll
+/// of up to 1° turns at its fastest (8.9°/s).
 const MAX_ROLL_STEP_DEG: f64 = 0.5;
 
 /// The brightness gains a frame may have against the reference: auto exposure changes it by
@@ -242,11 +244,6 @@ impl CameraMotion {
             let start = self.nearest_whole_shift(frame, last + off.to_radians())?;
             self.fit(frame, start)
         })
-    }
-
-    /// The shift alone, of [`Self::pose`].
-    pub fn offset(&mut self, frame: Luma<'_>) -> Option<(f64, f64)> {
-        self.pose(frame).map(|p| p.shift())
     }
 
     /// The whole-pixel shift within [`SEARCH_PX`] of none, or of the last shift measured, at
@@ -524,6 +521,11 @@ fn textured_samples(r: &[u8], width: usize, height: usize) -> Vec<Sample> {
 mod tests {
     use super::*;
 
+    /// The shift alone of the pose of `frame`.
+    fn offset(motion: &mut CameraMotion, frame: Luma<'_>) -> Option<(f64, f64)> {
+        motion.pose(frame).map(|p| p.shift())
+    }
+
     /// A room's wall with a framed picture and a door's edge (luma), its edges spread over
     /// 3 px as a phone's optics and demosaicing spread them, moved by `d` px, the brightness
     /// scaled by `gain`, with a "ball" disc at `ball`.
@@ -591,7 +593,7 @@ mod tests {
                 gain,
                 (120.0 + 6.0 * k as f64, 180.0 - 4.0 * k as f64),
             );
-            let got = motion.offset(luma(&frame, w, h)).unwrap();
+            let got = offset(&mut motion, luma(&frame, w, h)).unwrap();
             assert!(
                 (got.0 - d.0).abs() < 0.05 && (got.1 - d.1).abs() < 0.05,
                 "frame {k}: {got:?} for {d:?}"
@@ -678,7 +680,7 @@ mod tests {
         let first = scene(w, h, (0.0, 0.0), 1.0, (120.0, 180.0));
         let mut motion = CameraMotion::new(&first, w, h).unwrap();
         let later = scene(w, h, (0.0, 0.0), 1.0, (240.0, 100.0));
-        let d = motion.offset(luma(&later, w, h)).unwrap();
+        let d = offset(&mut motion, luma(&later, w, h)).unwrap();
         assert!(d.0.abs() < 0.01 && d.1.abs() < 0.01, "{d:?}");
     }
 
@@ -694,13 +696,16 @@ mod tests {
             got.is_some_and(|g| (g.0 - d.0).abs() < 0.05 && (g.1 - d.1).abs() < 0.05)
         };
         let d = (6.3, -4.6);
-        let got = motion.offset(luma(&scene(w, h, d, 1.04, (200.0, 90.0)), w, h));
+        let got = offset(
+            &mut motion,
+            luma(&scene(w, h, d, 1.04, (200.0, 90.0)), w, h),
+        );
         assert!(near(got, d), "{got:?} for {d:?}");
         // A frame that tells nothing (a cut to grey), then the picture 13 px from the last
         // (within 12 px of none, where the search also looks).
-        assert!(motion.offset(luma(&vec![128u8; w * h], w, h)).is_none());
+        assert!(offset(&mut motion, luma(&vec![128u8; w * h], w, h)).is_none());
         let d = (-2.2, 8.1);
-        let got = motion.offset(luma(&scene(w, h, d, 1.0, (150.0, 60.0)), w, h));
+        let got = offset(&mut motion, luma(&scene(w, h, d, 1.0, (150.0, 60.0)), w, h));
         assert!(near(got, d), "{got:?} for {d:?}");
         // Followed out to 21 px, lost, and found again 24 px from none (6 px from the last
         // shift): a wide sway lost at its far end.
@@ -714,12 +719,15 @@ mod tests {
             (13.8, 16.0),
         ];
         for d in walk {
-            let got = motion.offset(luma(&scene(w, h, d, 1.0, (150.0, 60.0)), w, h));
+            let got = offset(&mut motion, luma(&scene(w, h, d, 1.0, (150.0, 60.0)), w, h));
             assert!(near(got, d), "{got:?} for {d:?}");
         }
-        assert!(motion.offset(luma(&vec![128u8; w * h], w, h)).is_none());
+        assert!(offset(&mut motion, luma(&vec![128u8; w * h], w, h)).is_none());
         let d = (19.0, 13.9);
-        let got = motion.offset(luma(&scene(w, h, d, 1.0, (250.0, 200.0)), w, h));
+        let got = offset(
+            &mut motion,
+            luma(&scene(w, h, d, 1.0, (250.0, 200.0)), w, h),
+        );
         assert!(near(got, d), "{got:?} for {d:?}");
     }
 }
