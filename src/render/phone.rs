@@ -195,18 +195,27 @@ pub fn room(buf: &mut [u8], width: usize, height: usize) {
     }
 }
 
-/// The picture moved by `offset` px (right and down), resampled bilinearly; the strip it
-/// uncovers at the edges repeats the edge.
-pub fn shift_picture(buf: &mut [u8], width: usize, offset: (f64, f64)) {
-    let height = buf.len() / (3 * width);
-    let src = buf.to_vec();
-    let at = |x: isize, y: isize, c: usize| -> f64 {
+/// Channel `c` of pixel (x, y) of a BGR picture, the nearest edge pixel outside it.
+fn edge_repeated(
+    src: &[u8],
+    width: usize,
+    height: usize,
+) -> impl Fn(isize, isize, usize) -> f64 + '_ {
+    move |x, y, c| {
         let (x, y) = (
             x.clamp(0, width as isize - 1) as usize,
             y.clamp(0, height as isize - 1) as usize,
         );
         src[3 * (y * width + x) + c] as f64
-    };
+    }
+}
+
+/// The picture moved by `offset` px (right and down), resampled bilinearly; the strip it
+/// uncovers at the edges repeats the edge.
+pub fn shift_picture(buf: &mut [u8], width: usize, offset: (f64, f64)) {
+    let height = buf.len() / (3 * width);
+    let src = buf.to_vec();
+    let at = edge_repeated(&src, width, height);
     let (fx, fy) = (offset.0.floor(), offset.1.floor());
     let (ax, ay) = (offset.0 - fx, offset.1 - fy);
     for y in 0..height {
@@ -250,13 +259,7 @@ pub fn move_picture(buf: &mut [u8], width: usize, offset: (f64, f64), roll: f64)
     }
     let height = buf.len() / (3 * width);
     let src = buf.to_vec();
-    let at = |x: isize, y: isize, c: usize| -> f64 {
-        let (x, y) = (
-            x.clamp(0, width as isize - 1) as usize,
-            y.clamp(0, height as isize - 1) as usize,
-        );
-        src[3 * (y * width + x) + c] as f64
-    };
+    let at = edge_repeated(&src, width, height);
     let (cx, cy) = (width as f64 / 2.0, height as f64 / 2.0);
     let (sin, cos) = roll.sin_cos();
     for y in 0..height {

@@ -527,6 +527,15 @@ mod tests {
         }
     }
 
+    /// The largest difference of two pictures' bytes.
+    fn worst_difference(a: &[u8], b: &[u8]) -> u8 {
+        a.iter()
+            .zip(b)
+            .map(|(x, y)| x.abs_diff(*y))
+            .max()
+            .unwrap_or(0)
+    }
+
     /// The move as stated: out(q) = src(P⁻¹(q)), bilinear in f64, the nearest edge pixel
     /// outside.
     fn moved_each_pixel(src: &[u8], w: usize, h: usize, pose: &CameraPose) -> Vec<u8> {
@@ -578,12 +587,7 @@ mod tests {
             let mut fast = vec![0u8; src.len()];
             turn_bgr(&src, w, h, &pose, &mut fast);
             let each = moved_each_pixel(&src, w, h, &pose);
-            let worst = fast
-                .iter()
-                .zip(&each)
-                .map(|(a, b)| a.abs_diff(*b))
-                .max()
-                .unwrap();
+            let worst = worst_difference(&fast, &each);
             // The weights' 1/256 px rounding, and the row's fixed-point steps.
             assert!(worst <= 1, "{pose:?}: off by {worst}");
         }
@@ -607,12 +611,7 @@ mod tests {
             let mut fast = vec![0u8; src.len()];
             shift_bgr(&src, w, h, shift, &mut fast);
             let each = moved_each_pixel(&src, w, h, &CameraPose::shifted(w, h, shift));
-            let worst = fast
-                .iter()
-                .zip(&each)
-                .map(|(a, b)| a.abs_diff(*b))
-                .max()
-                .unwrap();
+            let worst = worst_difference(&fast, &each);
             // Whole-pixel shifts are copies; others differ by the weights' 1/256 px rounding.
             let whole = shift.0.fract() == 0.0 && shift.1.fract() == 0.0;
             assert!(worst <= u8::from(!whole), "shift {shift:?}: off by {worst}");

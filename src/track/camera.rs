@@ -378,40 +378,36 @@ fn gauss_newton_step(
             1.0,
         ]
     };
+    let mut ata = nalgebra::Matrix5::<f64>::zeros();
+    let mut atb = nalgebra::Vector5::<f64>::zeros();
+    for (s, e) in kept {
+        let j = nalgebra::Vector5::from(row(s));
+        ata += j * j.transpose();
+        atb += j * *e;
+    }
     if with_roll {
-        let mut ata = nalgebra::Matrix5::<f64>::zeros();
-        let mut atb = nalgebra::Vector5::<f64>::zeros();
-        for (s, e) in kept {
-            let j = nalgebra::Vector5::from(row(s));
-            ata += j * j.transpose();
-            atb += j * *e;
-        }
         let x = ata.lu().solve(&atb)?;
-        Some(Step {
+        return Some(Step {
             dx: x[0],
             dy: x[1],
             roll: x[2],
             gain: x[3],
             bias: x[4],
-        })
-    } else {
-        let mut ata = nalgebra::Matrix4::<f64>::zeros();
-        let mut atb = nalgebra::Vector4::<f64>::zeros();
-        for (s, e) in kept {
-            let r = row(s);
-            let j = nalgebra::Vector4::new(r[0], r[1], r[3], r[4]);
-            ata += j * j.transpose();
-            atb += j * *e;
-        }
-        let x = ata.lu().solve(&atb)?;
-        Some(Step {
-            dx: x[0],
-            dy: x[1],
-            roll: 0.0,
-            gain: x[2],
-            bias: x[3],
-        })
+        });
     }
+    // The roll held: its row and column left out.
+    let x = ata
+        .remove_row(2)
+        .remove_column(2)
+        .lu()
+        .solve(&atb.remove_row(2))?;
+    Some(Step {
+        dx: x[0],
+        dy: x[1],
+        roll: 0.0,
+        gain: x[2],
+        bias: x[3],
+    })
 }
 
 impl Sample {

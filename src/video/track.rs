@@ -633,7 +633,10 @@ fn turn_to_the_median_roll(poses: &mut [Option<CameraPose>], background: &mut Ba
     for p in poses.iter_mut().flatten() {
         *p = p.after(&back);
     }
-    let mut turned = background.clone();
+    let mut turned = Background {
+        bgr: Vec::new(),
+        ..*background
+    };
     background.moved_into(&turn, &mut turned);
     *background = turned;
 }
