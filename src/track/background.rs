@@ -135,7 +135,19 @@ const SUBPIXEL: u32 = 256;
 /// bilinear, with the nearest edge pixel outside `src`. The blend's weights are the same for
 /// every pixel (the shift is), so the inside of each row is four byte slices blended at once,
 /// which the compiler makes vector instructions of.
-pub fn shift_bgr(src: &[u8], w: usize, h: usize, (dx, dy): (f64, f64), out: &mut [u8]) {
+pub fn shift_bgr(src: &[u8], w: usize, h: usize, shift: (f64, f64), out: &mut [u8]) {
+    shift_rows(src, w, h, shift, 0..h, out);
+}
+
+/// [`shift_bgr`] of the output rows `rows` alone (the others are left as they are).
+pub fn shift_rows(
+    src: &[u8],
+    w: usize,
+    h: usize,
+    (dx, dy): (f64, f64),
+    rows: std::ops::Range<usize>,
+    out: &mut [u8],
+) {
     if src.len() != 3 * w * h
         || out.len() != src.len()
         || w == 0
@@ -162,7 +174,12 @@ pub fn shift_bgr(src: &[u8], w: usize, h: usize, (dx, dy): (f64, f64), out: &mut
     // Output columns whose two source columns are both inside.
     let x_lo = (-kx).clamp(0, w as isize) as usize;
     let x_hi = (w as isize - 1 - kx).clamp(x_lo as isize, w as isize) as usize;
-    for (y, row) in out.chunks_exact_mut(3 * w).enumerate() {
+    for (y, row) in out
+        .chunks_exact_mut(3 * w)
+        .enumerate()
+        .take(rows.end)
+        .skip(rows.start)
+    {
         let r0 = &src[3 * w * clamp(y as isize + ky, h)..][..3 * w];
         let r1 = &src[3 * w * clamp(y as isize + ky + 1, h)..][..3 * w];
         if x_hi > x_lo {
@@ -194,28 +211,55 @@ pub fn shift_bgr(src: &[u8], w: usize, h: usize, (dx, dy): (f64, f64), out: &mut
 /// [`shift_bgr`]; one with a roll is OpenCV's warp where the `video` feature has OpenCV, else
 /// [`turn_bgr`].
 pub fn move_bgr(src: &[u8], w: usize, h: usize, pose: &CameraPose, out: &mut [u8]) {
+    move_rows(src, w, h, pose, 0..h, out);
+}
+
+/// [`move_bgr`] of the output rows `rows` alone (the others are left as they are): what the
+/// tracker reads of a moving camera's background, band by band.
+pub fn move_rows(
+    src: &[u8],
+    w: usize,
+    h: usize,
+    pose: &CameraPose,
+    rows: std::ops::Range<usize>,
+    out: &mut [u8],
+) {
+    let rows = rows.start..rows.end.min(h);
     if pose.roll == 0.0 {
-        shift_bgr(src, w, h, pose.shift(), out);
+        shift_rows(src, w, h, pose.shift(), rows, out);
         return;
     }
     let valid = src.len() == 3 * w * h
         && out.len() == src.len()
         && w > 0
+        && rows.start < rows.end
         && [pose.dx, pose.dy, pose.roll].iter().all(|v| v.is_finite());
     if !valid {
         return;
     }
     #[cfg(feature = "video")]
-    if crate::video::warp::move_bgr(src, w, h, pose, out).is_ok() {
+    if crate::video::warp::move_rows(src, w, h, pose, rows.clone(), out).is_ok() {
         return;
     }
-    turn_bgr(src, w, h, pose, out);
+    turn_rows(src, w, h, pose, rows, out);
 }
 
 /// [`move_bgr`] in 1/[`SUBPIXEL`] px, in Rust: along a row the source point moves by
 /// (cos θ, −sin θ) a pixel, in fixed point of 2⁻²⁰ px (under 10⁻³ px off at the end of a 4K
 /// row).
 pub fn turn_bgr(src: &[u8], w: usize, h: usize, pose: &CameraPose, out: &mut [u8]) {
+    turn_rows(src, w, h, pose, 0..h, out);
+}
+
+/// [`turn_bgr`] of the output rows `rows` alone (the others are left as they are).
+fn turn_rows(
+    src: &[u8],
+    w: usize,
+    h: usize,
+    pose: &CameraPose,
+    rows: std::ops::Range<usize>,
+    out: &mut [u8],
+) {
     if src.len() != 3 * w * h
         || out.len() != src.len()
         || w == 0
@@ -229,7 +273,12 @@ pub fn turn_bgr(src: &[u8], w: usize, h: usize, pose: &CameraPose, out: &mut [u8
     let step = ((cos * ONE).round() as i64, (sin * ONE).round() as i64);
     let to_sub = 20 - SUBPIXEL.trailing_zeros();
     let clamp = |v: i64, n: usize| v.clamp(0, n as i64 - 1) as usize;
-    for (y, row) in out.chunks_exact_mut(3 * w).enumerate() {
+    for (y, row) in out
+        .chunks_exact_mut(3 * w)
+        .enumerate()
+        .take(rows.end)
+        .skip(rows.start)
+    {
         // The source of pixel (0, y)'s centre, in the source's pixel indices (centres at k).
         let (sx, sy) = back.to_frame((0.5, y as f64 + 0.5));
         let (mut fx, mut fy) = (
@@ -626,6 +675,59 @@ mod tests {
                 let i = 3 * (y * w + x);
                 assert_eq!(back[i..i + 3], src[i..i + 3], "({x}, {y})");
             }
+        }
+    }
+
+    #[test]
+    fn a_background_moved_band_by_band_is_the_whole_move() {
+        // The bands of any sizes, made in any order, leave the rows outside them as they were
+        // and give together the move of the whole picture, byte for byte.
+        let mut byte = random_bytes(5);
+        let (w, h) = (43, 31);
+        let src: Vec<u8> = (0..3 * w * h).map(|_| byte()).collect();
+        let bands = [20..31, 0..7, 7..8, 8..20];
+        for (dx, dy, roll_deg) in [(2.5, -1.25, 0.0), (-7.0, 3.0, 0.0), (2.5, -1.25, -1.0)] {
+            let pose = CameraPose {
+                dx,
+                dy,
+                roll: f64::to_radians(roll_deg),
+                ..CameraPose::still(w, h)
+            };
+            let mut whole = vec![0u8; src.len()];
+            move_bgr(&src, w, h, &pose, &mut whole);
+            let mut banded = vec![7u8; src.len()];
+            for (k, rows) in bands.iter().enumerate() {
+                move_rows(&src, w, h, &pose, rows.clone(), &mut banded);
+                let untouched = bands[k + 1..].iter().flat_map(|r| r.clone());
+                for y in untouched {
+                    assert!(banded[3 * w * y..3 * w * (y + 1)].iter().all(|&b| b == 7));
+                }
+            }
+            let worst = worst_difference(&banded, &whole);
+            // OpenCV's warp of a band carries the map's translation to the band's first row,
+            // which its fixed point may round a step apart from the whole picture's.
+            let allowed = u8::from(roll_deg != 0.0 && cfg!(feature = "video"));
+            assert!(worst <= allowed, "{pose:?}: off by {worst}");
+            // The Rust turn, banded, against itself whole.
+            if roll_deg != 0.0 {
+                turn_bgr(&src, w, h, &pose, &mut whole);
+                for rows in bands.iter().cloned() {
+                    turn_rows(&src, w, h, &pose, rows, &mut banded);
+                }
+                assert_eq!(banded, whole, "{pose:?}");
+            }
+        }
+        // A band outside the picture, or empty, changes nothing.
+        let pose = CameraPose {
+            roll: 0.01,
+            ..CameraPose::still(w, h)
+        };
+        let mut out = vec![9u8; src.len()];
+        for roll in [0.0, 0.01] {
+            let pose = CameraPose { roll, ..pose };
+            move_rows(&src, w, h, &pose, 5..5, &mut out);
+            move_rows(&src, w, h, &pose, 31..40, &mut out);
+            assert!(out.iter().all(|&b| b == 9));
         }
     }
 

@@ -11,7 +11,7 @@
 //!   a consistent size is the ball, measured by its α moments to a fraction of a pixel.
 //! - A frame without a confident detection is a gap: no position is ever invented.
 
-use super::background::{move_bgr, Background};
+use super::background::{move_bgr, move_rows, Background};
 use super::blobs::{components, coverage, fg_diff, foreground_blobs, moments, Moments, Rect};
 use super::pose::CameraPose;
 use super::{Detection, FrameRows, Image};
@@ -76,6 +76,44 @@ struct Point {
     area: f64,
 }
 
+/// A moving camera's background: the model in its own picture, and the pose the tracker's
+/// background is moved to. Moving a whole 720p picture costs 3–4 ms, and a swaying camera moves
+/// on every frame, while a followed ball needs only the rows of its window: the tracker's
+/// background is made at the pose band by band, as the frame's rows are read.
+#[derive(Debug, Clone)]
+struct MovedBackground {
+    model: Background,
+    at: CameraPose,
+    /// Which bands of [`MOVED_BAND_ROWS`] rows are made at `at`.
+    made: Vec<bool>,
+}
+
+/// The rows of a band of the moved background.
+const MOVED_BAND_ROWS: usize = 16;
+
+impl MovedBackground {
+    /// Moves the bands covering rows `y0..y1` of `bg` that are not made yet, a run of them at a
+    /// time.
+    fn make_rows(&mut self, bg: &mut Background, y0: usize, y1: usize) {
+        let (w, h) = (self.model.width, self.model.height);
+        let last = self.made.len().min(y1.div_ceil(MOVED_BAND_ROWS));
+        let mut k = y0 / MOVED_BAND_ROWS;
+        while k < last {
+            if self.made[k] {
+                k += 1;
+                continue;
+            }
+            let start = k;
+            while k < last && !self.made[k] {
+                self.made[k] = true;
+                k += 1;
+            }
+            let rows = start * MOVED_BAND_ROWS..(k * MOVED_BAND_ROWS).min(h);
+            move_rows(&self.model.bgr, w, h, &self.at, rows, &mut bg.bgr);
+        }
+    }
+}
+
 /// The tracker's state across frames.
 #[derive(Debug, Clone)]
 pub struct Tracker {
@@ -83,8 +121,9 @@ pub struct Tracker {
     /// The background as the frame being processed should show it without the ball: the
     /// model itself, or, once the camera has moved, the model as the camera's pose shows it.
     bg: Background,
-    /// Once the camera has moved: the model in its own picture, and the pose `bg` shows it at.
-    moved: Option<(Background, CameraPose)>,
+    /// Once the camera has moved: the model in its own picture, the pose `bg` shows it at, and
+    /// which bands of `bg` are made at that pose.
+    moved: Option<MovedBackground>,
     threshold: u8,
     color: Option<[f64; 3]>,
     /// Candidate chains while searching.
@@ -279,7 +318,7 @@ impl Tracker {
 
     /// The background model, in its own picture (not moved by the camera).
     pub fn background(&self) -> &Background {
-        self.moved.as_ref().map_or(&self.bg, |(model, _)| model)
+        self.moved.as_ref().map_or(&self.bg, |m| &m.model)
     }
 
     /// Where the camera has put the next frame's picture against the background's (its shift
@@ -290,7 +329,7 @@ impl Tracker {
             return;
         };
         let still = CameraPose::still(self.bg.width, self.bg.height);
-        let at = self.moved.as_ref().map_or(still, |m| m.1);
+        let at = self.moved.as_ref().map_or(still, |m| m.at);
         let corner = still.cx.hypot(still.cy);
         if (pose.dx - at.dx).abs() < MOVED_BY_PX
             && (pose.dy - at.dy).abs() < MOVED_BY_PX
@@ -298,9 +337,23 @@ impl Tracker {
         {
             return;
         }
-        let (model, at) = self.moved.get_or_insert_with(|| (self.bg.clone(), still));
-        model.moved_into(&pose, &mut self.bg);
-        *at = pose;
+        let bands = self.bg.height.div_ceil(MOVED_BAND_ROWS);
+        let moved = self.moved.get_or_insert_with(|| MovedBackground {
+            model: self.bg.clone(),
+            at: still,
+            made: vec![false; bands],
+        });
+        moved.at = pose;
+        moved.made.fill(false);
+    }
+
+    /// Rows `y0..y1` of `frame`, with the background's rows made at the camera's pose: every
+    /// row the tracker compares with the background it reads through here.
+    fn rows<'f>(&mut self, frame: &'f mut dyn FrameRows, y0: usize, y1: usize) -> Image<'f> {
+        if let Some(m) = self.moved.as_mut() {
+            m.make_rows(&mut self.bg, y0, y1);
+        }
+        frame.rows(y0, y1)
     }
 
     /// The median of `of` over the recent detections.
@@ -507,7 +560,7 @@ impl Tracker {
                 Vec::new()
             }
             _ => {
-                let img = frame.rows(0, self.bg.height);
+                let img = self.rows(frame, 0, self.bg.height);
                 self.search(index, t, &img)
             }
         };
@@ -541,10 +594,10 @@ impl Tracker {
                 self.bg
                     .follow(img.bgr, self.threshold, deadband, &near_ball, keep_out);
             }
-            Some((model, pose)) => {
-                // The frame is taken back to the model's picture and followed there, and the
-                // model moved again.
-                let pose = *pose;
+            Some(MovedBackground { model, at, made }) => {
+                // The frame is taken back to the model's picture and followed there; the bands
+                // are made again from the model as they are read.
+                let pose = *at;
                 let mut back = vec![0u8; img.bgr.len()];
                 move_bgr(img.bgr, img.width, img.height, &pose.inverse(), &mut back);
                 let near_ball: Vec<(f64, f64)> = self
@@ -553,7 +606,7 @@ impl Tracker {
                     .map(|p| pose.to_background((p.x, p.y)))
                     .collect();
                 model.follow(&back, self.threshold, deadband, &near_ball, keep_out);
-                model.moved_into(&pose, &mut self.bg);
+                made.fill(false);
             }
         }
     }
@@ -681,7 +734,7 @@ impl Tracker {
         let (w, h) = frame.size();
         let found = Rect::around(px, py, r, w, h)
             .and_then(|rect| {
-                let img = frame.rows(rect.y0, rect.y1);
+                let img = self.rows(frame, rect.y0, rect.y1);
                 self.measure_in(&img, rect, color, (px, py), Some(d))
             })
             .or_else(|| {
@@ -689,7 +742,7 @@ impl Tracker {
                 if self.misses + 1 < self.cfg.window_misses {
                     return None;
                 }
-                let img = frame.rows(0, h);
+                let img = self.rows(frame, 0, h);
                 self.search_by_color(&img, color, (px, py), d)
             });
         match found {

@@ -15,15 +15,40 @@ pub fn move_bgr(
     pose: &CameraPose,
     out: &mut [u8],
 ) -> opencv::Result<()> {
-    let (rows, cols) = (h as i32, w as i32);
-    let from = Mat::new_rows_cols_with_bytes::<Vec3b>(rows, cols, src)?;
-    let mut to = Mat::new_rows_cols_with_bytes_mut::<Vec3b>(rows, cols, out)?;
-    let map = Mat::from_slice_2d(&source_map(pose))?;
+    move_rows(src, w, h, pose, 0..h, out)
+}
+
+/// [`move_bgr`] of the output rows `rows` alone: the band of `out` is warped on its own, with
+/// the map's translation carried to the band's first row.
+pub fn move_rows(
+    src: &[u8],
+    w: usize,
+    h: usize,
+    pose: &CameraPose,
+    rows: std::ops::Range<usize>,
+    out: &mut [u8],
+) -> opencv::Result<()> {
+    let (y0, y1) = (rows.start.min(h), rows.end.min(h));
+    if y0 >= y1 {
+        return Ok(());
+    }
+    let cols = w as i32;
+    let from = Mat::new_rows_cols_with_bytes::<Vec3b>(h as i32, cols, src)?;
+    let band = out
+        .get_mut(3 * w * y0..3 * w * y1)
+        .ok_or_else(|| opencv::Error::new(opencv::core::StsBadArg, "band outside the picture"))?;
+    let n = (y1 - y0) as i32;
+    let mut to = Mat::new_rows_cols_with_bytes_mut::<Vec3b>(n, cols, band)?;
+    let mut m = source_map(pose);
+    for r in &mut m {
+        r[2] += r[1] * y0 as f64;
+    }
+    let map = Mat::from_slice_2d(&m)?;
     warp_affine(
         &from,
         &mut to,
         &map,
-        Size::new(cols, rows),
+        Size::new(cols, n),
         INTER_LINEAR | WARP_INVERSE_MAP,
         BORDER_REPLICATE,
         Scalar::default(),
