@@ -144,6 +144,7 @@ const SEARCH_ROLLS_DEG: [f64; 7] = [0.0, -0.5, 0.5, -1.0, 1.0, -1.5, 1.5];
 const SEARCH_EVERY_FRAMES: usize = 5;
 
 /// The camera's motion against a reference picture.
+#[derive(Debug, Clone)]
 pub struct CameraMotion {
     samples: Vec<Sample>,
     /// The still pose of the reference's frame (its centre).

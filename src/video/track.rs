@@ -233,47 +233,53 @@ pub fn track_video(
 /// the wall it and a hand that held it hid.
 const CLEAR_DIAMETERS: f64 = 4.0;
 
-/// One pass of the tracker over every frame of a clip.
+/// One pass of the tracker over the frames of a clip.
 struct Pass {
     rows: Vec<TrackRow>,
     poses: Vec<Option<CameraPose>>,
     duplicates: usize,
     tracker: Tracker,
-    /// Once the ball has flown [`CLEAR_DIAMETERS`] from where it was first seen free: that
-    /// frame about there, in the background's picture.
-    clear_of_the_hand: Option<ClearFrame>,
+    /// The background with the ghost of a ball held still and its hand re-learnt, when the
+    /// pass looked for one and found it: the pass then stopped there ([`Until::Ghost`]).
+    relearnt: Option<Background>,
+}
+
+/// How far a pass goes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Until {
+    /// Every frame.
+    End,
+    /// Every frame, unless the ball turns out to have been held still in the background: once
+    /// it has flown clear of where it was first seen, the frame there re-learns the wall it and
+    /// its hand hid, and a pass over the whole clip with that background replaces this one (it
+    /// would be tracked to the end for nothing).
+    Ghost,
 }
 
 impl Pass {
     /// The frames the ball was found in (not held: what is followed in the hand is no flight).
     fn found(&self) -> usize {
+        self.found_in(self.rows.len())
+    }
+
+    /// [`Self::found`] among the first `frames` frames.
+    fn found_in(&self, frames: usize) -> usize {
         let held = self.tracker.held_frames();
         self.rows
             .iter()
+            .take(frames)
             .filter(|r| r.detection.is_some() && held.binary_search(&r.frame).is_err())
             .count()
     }
-
-    /// The background with the ghost of a ball held still and its hand re-learnt from the
-    /// frame clear of them, when there was one.
-    fn background_without_the_ghost(&self, background: &Background) -> Option<Background> {
-        let c = self.clear_of_the_hand.as_ref()?;
-        crate::track::ghost::without_ghost(
-            background,
-            (&c.bgr, c.ball),
-            c.first_seen_at,
-            c.diameter,
-            self.tracker.foreground_threshold(),
-        )
-    }
 }
 
-/// Tracks every frame `reader` reads against `background`.
+/// Tracks the frames `reader` reads against `background`, to the end or [`Until::Ghost`].
 fn track_pass(
     reader: &mut VideoReader,
     background: &Background,
     mut camera: Option<CameraMotion>,
     cfg: TrackerConfig,
+    until: Until,
     progress: &mut dyn Progress,
 ) -> Result<Pass> {
     let mut tracker = Tracker::new(background.clone(), cfg);
@@ -281,6 +287,7 @@ fn track_pass(
     let mut duplicates = 0;
     let mut poses: Vec<Option<CameraPose>> = Vec::new();
     let mut clear_of_the_hand = None;
+    let mut relearnt = None;
     progress.start(reader.info().frame_count);
     while let Some(mut f) = reader.next_frame()? {
         let pose = match (&mut camera, f.duplicate) {
@@ -310,10 +317,18 @@ fn track_pass(
             }
             if clear_of_the_hand.is_none() {
                 clear_of_the_hand = frame_clear_of_the_hand(&tracker, &row, &poses, &mut f);
+                if until == Until::Ghost {
+                    relearnt = clear_of_the_hand
+                        .as_ref()
+                        .and_then(|c| without_the_ghost(c, background, &tracker));
+                }
             }
         }
         rows.push(row);
         progress.advance(1);
+        if relearnt.is_some() {
+            break;
+        }
     }
     progress.finish();
     Ok(Pass {
@@ -321,8 +336,24 @@ fn track_pass(
         poses,
         duplicates,
         tracker,
-        clear_of_the_hand,
+        relearnt,
     })
+}
+
+/// `background` with the ghost of a ball held still and its hand re-learnt from the frame
+/// `clear` of them, when there is one.
+fn without_the_ghost(
+    clear: &ClearFrame,
+    background: &Background,
+    tracker: &Tracker,
+) -> Option<Background> {
+    crate::track::ghost::without_ghost(
+        background,
+        (&clear.bgr, clear.ball),
+        clear.first_seen_at,
+        clear.diameter,
+        tracker.foreground_threshold(),
+    )
 }
 
 /// A frame after the ball has flown clear of where it was first seen free, in the background's
@@ -390,17 +421,43 @@ pub fn track_frames(
     // frame's where its texture tells it.
     let (mut background, camera) = build_background(&mut reader)?;
     let mut info = reader.info().clone();
-    let mut pass = track_pass(&mut reader, &background, camera, cfg.clone(), progress)?;
-    if let Some(relearnt) = pass.background_without_the_ghost(&background) {
+    let first_camera = camera.clone();
+    let mut pass = track_pass(
+        &mut reader,
+        &background,
+        camera,
+        cfg.clone(),
+        Until::Ghost,
+        progress,
+    )?;
+    if let Some(relearnt) = pass.relearnt.take() {
         // A ball held still was in the background with its hand: with the wall they hid
         // re-learnt, a second pass sees them held from the first frame and the ball let go
-        // without its ghost. It is kept if it finds the ball in as many frames.
+        // without its ghost. It is kept if it finds the ball in as many of the frames the first
+        // pass tracked; else the first pass is tracked again, to the end.
         let mut again = rec.frames()?;
         let camera =
             CameraMotion::new(&luma_of_bgr(&relearnt.bgr), relearnt.width, relearnt.height);
-        let second = track_pass(&mut again, &relearnt, camera, cfg, progress)?;
-        if second.found() >= pass.found() {
+        let second = track_pass(
+            &mut again,
+            &relearnt,
+            camera,
+            cfg.clone(),
+            Until::End,
+            progress,
+        )?;
+        if second.found_in(pass.rows.len()) >= pass.found() {
             (reader, background, pass) = (again, relearnt, second);
+        } else {
+            reader = rec.frames()?;
+            pass = track_pass(
+                &mut reader,
+                &background,
+                first_camera,
+                cfg,
+                Until::End,
+                progress,
+            )?;
         }
     }
     let Pass {
