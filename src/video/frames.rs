@@ -278,6 +278,9 @@ impl Decoding {
                 });
                 return;
             }
+            // Deep frames (10-bit HDR) are narrowed here, on the decoding thread, beside the
+            // tracking.
+            let frame = super::depth::narrowed(frame);
             if send.send(Decoded::Frame(frame)).is_err() {
                 // The reader was dropped before the end.
                 return;

@@ -22,6 +22,7 @@ use std::path::{Path, PathBuf};
 
 mod audio;
 mod bgr;
+mod depth;
 mod frames;
 pub mod render;
 pub mod track;

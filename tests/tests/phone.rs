@@ -535,6 +535,17 @@ fn a_phone_held_in_a_hand_and_turned_has_its_motion_read_in_the_turned_frame() {
 }
 
 #[test]
+fn a_hand_held_iphone_hdr_clip_has_its_camera_taken_out() {
+    // 10-bit HEVC (an iPhone's HDR video): its frames had no 8-bit luma plane, so the camera's
+    // motion was never measured (r̂ 0.7888, α̂ 5.15°, doubtful, where the 8-bit clip gives
+    // 0.8001 and 4.02°). Narrowed to 8-bit planes as decoded, it is read like any other clip.
+    let run = assert_camera_taken_out("handheld_hdr10_60fps_720p");
+    assert_eq!(run.summary["verdict"]["status"], "ok");
+    // Its frames against ffmpeg's own rendering of the 10-bit file.
+    crate::video::assert_frames_match_ffmpeg(&fixture("handheld_hdr10_60fps_720p.mp4"), 30);
+}
+
+#[test]
 fn hevc_as_a_phone_writes_it() {
     assert_floors("hevc_60fps_720p");
 }
