@@ -140,7 +140,7 @@ pub fn shift_bgr(src: &[u8], w: usize, h: usize, shift: (f64, f64), out: &mut [u
 }
 
 /// [`shift_bgr`] of the output rows `rows` alone (the others are left as they are).
-pub fn shift_rows(
+fn shift_rows(
     src: &[u8],
     w: usize,
     h: usize,
@@ -718,13 +718,12 @@ mod tests {
             }
         }
         // A band outside the picture, or empty, changes nothing.
-        let pose = CameraPose {
-            roll: 0.01,
-            ..CameraPose::still(w, h)
-        };
         let mut out = vec![9u8; src.len()];
         for roll in [0.0, 0.01] {
-            let pose = CameraPose { roll, ..pose };
+            let pose = CameraPose {
+                roll,
+                ..CameraPose::still(w, h)
+            };
             move_rows(&src, w, h, &pose, 5..5, &mut out);
             move_rows(&src, w, h, &pose, 31..40, &mut out);
             assert!(out.iter().all(|&b| b == 9));

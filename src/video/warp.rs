@@ -1,6 +1,7 @@
 //! A picture moved and turned as a camera's pose shows it, by OpenCV's `warpAffine`: the
-//! per-pixel kernel the tracker runs on every frame of a hand-held clip whose camera rolls (its
-//! vector code and threads do in about 1 ms what a scalar loop does in 8 ms at 720p).
+//! per-pixel kernel the tracker runs on the rows it reads of every frame of a hand-held clip
+//! whose camera rolls (its vector code and threads do in about 1 ms what a scalar loop does in
+//! 8 ms at 720p).
 
 use crate::track::pose::CameraPose;
 use opencv::core::{Mat, Scalar, Size, Vec3b, BORDER_REPLICATE};
