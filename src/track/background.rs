@@ -576,6 +576,16 @@ mod tests {
         }
     }
 
+    /// The pose of a `w` × `h` picture shifted by (`dx`, `dy`) px and turned by `roll_deg`.
+    fn turned(w: usize, h: usize, dx: f64, dy: f64, roll_deg: f64) -> CameraPose {
+        CameraPose {
+            dx,
+            dy,
+            roll: f64::to_radians(roll_deg),
+            ..CameraPose::still(w, h)
+        }
+    }
+
     /// The largest difference of two pictures' bytes.
     fn worst_difference(a: &[u8], b: &[u8]) -> u8 {
         a.iter()
@@ -627,12 +637,7 @@ mod tests {
             (0.0, 0.0, 90.0),
             (30.0, -20.0, -5.0),
         ] {
-            let pose = CameraPose {
-                dx,
-                dy,
-                roll: f64::to_radians(roll_deg),
-                ..CameraPose::still(w, h)
-            };
+            let pose = turned(w, h, dx, dy, roll_deg);
             let mut fast = vec![0u8; src.len()];
             turn_bgr(&src, w, h, &pose, &mut fast);
             let each = moved_each_pixel(&src, w, h, &pose);
@@ -687,12 +692,7 @@ mod tests {
         let src: Vec<u8> = (0..3 * w * h).map(|_| byte()).collect();
         let bands = [20..31, 0..7, 7..8, 8..20];
         for (dx, dy, roll_deg) in [(2.5, -1.25, 0.0), (-7.0, 3.0, 0.0), (2.5, -1.25, -1.0)] {
-            let pose = CameraPose {
-                dx,
-                dy,
-                roll: f64::to_radians(roll_deg),
-                ..CameraPose::still(w, h)
-            };
+            let pose = turned(w, h, dx, dy, roll_deg);
             let mut whole = vec![0u8; src.len()];
             move_bgr(&src, w, h, &pose, &mut whole);
             let mut banded = vec![7u8; src.len()];

@@ -60,21 +60,14 @@ impl ToBgr {
         if desc.is_null() {
             return false;
         }
-        let flags = (*desc).flags as u64;
-        let not_yuv = (ffi::AV_PIX_FMT_FLAG_RGB
-            | ffi::AV_PIX_FMT_FLAG_PAL
-            | ffi::AV_PIX_FMT_FLAG_BITSTREAM
-            | ffi::AV_PIX_FMT_FLAG_HWACCEL) as u64;
-        let yuv = flags & not_yuv == 0 && (*desc).nb_components >= 3;
-        let planar = flags & ffi::AV_PIX_FMT_FLAG_PLANAR as u64 != 0;
-        self.chroma_shift =
-            (yuv && planar && (*desc).log2_chroma_h <= 2).then_some((*desc).log2_chroma_h);
+        let yuv = planar_yuv(&*desc);
+        self.chroma_shift = (yuv && (*desc).log2_chroma_h <= 2).then_some((*desc).log2_chroma_h);
         let one_byte_planes = (0..3).all(|c| {
             let comp = (*desc).comp[c];
             comp.plane as usize == c && comp.step == 1 && comp.depth == 8
         });
-        self.yuv8 = (yuv && planar && one_byte_planes)
-            .then_some(((*desc).log2_chroma_w, (*desc).log2_chroma_h));
+        self.yuv8 =
+            (yuv && one_byte_planes).then_some(((*desc).log2_chroma_w, (*desc).log2_chroma_h));
         self.band_rows = if self.chroma_shift.is_some() {
             BAND_ROWS
         } else {
@@ -175,6 +168,19 @@ impl Drop for ToBgr {
     fn drop(&mut self) {
         self.release();
     }
+}
+
+/// Whether a pixel format is YUV (or grey with chroma) in planes: not RGB, a palette, bits or a
+/// hardware surface, with three components or more.
+pub fn planar_yuv(desc: &ffi::AVPixFmtDescriptor) -> bool {
+    let flags = desc.flags;
+    let not_yuv = (ffi::AV_PIX_FMT_FLAG_RGB
+        | ffi::AV_PIX_FMT_FLAG_PAL
+        | ffi::AV_PIX_FMT_FLAG_BITSTREAM
+        | ffi::AV_PIX_FMT_FLAG_HWACCEL) as u64;
+    flags & not_yuv == 0
+        && desc.nb_components >= 3
+        && flags & ffi::AV_PIX_FMT_FLAG_PLANAR as u64 != 0
 }
 
 /// A context for `fmt` at `w × h` to BGR24 of the same size. The conversion is FFmpeg's default

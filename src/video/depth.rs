@@ -75,15 +75,8 @@ unsafe fn narrow(frame: &ff::frame::Video) -> Option<ff::frame::Video> {
     if desc.is_null() {
         return None;
     }
-    let flags = (*desc).flags as u64;
-    let not_plain_yuv = (ffi::AV_PIX_FMT_FLAG_RGB
-        | ffi::AV_PIX_FMT_FLAG_PAL
-        | ffi::AV_PIX_FMT_FLAG_BITSTREAM
-        | ffi::AV_PIX_FMT_FLAG_HWACCEL
-        | ffi::AV_PIX_FMT_FLAG_BE
-        | ffi::AV_PIX_FMT_FLAG_FLOAT) as u64;
-    let planar = flags & ffi::AV_PIX_FMT_FLAG_PLANAR as u64 != 0;
-    if flags & not_plain_yuv != 0 || !planar || (*desc).nb_components < 3 {
+    let big_endian_or_float = (ffi::AV_PIX_FMT_FLAG_BE | ffi::AV_PIX_FMT_FLAG_FLOAT) as u64;
+    if !super::bgr::planar_yuv(&*desc) || (*desc).flags as u64 & big_endian_or_float != 0 {
         return None;
     }
     let comps = [(*desc).comp[0], (*desc).comp[1], (*desc).comp[2]];
