@@ -10,6 +10,7 @@
 //! [`analyze`] is pure (it takes a finished track and decoded audio) so it is tested on simulated
 //! tracks; `recording::analyze_to_dir` adds the video and audio decoding (feature `video`).
 
+pub mod acoustic_readout;
 pub mod drag;
 pub mod impacts;
 mod minimise;
@@ -443,28 +444,111 @@ pub fn analyze_with_camera(
         ..chosen
     };
     timing::cross_check(&chosen, &mut warnings);
-    let mut analysis = if chosen.readout_s > 0.0 {
+    // The frames' times analysed are kept where a readout is used: the sound's r may prefer them.
+    let (mut analysis, plain) = if chosen.readout_s > 0.0 {
         let mut a = analyze_timed(rows, audio, opts, camera, &chosen)?;
         a.timing = timing::Timing {
             restitution_without_correction: plain.restitution,
             ..chosen
         };
-        a
+        (a, Some(plain))
     } else {
         plain.timing = chosen;
-        plain
+        (plain, None)
     };
-    for probe in readout_probes(&analysis.timing, opts.readout, max_s) {
-        let probed = timing::Timing {
-            readout_s: probe,
-            ..analysis.timing.clone()
+    let run_at = |tau: f64, base: &timing::Timing| {
+        let timed = timing::Timing {
+            readout_s: tau,
+            ..base.clone()
         };
-        if let Ok(other) = analyze_timed(rows, audio, opts, camera, &probed) {
-            widen_for_readout(&mut analysis, &other);
-        }
+        analyze_timed(rows, audio, opts, camera, &timed).ok()
+    };
+    let mut probed: Vec<Analysis> = readout_probes(&analysis.timing, opts.readout, max_s)
+        .into_iter()
+        .filter_map(|p| run_at(p, &analysis.timing))
+        .collect();
+    let weighed = readout_by_acoustic_r(&analysis, &probed, plain.as_ref(), &|t| {
+        run_at(t, &analysis.timing)
+    });
+    if let Some(weighed) = weighed {
+        analysis = weighed;
+        probed = readout_probes(&analysis.timing, opts.readout, max_s)
+            .into_iter()
+            .filter_map(|p| run_at(p, &analysis.timing))
+            .collect();
+    }
+    for other in &probed {
+        widen_for_readout(&mut analysis, other);
     }
     analysis.warnings.extend(warnings);
     Ok(analysis)
+}
+
+/// Where the flights' own readout is loose (the drag fitted with it), the readout the sound's r
+/// of each bounce agrees with as well ([`acoustic_readout`]): the analysis timed with it. None
+/// where that does not apply: a readout given, tagged or timed by the sound, one the flights
+/// determine, or no sound's r to weigh by. The readouts weighed are those analysed (`analysis`
+/// at the flights' τ̂, `probed` a sd either side, `plain` the frames' times), and the least of
+/// the cost with Δ linear between them, analysed in turn: r̂ − r_sound jumps where the drag the
+/// analysis fits is told from none, so the choice is the analysed readout of least cost.
+fn readout_by_acoustic_r(
+    analysis: &Analysis,
+    probed: &[Analysis],
+    plain: Option<&Analysis>,
+    run_at: &dyn Fn(f64) -> Option<Analysis>,
+) -> Option<Analysis> {
+    let t = &analysis.timing;
+    let e = t.estimate.filter(|e| !e.determined)?;
+    if t.source != timing::ReadoutSource::Estimated || t.sound.is_some() {
+        return None;
+    }
+    let at_flights = acoustic_readout::agreement(analysis)?;
+    let mut weighed: Vec<(f64, acoustic_readout::Agreement, Analysis)> = std::iter::once(analysis)
+        .chain(probed)
+        .chain(plain)
+        .filter_map(|a| {
+            Some((
+                a.timing.readout_s,
+                acoustic_readout::agreement(a)?,
+                a.clone(),
+            ))
+        })
+        .collect();
+    let samples = |w: &[(f64, acoustic_readout::Agreement, Analysis)]| -> Vec<_> {
+        w.iter().map(|(tau, ag, _)| (*tau, *ag)).collect()
+    };
+    let (tau, _) = acoustic_readout::least_cost(t.readout_s, e.sd_s, &samples(&weighed))?;
+    if weighed.iter().all(|w| (w.0 - tau).abs() > 1e-5) {
+        if let Some(a) = run_at(tau) {
+            if let Some(ag) = acoustic_readout::agreement(&a) {
+                weighed.push((tau, ag, a));
+            }
+        }
+    }
+    let (_, sd) = acoustic_readout::least_cost(t.readout_s, e.sd_s, &samples(&weighed))?;
+    let cost = |tau: f64, ag: &acoustic_readout::Agreement| {
+        ((tau - t.readout_s) / e.sd_s).powi(2) + (ag.difference / ag.sd).powi(2)
+    };
+    let (tau, at_choice, chosen) = weighed
+        .into_iter()
+        .min_by(|a, b| cost(a.0, &a.1).total_cmp(&cost(b.0, &b.1)))?;
+    let found = acoustic_readout::AcousticReadout {
+        readout_s: tau,
+        sd_s: sd,
+        at_flights,
+        at_choice: Some(at_choice),
+    };
+    let mut chosen = chosen;
+    chosen
+        .warnings
+        .push(acoustic_readout::warning(t.readout_s, e.sd_s, &found));
+    chosen.timing = timing::Timing {
+        readout_s: tau,
+        readout_sd_s: Some(sd),
+        acoustic: Some(found),
+        ..t.clone()
+    };
+    Some(chosen)
 }
 
 /// The readout `--readout auto` finds without a tag: the flights' estimate where they tell it
@@ -552,7 +636,9 @@ fn readout_probes(t: &timing::Timing, opt: timing::ReadoutOption, max_s: f64) ->
     let within = |tau: f64| tau.clamp(0.0, max_s);
     let probes = match (t.source, opt) {
         (timing::ReadoutSource::Estimated, _) => {
-            vec![within(t.readout_s - e.sd_s), within(t.readout_s + e.sd_s)]
+            // The sound's r narrows the flights' sd where it weighed their readout.
+            let sd = t.acoustic.map_or(e.sd_s, |a| a.sd_s);
+            vec![within(t.readout_s - sd), within(t.readout_s + sd)]
         }
         (timing::ReadoutSource::None, timing::ReadoutOption::Auto) => {
             vec![within(e.readout_s + e.sd_s)]

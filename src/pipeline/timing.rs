@@ -118,6 +118,8 @@ pub struct Timing {
     pub estimate: Option<ReadoutEstimate>,
     /// What the sound says, where the flights could not tell and it was used.
     pub sound: Option<SoundReadout>,
+    /// What the sound's r of each bounce made of the flights' loose estimate, where it was used.
+    pub acoustic: Option<super::acoustic_readout::AcousticReadout>,
     /// r̂ with the detections timed at their frames (τ = 0): the size of the correction.
     pub restitution_without_correction: Option<f64>,
     /// The exposure the blur streaks show (s), and its sd; None where they cannot tell.
@@ -151,6 +153,7 @@ impl Timing {
             axis,
             estimate: None,
             sound: None,
+            acoustic: None,
             restitution_without_correction: None,
             exposure: None,
             odd_frames: Vec::new(),

@@ -116,28 +116,52 @@ fn a_landscape_rolling_shutter_is_estimated_from_the_flights_and_corrected() {
 }
 
 #[test]
-fn with_the_drag_unknown_the_readout_is_fitted_with_it_and_the_interval_holds_the_truth() {
+fn with_the_drag_unknown_the_sounds_restitution_picks_the_readout_the_flights_leave_loose() {
     // The default analysis: the drag is estimated from the same flights, and a drag bends them
-    // much as a readout does, so the two are fitted together. τ̂ is less precise than with the
-    // drag known, within two of its sds of the truth, and r̂'s interval (widened by r̂ found again
-    // a readout sd either side, the drag refitted at each) holds the truth.
+    // much as a readout does, so the two are fitted together and τ̂ is loose (± 2.5–3.7 ms
+    // here). Along that valley the drag the observer then models moves r̂ (at τ = 8 ms the
+    // flights' τ̂ of 10.8 ms came with a drag of 18.8 m/s and r̂ 0.8080); the r of each bounce
+    // its flight times give never saw the shutter, and the readout they agree with is taken.
+    // Issue 13's floors on r̂ and α̂ hold with the drag unknown; τ̂ is within two of its sds.
     for tau in [0u32, 8, 16] {
         let run = analyze(&landscape(tau), &[]);
         let t = &run.summary["timing"];
-        let e = &t["estimate"];
-        let (estimate, sd) = (num(&e["readout_ms"]), num(&e["readout_sd_ms"]));
+        let (r, alpha) = (r_hat(&run), num(&run.summary["alpha_deg"]));
         assert!(
-            (estimate - tau as f64).abs() <= 2.0 * sd,
-            "τ {tau}: τ̂ {estimate} ± {sd} ms"
+            (r - R).abs() <= 0.005 && (alpha - ALPHA_DEG).abs() <= 0.3,
+            "τ {tau} ms: r̂ {r}, α̂ {alpha}° ({})",
+            run.stderr
         );
-        assert!(num(&e["drag_k_per_m"]) >= 0.0);
         let ci = &run.summary["restitution_ci95"];
         assert!(num(&ci[0]) <= R && R <= num(&ci[1]), "τ {tau}: {ci}");
-        // The issue's 0.005 is met with the drag known (above); fitted with the drag, τ̂ is off
-        // by up to an sd and r̂ with it (0.0080 at τ = 8 ms).
-        assert!((r_hat(&run) - R).abs() < 0.01, "τ {tau}: r̂ {}", r_hat(&run));
-        if tau > 0 {
-            assert_eq!(t["readout_source"], "estimated", "τ {tau}: {t}");
+        let e = &t["estimate"];
+        assert!(num(&e["drag_k_per_m"]) >= 0.0);
+        if tau == 0 {
+            // Within its noise of none: the frames' times, nothing for the sound to weigh.
+            assert_eq!(t["readout_source"], "none", "{t}");
+            assert!(t["estimate_with_acoustic_r"].is_null(), "{t}");
+            continue;
+        }
+        assert_eq!(t["readout_source"], "estimated", "τ {tau}: {t}");
+        let (used, sd) = (readout_ms(&run), num(&t["readout_sd_ms"]));
+        assert!(
+            (used - tau as f64).abs() <= 2.0 * sd,
+            "τ {tau}: τ̂ {used} ± {sd} ms"
+        );
+        let weighed = &t["estimate_with_acoustic_r"];
+        assert_eq!(num(&weighed["readout_ms"]), used, "{t}");
+        // Where it moved the readout, the sound agrees better with the track there.
+        let (before, after) = (
+            num(&weighed["difference_at_flights_estimate"]),
+            num(&weighed["difference_at_readout"]),
+        );
+        if (used - num(&e["readout_ms"])).abs() > 1e-3 {
+            assert!(after.abs() < before.abs(), "τ {tau}: {weighed}");
+            assert!(
+                run.stderr.contains("agrees best with the track's"),
+                "{}",
+                run.stderr
+            );
         }
     }
 }
