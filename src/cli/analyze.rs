@@ -289,11 +289,16 @@ fn readout_line(t: &crate::pipeline::timing::Timing, r_hat: Option<f64>) -> Opti
         let source = match t.source {
             ReadoutSource::Tag => "the file's tag".to_string(),
             ReadoutSource::Estimated => format!(
-                "estimated from the {}, ± {:.1} ms",
+                "estimated from the {}{}, ± {:.1} ms",
                 if t.sound.is_some() {
                     "sound's lag across the frame"
                 } else {
                     "flights"
+                },
+                if t.acoustic.is_some() {
+                    " and the sound's r of each bounce"
+                } else {
+                    ""
                 },
                 t.readout_sd_s.unwrap_or(f64::NAN) * 1e3
             ),

@@ -35,8 +35,8 @@ pub struct Agreement {
 const AGREEMENT_SD_FLOOR: f64 = 1e-3;
 
 /// r̂ − r_sound over the impacts the final estimate uses that the sound times with a flight
-/// before and after them (the first impact's flight before is the drop); None with fewer than
-/// two, or without the sound's r.
+/// before and after them (the first impact's flight before is the drop, and the last estimated
+/// may have none after); None with fewer than two, or without the sound's r.
 pub fn agreement(a: &Analysis) -> Option<Agreement> {
     let sound = if a.drag.k_per_m > 0.0 {
         a.acoustic_with_drag.as_ref()
@@ -49,18 +49,20 @@ pub fn agreement(a: &Analysis) -> Option<Agreement> {
         .filter(|e| e.impact.source == Source::Audio)
         .filter_map(|e| e.impact.audio_time_s)
         .collect();
-    // per_bounce[m] is the r of the impact heard at heard[m + 1], between flights m and m + 1.
-    if sound.per_bounce.len() + 2 != heard.len() {
-        return None;
-    }
+    // An impact's r from the sound is that of the pair of flights that meet at it, found by
+    // their durations (the sound's r may time more impacts than the observer estimates).
     let differences: Vec<f64> = verdict::used(&a.impacts)
         .iter()
         .filter_map(|e| {
-            let j = heard
-                .iter()
-                .position(|&t| Some(t) == e.impact.audio_time_s)?;
-            let r_sound = sound.per_bounce.get(j.checked_sub(1)?)?;
-            Some(e.r_hat? - r_sound)
+            let t = e.impact.audio_time_s?;
+            let j = heard.iter().position(|&h| h == t)?;
+            let (before, after) = (t - heard.get(j.checked_sub(1)?)?, heard.get(j + 1)? - t);
+            let same = |x: f64, y: f64| (x - y).abs() < 1e-9;
+            let m = sound
+                .flight_times_s
+                .windows(2)
+                .position(|w| same(w[0], before) && same(w[1], after))?;
+            Some(e.r_hat? - sound.per_bounce.get(m)?)
         })
         .filter(|d| d.is_finite())
         .collect();
@@ -82,19 +84,14 @@ fn agreement_of(differences: &[f64]) -> Option<Agreement> {
     })
 }
 
-/// The readout of least C(τ) (module doc) and its sd, from the flights' τ̂ ± σ and the
-/// agreements at sampled readouts; τ stays within the samples (Δ is not extrapolated). The sd is
-/// C's curvature with Δ's slope over all the samples (a least-squares line), not a segment's: Δ
-/// jumps where the drag fitted is told from none, and a jump is no measure of τ. None with fewer
-/// than two samples or a flights' sd that is not finite.
-pub fn least_cost(
-    flights_s: f64,
-    flights_sd_s: f64,
-    samples: &[(f64, Agreement)],
-) -> Option<(f64, f64)> {
-    if !(flights_sd_s.is_finite() && flights_sd_s > 0.0) {
-        return None;
-    }
+/// The one sd the samples' differences are weighed with: the largest of theirs (each sample's
+/// own would favour the noisier one).
+fn common_sd(samples: &[(f64, Agreement)]) -> f64 {
+    samples.iter().map(|p| p.1.sd).fold(0.0, f64::max)
+}
+
+/// The samples that can be weighed, by readout, one for each.
+fn usable(samples: &[(f64, Agreement)]) -> Vec<(f64, Agreement)> {
     let mut s: Vec<(f64, Agreement)> = samples
         .iter()
         .copied()
@@ -102,22 +99,38 @@ pub fn least_cost(
         .collect();
     s.sort_by(|a, b| a.0.total_cmp(&b.0));
     s.dedup_by(|a, b| (a.0 - b.0).abs() < 1e-9);
+    s
+}
+
+/// The readout of least C(τ) (module doc) and its sd, from the prior τ̂ ± σ (the flights', or
+/// the sound's lag across the frame) and the agreements at sampled readouts; τ stays within the
+/// samples (Δ is not extrapolated). The sd is C's curvature with Δ's slope over all the samples
+/// (a least-squares line), not a segment's: Δ jumps where the drag fitted is told from none, and
+/// a jump is no measure of τ. None with fewer than two samples or a prior sd that is not finite.
+pub fn least_cost(
+    prior_s: f64,
+    prior_sd_s: f64,
+    samples: &[(f64, Agreement)],
+) -> Option<(f64, f64)> {
+    if !(prior_sd_s.is_finite() && prior_sd_s > 0.0) {
+        return None;
+    }
+    let s = usable(samples);
     if s.len() < 2 {
         return None;
     }
-    let w_f = 1.0 / (flights_sd_s * flights_sd_s);
+    let w_f = 1.0 / (prior_sd_s * prior_sd_s);
+    let w_d = 1.0 / common_sd(&s).powi(2);
     let mut best: Option<(f64, f64)> = None; // (cost, τ)
     for seg in s.windows(2) {
         let ((ta, a), (tb, b)) = (seg[0], seg[1]);
         let slope = (b.difference - a.difference) / (tb - ta);
-        let sd_d = a.sd.max(b.sd);
-        let w_d = 1.0 / (sd_d * sd_d);
-        // dC/dτ = 0 on the segment: (τ − τ̂_f)·w_f + s·(Δa + s·(τ − τa))·w_d = 0.
+        // dC/dτ = 0 on the segment: (τ − τ̂)·w_f + s·(Δa + s·(τ − τa))·w_d = 0.
         let curvature = w_f + slope * slope * w_d;
-        let tau = ((flights_s * w_f + slope * (slope * ta - a.difference) * w_d) / curvature)
-            .clamp(ta, tb);
+        let tau =
+            ((prior_s * w_f + slope * (slope * ta - a.difference) * w_d) / curvature).clamp(ta, tb);
         let delta = a.difference + slope * (tau - ta);
-        let cost = (tau - flights_s).powi(2) * w_f + delta * delta * w_d;
+        let cost = (tau - prior_s).powi(2) * w_f + delta * delta * w_d;
         if best.is_none_or(|(c, _)| cost < c) {
             best = Some((cost, tau));
         }
@@ -129,10 +142,23 @@ pub fn least_cost(
     );
     let stt: f64 = s.iter().map(|p| (p.0 - mt).powi(2)).sum();
     let std: f64 = s.iter().map(|p| (p.0 - mt) * (p.1.difference - md)).sum();
-    let slope = std / stt;
-    let sd_d = s.iter().map(|p| p.1.sd).fold(0.0, f64::max);
-    let sd = (w_f + (slope / sd_d).powi(2)).recip().sqrt();
+    let sd = (w_f + (std / stt).powi(2) * w_d).recip().sqrt();
     best.map(|(_, tau)| (tau, sd))
+}
+
+/// Which of the analysed `samples` has the least C(τ), every difference weighed with the one sd
+/// [`least_cost`] uses; None when there is none to weigh or the prior's sd is not finite.
+pub fn least_costly(prior_s: f64, prior_sd_s: f64, samples: &[(f64, Agreement)]) -> Option<usize> {
+    let sd_d = common_sd(&usable(samples));
+    if !(prior_sd_s.is_finite() && prior_sd_s > 0.0 && sd_d > 0.0) {
+        return None;
+    }
+    let cost = |(tau, a): &(f64, Agreement)| {
+        ((tau - prior_s) / prior_sd_s).powi(2) + (a.difference / sd_d).powi(2)
+    };
+    (0..samples.len())
+        .filter(|&i| samples[i].0.is_finite() && samples[i].1.difference.is_finite())
+        .min_by(|&i, &j| cost(&samples[i]).total_cmp(&cost(&samples[j])))
 }
 
 /// What the sound's r made of the flights' readout, for `summary.json` and the warning.
@@ -146,20 +172,21 @@ pub struct AcousticReadout {
     pub at_choice: Option<Agreement>,
 }
 
-/// Says what the sound's r did to the flights' readout.
-pub fn warning(flights_s: f64, flights_sd_s: f64, a: &AcousticReadout) -> String {
+/// Says what the sound's r did to the readout `prior` gave loosely (the flights with the air
+/// drag fitted with them, or the sound's lag across the frame).
+pub fn warning(prior: &str, prior_s: f64, prior_sd_s: f64, a: &AcousticReadout) -> String {
     let at_choice = a
         .at_choice
         .map_or(String::new(), |c| format!(", {:+.4} there", c.difference));
     format!(
-        "the flights leave the rolling-shutter readout loose ({:.1} ± {:.1} ms, the air drag fitted with it); the r of each bounce its flight times give (which no shutter skews) agrees best with the track's at {:.1} ± {:.1} ms (r̂ − r_sound {:+.4} ± {:.4} at {:.1} ms{at_choice}, over {} impacts): the detections are timed with it",
-        flights_s * 1e3,
-        flights_sd_s * 1e3,
+        "{prior} leave the rolling-shutter readout loose ({:.1} ± {:.1} ms); the r of each bounce its flight times give (which no shutter skews) agrees best with the track's at {:.1} ± {:.1} ms (r̂ − r_sound {:+.4} ± {:.4} at {:.1} ms{at_choice}, over {} impacts): the detections are timed with it and r̂'s interval includes its uncertainty; --readout MS or --drag with the ball's known drag pins it down",
+        prior_s * 1e3,
+        prior_sd_s * 1e3,
         a.readout_s * 1e3,
         a.sd_s * 1e3,
         a.at_flights.difference,
         a.at_flights.sd,
-        flights_s * 1e3,
+        prior_s * 1e3,
         a.at_flights.impacts
     )
 }
@@ -220,6 +247,27 @@ mod tests {
         );
         assert!((sd - (wf + wd).recip().sqrt()).abs() < 1e-9);
         assert!(tau < 0.0085 && sd < 0.001);
+    }
+
+    #[test]
+    fn the_analysed_readout_of_least_cost_weighs_every_difference_alike() {
+        // τ̂ 13.6 ± 1.7 ms; the sound disagrees about as much at 15.3 ms as at τ̂, but more
+        // noisily there. Weighed each by its own sd, 15.3 would win (cost 1 + 1.9 < 5.1); with
+        // the one sd, τ̂ does.
+        let samples = [
+            (0.0136, agree(0.0043, 0.0019)),
+            (0.0153, agree(0.0050, 0.0036)),
+            (0.0119, agree(0.0080, 0.0020)),
+            (0.0, agree(-0.02, 0.002)),
+        ];
+        assert_eq!(least_costly(0.0136, 0.0017, &samples), Some(0));
+        // Where it agrees at a readout a sd away, that one is chosen.
+        let samples = [
+            (0.0108, agree(0.0048, 0.0022)),
+            (0.0083, agree(0.0002, 0.0015)),
+        ];
+        assert_eq!(least_costly(0.0108, 0.0025, &samples), Some(1));
+        assert_eq!(least_costly(0.0108, f64::NAN, &samples), None);
     }
 
     #[test]

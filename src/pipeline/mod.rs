@@ -471,6 +471,11 @@ pub fn analyze_with_camera(
         run_at(t, &analysis.timing)
     });
     if let Some(weighed) = weighed {
+        if (weighed.timing.readout_s - analysis.timing.readout_s).abs() > 1e-5 {
+            // The estimate's own warnings, the only ones here (an estimated readout is never
+            // cross-checked), are superseded by the sound's r.
+            warnings.clear();
+        }
         analysis = weighed;
         probed = readout_probes(&analysis.timing, opts.readout, max_s)
             .into_iter()
@@ -484,13 +489,14 @@ pub fn analyze_with_camera(
     Ok(analysis)
 }
 
-/// Where the flights' own readout is loose (the drag fitted with it), the readout the sound's r
-/// of each bounce agrees with as well ([`acoustic_readout`]): the analysis timed with it. None
-/// where that does not apply: a readout given, tagged or timed by the sound, one the flights
-/// determine, or no sound's r to weigh by. The readouts weighed are those analysed (`analysis`
-/// at the flights' τ̂, `probed` a sd either side, `plain` the frames' times), and the least of
-/// the cost with Δ linear between them, analysed in turn: r̂ − r_sound jumps where the drag the
-/// analysis fits is told from none, so the choice is the analysed readout of least cost.
+/// Where the readout estimated is loose, its sd over 1.5 ms (the flights', the drag fitted with
+/// it; or the sound's lag across the frame, a drag fitted at it), the readout the sound's r of
+/// each bounce agrees with as well ([`acoustic_readout`]): the analysis timed with it. None where that does not
+/// apply: a readout given or tagged, one the flights determine, or no sound's r to weigh by. The
+/// readouts weighed are those analysed (`analysis` at τ̂, `probed` a sd either side, `plain` the
+/// frames' times), and the least of the cost with Δ linear between them, analysed in turn: r̂ −
+/// r_sound jumps where the drag the analysis fits is told from none, so the choice is the
+/// analysed readout of least cost.
 fn readout_by_acoustic_r(
     analysis: &Analysis,
     probed: &[Analysis],
@@ -498,10 +504,14 @@ fn readout_by_acoustic_r(
     run_at: &dyn Fn(f64) -> Option<Analysis>,
 ) -> Option<Analysis> {
     let t = &analysis.timing;
-    let e = t.estimate.filter(|e| !e.determined)?;
-    if t.source != timing::ReadoutSource::Estimated || t.sound.is_some() {
+    let loose = match t.sound {
+        Some(s) => s.sd_s > timing::DETERMINED_SD_S,
+        None => t.estimate.is_some_and(|e| !e.determined),
+    };
+    if t.source != timing::ReadoutSource::Estimated || !loose {
         return None;
     }
+    let (prior_s, prior_sd_s) = (t.readout_s, t.readout_sd_s?);
     let at_flights = acoustic_readout::agreement(analysis)?;
     let mut weighed: Vec<(f64, acoustic_readout::Agreement, Analysis)> = std::iter::once(analysis)
         .chain(probed)
@@ -517,7 +527,7 @@ fn readout_by_acoustic_r(
     let samples = |w: &[(f64, acoustic_readout::Agreement, Analysis)]| -> Vec<_> {
         w.iter().map(|(tau, ag, _)| (*tau, *ag)).collect()
     };
-    let (tau, _) = acoustic_readout::least_cost(t.readout_s, e.sd_s, &samples(&weighed))?;
+    let (tau, _) = acoustic_readout::least_cost(prior_s, prior_sd_s, &samples(&weighed))?;
     if weighed.iter().all(|w| (w.0 - tau).abs() > 1e-5) {
         if let Some(a) = run_at(tau) {
             if let Some(ag) = acoustic_readout::agreement(&a) {
@@ -525,23 +535,26 @@ fn readout_by_acoustic_r(
             }
         }
     }
-    let (_, sd) = acoustic_readout::least_cost(t.readout_s, e.sd_s, &samples(&weighed))?;
-    let cost = |tau: f64, ag: &acoustic_readout::Agreement| {
-        ((tau - t.readout_s) / e.sd_s).powi(2) + (ag.difference / ag.sd).powi(2)
-    };
-    let (tau, at_choice, chosen) = weighed
-        .into_iter()
-        .min_by(|a, b| cost(a.0, &a.1).total_cmp(&cost(b.0, &b.1)))?;
+    let (_, sd) = acoustic_readout::least_cost(prior_s, prior_sd_s, &samples(&weighed))?;
+    let best = acoustic_readout::least_costly(prior_s, prior_sd_s, &samples(&weighed))?;
+    let (tau, at_choice, mut chosen) = weighed.swap_remove(best);
     let found = acoustic_readout::AcousticReadout {
         readout_s: tau,
         sd_s: sd,
         at_flights,
         at_choice: Some(at_choice),
     };
-    let mut chosen = chosen;
-    chosen
-        .warnings
-        .push(acoustic_readout::warning(t.readout_s, e.sd_s, &found));
+    let prior = if t.sound.is_some() {
+        "the sound's lag across the frame and the air drag fitted at it"
+    } else {
+        "the flights (the air drag fitted with them)"
+    };
+    // Where it keeps the readout, the estimate's own warning says enough.
+    if (tau - prior_s).abs() > 1e-5 {
+        chosen.warnings.push(acoustic_readout::warning(
+            prior, prior_s, prior_sd_s, &found,
+        ));
+    }
     chosen.timing = timing::Timing {
         readout_s: tau,
         readout_sd_s: Some(sd),
@@ -636,8 +649,9 @@ fn readout_probes(t: &timing::Timing, opt: timing::ReadoutOption, max_s: f64) ->
     let within = |tau: f64| tau.clamp(0.0, max_s);
     let probes = match (t.source, opt) {
         (timing::ReadoutSource::Estimated, _) => {
-            // The sound's r narrows the flights' sd where it weighed their readout.
-            let sd = t.acoustic.map_or(e.sd_s, |a| a.sd_s);
+            // The readout's own sd: the flights', the sound's lag's, or either narrowed by the
+            // sound's r.
+            let sd = t.readout_sd_s.unwrap_or(e.sd_s);
             vec![within(t.readout_s - sd), within(t.readout_s + sd)]
         }
         (timing::ReadoutSource::None, timing::ReadoutOption::Auto) => {

@@ -76,7 +76,7 @@ fn num(v: &Value, key: &str) -> f64 {
         .unwrap_or_else(|| panic!("{key} is not a number: {}", v[key]))
 }
 
-fn impact_times(s: &Value) -> Vec<f64> {
+pub(crate) fn impact_times(s: &Value) -> Vec<f64> {
     s["impacts"]
         .as_array()
         .unwrap()
@@ -87,7 +87,7 @@ fn impact_times(s: &Value) -> Vec<f64> {
 
 /// Every accepted impact lies within `tol` of a true one, and no true impact up to the last
 /// accepted one is missing.
-fn assert_impacts_match(found: &[f64], truth: &[f64], tol: f64) {
+pub(crate) fn assert_impacts_match(found: &[f64], truth: &[f64], tol: f64) {
     assert!(found.len() >= 2, "{found:?}");
     let last = found[found.len() - 1];
     for t in found {

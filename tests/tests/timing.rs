@@ -1,6 +1,6 @@
 //! The rolling shutter (issue 13) on rendered recordings with exact truth: landscape 1080p60 at
-//! τ = 0, 8, 16 ms, a table-tennis ball's drag through a 12 ms readout in landscape and upside
-//! down, a phone held upright (stored with a −90° display rotation, τ = 25 ms) and its untagged
+//! τ = 0, 8, 16 ms, a steeper plate whose readout the sound's lag gives, a table-tennis ball's
+//! drag through a 12 ms readout in landscape and upside down, a phone held upright (stored with a −90° display rotation, τ = 25 ms) and its untagged
 //! control, and a file whose tag states the readout.
 #![cfg(feature = "video")]
 
@@ -167,6 +167,49 @@ fn with_the_drag_unknown_the_sounds_restitution_picks_the_readout_the_flights_le
 }
 
 #[test]
+fn a_readout_the_sounds_lag_gives_loosely_is_weighed_by_the_sounds_restitution() {
+    // A 7° plate through 10 ms: the bounces land at rows far enough apart for the sound's lag
+    // across the frame to give the readout, 11.7 ± 1.7 ms, and the drag fitted at it took the
+    // rest of the bend for a drag (v_t 23 m/s, k 0.019 /m; there is none): r̂ 0.8117. Weighed by
+    // the sound's r of each bounce, the readout and r̂ meet issue 13's floors.
+    let stem = "rs_plate7_60fps_1080p_10ms";
+    let run = analyze(&format!("{stem}.mp4"), &[]);
+    let t = &run.summary["timing"];
+    assert_eq!(t["readout_source"], "estimated", "{t}");
+    assert!(t["estimate_from_sound"].is_object(), "{t}");
+    assert_eq!(
+        num(&t["estimate_with_acoustic_r"]["readout_ms"]),
+        readout_ms(&run)
+    );
+    assert!(
+        (readout_ms(&run) - 10.0).abs() <= 1.5,
+        "τ̂ {}",
+        readout_ms(&run)
+    );
+    let (r, alpha) = (r_hat(&run), num(&run.summary["alpha_deg"]));
+    assert!(
+        (r - R).abs() <= 0.005 && (alpha - 7.0).abs() <= 0.3,
+        "r̂ {r}, α̂ {alpha}° ({})",
+        run.stderr
+    );
+    let ci = &run.summary["restitution_ci95"];
+    assert!(num(&ci[0]) <= R && R <= num(&ci[1]), "{ci}");
+    // The render's last impact (2.998 s) comes after its last frame (2.983 s): the others.
+    let impacts = truth(stem).0;
+    crate::analyze::assert_impacts_match(
+        &crate::analyze::impact_times(&run.summary),
+        &impacts[..impacts.len() - 1],
+        1e-3,
+    );
+    assert!(
+        run.stderr
+            .contains("the sound's lag across the frame and the air drag fitted at it"),
+        "{}",
+        run.stderr
+    );
+}
+
+#[test]
 fn a_table_tennis_ball_through_a_rolling_shutter_is_read_right_whichever_way_up() {
     // A real table-tennis ball has a drag (here v_t 9 m/s, k = 0.121 /m) and a phone a readout
     // (12 ms). Read down the frame, the readout undoes part of the drag's bend; read up it (a
@@ -257,7 +300,13 @@ fn a_known_drag_makes_the_readout_more_precise_and_an_imprecise_one_is_said() {
     let determined = |run: &Run| run.summary["timing"]["estimate"]["determined"] == true;
     assert!(determined(&known) && (readout_ms(&known) - 8.0).abs() <= 1.5);
     assert!(!determined(&auto), "{}", auto.summary["timing"]);
-    assert!(auto.stderr.contains("imprecisely"), "{}", auto.stderr);
+    // Said imprecise: here with what the sound's r made of it.
+    assert!(
+        auto.stderr
+            .contains("leave the rolling-shutter readout loose"),
+        "{}",
+        auto.stderr
+    );
     for run in [&auto, &known] {
         let ci = &run.summary["restitution_ci95"];
         assert!(num(&ci[0]) <= R && R <= num(&ci[1]), "{ci}");
