@@ -167,8 +167,9 @@ pub struct AcousticReadout {
     /// The readout chosen (s) and its sd.
     pub readout_s: f64,
     pub sd_s: f64,
-    /// The agreement at the flights' own τ̂, and at the readout chosen.
-    pub at_flights: Agreement,
+    /// The agreement at the readout estimated (the flights', or the sound's lag's), and at the
+    /// readout chosen.
+    pub at_estimate: Agreement,
     pub at_choice: Option<Agreement>,
 }
 
@@ -184,10 +185,10 @@ pub fn warning(prior: &str, prior_s: f64, prior_sd_s: f64, a: &AcousticReadout) 
         prior_sd_s * 1e3,
         a.readout_s * 1e3,
         a.sd_s * 1e3,
-        a.at_flights.difference,
-        a.at_flights.sd,
+        a.at_estimate.difference,
+        a.at_estimate.sd,
         prior_s * 1e3,
-        a.at_flights.impacts
+        a.at_estimate.impacts
     )
 }
 

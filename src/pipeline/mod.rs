@@ -471,16 +471,20 @@ pub fn analyze_with_camera(
         run_at(t, &analysis.timing)
     });
     if let Some(weighed) = weighed {
-        if (weighed.timing.readout_s - analysis.timing.readout_s).abs() > 1e-5 {
+        let moved = (weighed.timing.readout_s - analysis.timing.readout_s).abs() > 1e-5;
+        if moved {
             // The estimate's own warnings, the only ones here (an estimated readout is never
             // cross-checked), are superseded by the sound's r.
             warnings.clear();
         }
+        let narrowed = weighed.timing.readout_sd_s != analysis.timing.readout_sd_s;
         analysis = weighed;
-        probed = readout_probes(&analysis.timing, opts.readout, max_s)
-            .into_iter()
-            .filter_map(|p| run_at(p, &analysis.timing))
-            .collect();
+        if moved || narrowed {
+            probed = readout_probes(&analysis.timing, opts.readout, max_s)
+                .into_iter()
+                .filter_map(|p| run_at(p, &analysis.timing))
+                .collect();
+        }
     }
     for other in &probed {
         widen_for_readout(&mut analysis, other);
@@ -491,12 +495,12 @@ pub fn analyze_with_camera(
 
 /// Where the readout estimated is loose, its sd over 1.5 ms (the flights', the drag fitted with
 /// it; or the sound's lag across the frame, a drag fitted at it), the readout the sound's r of
-/// each bounce agrees with as well ([`acoustic_readout`]): the analysis timed with it. None where that does not
-/// apply: a readout given or tagged, one the flights determine, or no sound's r to weigh by. The
-/// readouts weighed are those analysed (`analysis` at τ̂, `probed` a sd either side, `plain` the
-/// frames' times), and the least of the cost with Δ linear between them, analysed in turn: r̂ −
-/// r_sound jumps where the drag the analysis fits is told from none, so the choice is the
-/// analysed readout of least cost.
+/// each bounce agrees with as well ([`acoustic_readout`]): the analysis timed with it. None
+/// where that does not apply: a readout given or tagged, one the flights determine, or no
+/// sound's r to weigh by. The readouts weighed are those analysed (`analysis` at τ̂, `probed` a
+/// sd either side, `plain` the frames' times), and the least of the cost with Δ linear between
+/// them, analysed in turn: r̂ − r_sound jumps where the drag the analysis fits is told from
+/// none, so the choice is the analysed readout of least cost.
 fn readout_by_acoustic_r(
     analysis: &Analysis,
     probed: &[Analysis],
@@ -512,7 +516,7 @@ fn readout_by_acoustic_r(
         return None;
     }
     let (prior_s, prior_sd_s) = (t.readout_s, t.readout_sd_s?);
-    let at_flights = acoustic_readout::agreement(analysis)?;
+    let at_estimate = acoustic_readout::agreement(analysis)?;
     let mut weighed: Vec<(f64, acoustic_readout::Agreement, Analysis)> = std::iter::once(analysis)
         .chain(probed)
         .chain(plain)
@@ -541,7 +545,7 @@ fn readout_by_acoustic_r(
     let found = acoustic_readout::AcousticReadout {
         readout_s: tau,
         sd_s: sd,
-        at_flights,
+        at_estimate,
         at_choice: Some(at_choice),
     };
     let prior = if t.sound.is_some() {

@@ -154,10 +154,10 @@ fn timing_summary(a: &Analysis) -> Value {
         "estimate_with_acoustic_r": t.acoustic.map(|a| json!({
             "readout_ms": a.readout_s * 1e3,
             "readout_sd_ms": a.sd_s * 1e3,
-            "difference_at_flights_estimate": a.at_flights.difference,
-            "difference_sd": a.at_flights.sd,
+            "difference_at_estimate": a.at_estimate.difference,
+            "difference_sd": a.at_estimate.sd,
             "difference_at_readout": a.at_choice.map(|c| c.difference),
-            "impacts": a.at_flights.impacts,
+            "impacts": a.at_estimate.impacts,
         })),
         "restitution_without_correction": t.restitution_without_correction,
         "acoustic_difference": acoustic_difference,

@@ -152,7 +152,7 @@ fn with_the_drag_unknown_the_sounds_restitution_picks_the_readout_the_flights_le
         assert_eq!(num(&weighed["readout_ms"]), used, "{t}");
         // Where it moved the readout, the sound agrees better with the track there.
         let (before, after) = (
-            num(&weighed["difference_at_flights_estimate"]),
+            num(&weighed["difference_at_estimate"]),
             num(&weighed["difference_at_readout"]),
         );
         if (used - num(&e["readout_ms"])).abs() > 1e-3 {
