@@ -161,6 +161,29 @@ pub fn least_costly(prior_s: f64, prior_sd_s: f64, samples: &[(f64, Agreement)])
         .min_by(|&i, &j| cost(&samples[i]).total_cmp(&cost(&samples[j])))
 }
 
+/// Whether the sound's r disagrees with the track's at every readout analysed, by more than
+/// three of the one sd: then something else than the readout parts them (the scheme, the
+/// impacts, a surface that is not one plane), and the sound's r cannot weigh the readout.
+pub fn disagrees_everywhere(samples: &[(f64, Agreement)]) -> bool {
+    let s = usable(samples);
+    let sd = common_sd(&s);
+    !s.is_empty() && s.iter().all(|(_, a)| a.difference.abs() > 3.0 * sd)
+}
+
+/// Says that the sound's r and the track's disagree whatever the readout.
+pub fn disagreement_warning(samples: &[(f64, Agreement)]) -> String {
+    let s = usable(samples);
+    let least = s
+        .iter()
+        .min_by(|a, b| a.1.difference.abs().total_cmp(&b.1.difference.abs()));
+    format!(
+        "the r of each bounce its flight times give disagrees with the track's r̂ at every readout tried (by {:+.4} ± {:.4} at the nearest, {:.1} ms): something other than the rolling shutter parts them (the observer's scheme, an impact time, a surface that is not one plane), so the sound's r was not used to choose the readout",
+        least.map_or(f64::NAN, |l| l.1.difference),
+        common_sd(&s),
+        least.map_or(f64::NAN, |l| l.0 * 1e3),
+    )
+}
+
 /// What the sound's r made of the flights' readout, for `summary.json` and the warning.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
 pub struct AcousticReadout {
@@ -269,6 +292,23 @@ mod tests {
         ];
         assert_eq!(least_costly(0.0108, 0.0025, &samples), Some(1));
         assert_eq!(least_costly(0.0108, f64::NAN, &samples), None);
+    }
+
+    #[test]
+    fn a_sound_that_disagrees_at_every_readout_weighs_none() {
+        // The paper's Euler scheme at 60 fps reads r̂ 0.12 low whatever the readout.
+        let far = [
+            (0.0108, agree(-0.121, 0.002)),
+            (0.0083, agree(-0.118, 0.002)),
+        ];
+        assert!(disagrees_everywhere(&far));
+        assert!(disagreement_warning(&far).contains("-0.1180"));
+        let near = [
+            (0.0108, agree(0.0048, 0.0022)),
+            (0.0083, agree(0.0016, 0.0022)),
+        ];
+        assert!(!disagrees_everywhere(&near));
+        assert!(!disagrees_everywhere(&[]));
     }
 
     #[test]

@@ -470,6 +470,14 @@ pub fn analyze_with_camera(
     let weighed = readout_by_acoustic_r(&analysis, &probed, plain.as_ref(), &|t| {
         run_at(t, &analysis.timing)
     });
+    let weighed = match weighed {
+        Some(Ok(a)) => Some(a),
+        Some(Err(disagreement)) => {
+            analysis.warnings.push(disagreement);
+            None
+        }
+        None => None,
+    };
     if let Some(weighed) = weighed {
         let moved = (weighed.timing.readout_s - analysis.timing.readout_s).abs() > 1e-5;
         if moved {
@@ -500,13 +508,14 @@ pub fn analyze_with_camera(
 /// sound's r to weigh by. The readouts weighed are those analysed (`analysis` at τ̂, `probed` a
 /// sd either side, `plain` the frames' times), and the least of the cost with Δ linear between
 /// them, analysed in turn: r̂ − r_sound jumps where the drag the analysis fits is told from
-/// none, so the choice is the analysed readout of least cost.
+/// none, so the choice is the analysed readout of least cost. Err: the sound's r disagrees with
+/// the track's at every readout analysed, and why that leaves the readout as it is.
 fn readout_by_acoustic_r(
     analysis: &Analysis,
     probed: &[Analysis],
     plain: Option<&Analysis>,
     run_at: &dyn Fn(f64) -> Option<Analysis>,
-) -> Option<Analysis> {
+) -> Option<std::result::Result<Analysis, String>> {
     let t = &analysis.timing;
     let loose = match t.sound {
         Some(s) => s.sd_s > timing::DETERMINED_SD_S,
@@ -539,6 +548,11 @@ fn readout_by_acoustic_r(
             }
         }
     }
+    if acoustic_readout::disagrees_everywhere(&samples(&weighed)) {
+        return Some(Err(acoustic_readout::disagreement_warning(&samples(
+            &weighed,
+        ))));
+    }
     let (_, sd) = acoustic_readout::least_cost(prior_s, prior_sd_s, &samples(&weighed))?;
     let best = acoustic_readout::least_costly(prior_s, prior_sd_s, &samples(&weighed))?;
     let (tau, at_choice, mut chosen) = weighed.swap_remove(best);
@@ -565,7 +579,7 @@ fn readout_by_acoustic_r(
         acoustic: Some(found),
         ..t.clone()
     };
-    Some(chosen)
+    Some(Ok(chosen))
 }
 
 /// The readout `--readout auto` finds without a tag: the flights' estimate where they tell it

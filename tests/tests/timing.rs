@@ -210,6 +210,22 @@ fn a_readout_the_sounds_lag_gives_loosely_is_weighed_by_the_sounds_restitution()
 }
 
 #[test]
+fn a_sound_that_disagrees_whatever_the_readout_does_not_choose_it() {
+    // The paper's own scheme at 60 fps reads r̂ about 0.12 low whatever the readout: the sound's
+    // r cannot tell which readout is right, and says why it was not used.
+    let run = analyze(&landscape(8), &["--scheme", "euler"]);
+    let t = &run.summary["timing"];
+    assert!(t["estimate_with_acoustic_r"].is_null(), "{t}");
+    assert_eq!(readout_ms(&run), num(&t["estimate"]["readout_ms"]));
+    assert!(
+        run.stderr
+            .contains("disagrees with the track's r̂ at every readout tried"),
+        "{}",
+        run.stderr
+    );
+}
+
+#[test]
 fn a_table_tennis_ball_through_a_rolling_shutter_is_read_right_whichever_way_up() {
     // A real table-tennis ball has a drag (here v_t 9 m/s, k = 0.121 /m) and a phone a readout
     // (12 ms). Read down the frame, the readout undoes part of the drag's bend; read up it (a
