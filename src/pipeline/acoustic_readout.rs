@@ -170,14 +170,15 @@ pub fn disagrees_everywhere(samples: &[(f64, Agreement)]) -> bool {
     !s.is_empty() && s.iter().all(|(_, a)| a.difference.abs() > 3.0 * sd)
 }
 
-/// Says that the sound's r and the track's disagree whatever the readout.
+/// Says that the sound's r and the track's disagree whatever the readout (a reason to doubt the
+/// result).
 pub fn disagreement_warning(samples: &[(f64, Agreement)]) -> String {
     let s = usable(samples);
     let least = s
         .iter()
         .min_by(|a, b| a.1.difference.abs().total_cmp(&b.1.difference.abs()));
     format!(
-        "the r of each bounce its flight times give disagrees with the track's r̂ at every readout tried (by {:+.4} ± {:.4} at the nearest, {:.1} ms): something other than the rolling shutter parts them (the observer's scheme, an impact time, a surface that is not one plane), so the sound's r was not used to choose the readout",
+        "the r of each bounce its flight times give disagrees with the track's r̂ at every readout tried (by {:+.4} ± {:.4} at the nearest, {:.1} ms): something other than the rolling shutter parts them (the observer's scheme, an impact time, a surface that is not one plane); the readout was not chosen by it",
         least.map_or(f64::NAN, |l| l.1.difference),
         common_sd(&s),
         least.map_or(f64::NAN, |l| l.0 * 1e3),

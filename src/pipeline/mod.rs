@@ -473,7 +473,8 @@ pub fn analyze_with_camera(
     let weighed = match weighed {
         Some(Ok(a)) => Some(a),
         Some(Err(disagreement)) => {
-            analysis.warnings.push(disagreement);
+            // Two measures of the same r that no readout reconciles: the result is in doubt.
+            analysis.verdict.doubt(disagreement);
             None
         }
         None => None,

@@ -30,6 +30,16 @@ pub struct Verdict {
     pub notes: Vec<String>,
 }
 
+impl Verdict {
+    /// Adds a reason to doubt the result: an `ok` becomes `doubtful` (a `failed` stays).
+    pub fn doubt(&mut self, reason: String) {
+        if self.status == Status::Ok {
+            self.status = Status::Doubtful;
+        }
+        self.reasons.push(reason);
+    }
+}
+
 /// 95 % intervals of the final estimates.
 #[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize)]
 pub struct Intervals {
@@ -322,6 +332,22 @@ fn flight_reasons(ev: &Evidence) -> Vec<String> {
 mod tests {
     use super::*;
     use crate::pipeline::AcceptedImpact;
+
+    #[test]
+    fn a_doubt_makes_an_ok_doubtful_and_leaves_a_failure_failed() {
+        let mut v = Verdict {
+            status: Status::Ok,
+            reasons: Vec::new(),
+            notes: Vec::new(),
+        };
+        v.doubt("the sound disagrees".into());
+        assert_eq!(v.status, Status::Doubtful);
+        assert_eq!(v.reasons, ["the sound disagrees"]);
+        v.status = Status::Failed;
+        v.doubt("another".into());
+        assert_eq!(v.status, Status::Failed);
+        assert_eq!(v.reasons.len(), 2);
+    }
 
     /// A level-floor bounce at t: the ball lands at `v_in` (m/s, down) and leaves at r·v_in.
     fn bounce(t: f64, v_in: f64, r: f64, alpha_deg: f64) -> ImpactEstimate {
