@@ -102,6 +102,11 @@ fn usable(samples: &[(f64, Agreement)]) -> Vec<(f64, Agreement)> {
     s
 }
 
+/// The weight 1/σ² of the prior readout's sd; None where it is not a finite positive sd.
+fn prior_weight(prior_sd_s: f64) -> Option<f64> {
+    (prior_sd_s.is_finite() && prior_sd_s > 0.0).then(|| 1.0 / (prior_sd_s * prior_sd_s))
+}
+
 /// The readout of least C(τ) (module doc) and its sd, from the prior τ̂ ± σ (the flights', or
 /// the sound's lag across the frame) and the agreements at sampled readouts; τ stays within the
 /// samples (Δ is not extrapolated). The sd is C's curvature with Δ's slope over all the samples
@@ -112,14 +117,11 @@ pub fn least_cost(
     prior_sd_s: f64,
     samples: &[(f64, Agreement)],
 ) -> Option<(f64, f64)> {
-    if !(prior_sd_s.is_finite() && prior_sd_s > 0.0) {
-        return None;
-    }
+    let w_f = prior_weight(prior_sd_s)?;
     let s = usable(samples);
     if s.len() < 2 {
         return None;
     }
-    let w_f = 1.0 / (prior_sd_s * prior_sd_s);
     let w_d = 1.0 / common_sd(&s).powi(2);
     let mut best: Option<(f64, f64)> = None; // (cost, τ)
     for seg in s.windows(2) {
@@ -149,13 +151,13 @@ pub fn least_cost(
 /// Which of the analysed `samples` has the least C(τ), every difference weighed with the one sd
 /// [`least_cost`] uses; None when there is none to weigh or the prior's sd is not finite.
 pub fn least_costly(prior_s: f64, prior_sd_s: f64, samples: &[(f64, Agreement)]) -> Option<usize> {
+    let w_f = prior_weight(prior_sd_s)?;
     let sd_d = common_sd(&usable(samples));
-    if !(prior_sd_s.is_finite() && prior_sd_s > 0.0 && sd_d > 0.0) {
+    if sd_d <= 0.0 {
         return None;
     }
-    let cost = |(tau, a): &(f64, Agreement)| {
-        ((tau - prior_s) / prior_sd_s).powi(2) + (a.difference / sd_d).powi(2)
-    };
+    let cost =
+        |(tau, a): &(f64, Agreement)| (tau - prior_s).powi(2) * w_f + (a.difference / sd_d).powi(2);
     (0..samples.len())
         .filter(|&i| samples[i].0.is_finite() && samples[i].1.difference.is_finite())
         .min_by(|&i, &j| cost(&samples[i]).total_cmp(&cost(&samples[j])))
@@ -194,17 +196,14 @@ pub struct AcousticReadout {
     /// The agreement at the readout estimated (the flights', or the sound's lag's), and at the
     /// readout chosen.
     pub at_estimate: Agreement,
-    pub at_choice: Option<Agreement>,
+    pub at_choice: Agreement,
 }
 
 /// Says what the sound's r did to the readout `prior` gave loosely (the flights with the air
 /// drag fitted with them, or the sound's lag across the frame).
 pub fn warning(prior: &str, prior_s: f64, prior_sd_s: f64, a: &AcousticReadout) -> String {
-    let at_choice = a
-        .at_choice
-        .map_or(String::new(), |c| format!(", {:+.4} there", c.difference));
     format!(
-        "{prior} leave the rolling-shutter readout loose ({:.1} ± {:.1} ms); the r of each bounce its flight times give (which no shutter skews) agrees best with the track's at {:.1} ± {:.1} ms (r̂ − r_sound {:+.4} ± {:.4} at {:.1} ms{at_choice}, over {} impacts): the detections are timed with it and r̂'s interval includes its uncertainty; --readout MS or --drag with the ball's known drag pins it down",
+        "{prior} leave the rolling-shutter readout loose ({:.1} ± {:.1} ms); the r of each bounce its flight times give (which no shutter skews) agrees best with the track's at {:.1} ± {:.1} ms (r̂ − r_sound {:+.4} ± {:.4} at {:.1} ms, {:+.4} there, over {} impacts): the detections are timed with it and r̂'s interval includes its uncertainty; --readout MS or --drag with the ball's known drag pins it down",
         prior_s * 1e3,
         prior_sd_s * 1e3,
         a.readout_s * 1e3,
@@ -212,6 +211,7 @@ pub fn warning(prior: &str, prior_s: f64, prior_sd_s: f64, a: &AcousticReadout) 
         a.at_estimate.difference,
         a.at_estimate.sd,
         prior_s * 1e3,
+        a.at_choice.difference,
         a.at_estimate.impacts
     )
 }

@@ -561,7 +561,7 @@ fn readout_by_acoustic_r(
         readout_s: tau,
         sd_s: sd,
         at_estimate,
-        at_choice: Some(at_choice),
+        at_choice,
     };
     let prior = if t.sound.is_some() {
         "the sound's lag across the frame and the air drag fitted at it"

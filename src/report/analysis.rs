@@ -156,7 +156,7 @@ fn timing_summary(a: &Analysis) -> Value {
             "readout_sd_ms": a.sd_s * 1e3,
             "difference_at_estimate": a.at_estimate.difference,
             "difference_sd": a.at_estimate.sd,
-            "difference_at_readout": a.at_choice.map(|c| c.difference),
+            "difference_at_readout": a.at_choice.difference,
             "impacts": a.at_estimate.impacts,
         })),
         "restitution_without_correction": t.restitution_without_correction,

@@ -6,7 +6,7 @@ use assert_cmd::Command;
 use serde_json::Value;
 use std::path::{Path, PathBuf};
 
-pub(crate) fn fixture(name: &str) -> PathBuf {
+fn fixture(name: &str) -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR"))
         .join("fixtures/analyze")
         .join(name)
@@ -63,6 +63,32 @@ pub(crate) fn run_analyze(args: &[&std::ffi::OsStr]) -> Run {
 }
 
 /// `ricochet analyze` on a fixture of fixtures/analyze/.
+/// `ricochet analyze VIDEO EXTRA…` whose result must be doubtful: exit code 3, every output
+/// written, its summary checked against the schema.
+pub(crate) fn analyze_doubtful(video: &str, extra: &[&str]) -> Run {
+    let dir = tempfile::tempdir().unwrap();
+    let out = Command::cargo_bin("ricochet")
+        .unwrap()
+        .arg("analyze")
+        .arg(fixture(video))
+        .args(extra)
+        .arg("--out")
+        .arg(dir.path())
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr).into_owned();
+    assert_eq!(out.status.code(), Some(3), "{stderr}");
+    let summary: Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.path().join("summary.json")).unwrap())
+            .unwrap();
+    crate::schema::assert_valid_summary(&summary);
+    Run {
+        dir,
+        summary,
+        stderr,
+    }
+}
+
 pub(crate) fn analyze(video: &str, extra: &[&str]) -> Run {
     let path = fixture(video);
     let mut args = vec![path.as_os_str()];
@@ -572,25 +598,12 @@ fn a_wrong_ball_diameter_is_doubtful_with_its_reasons_and_exit_code_3() {
     // A tennis ball analysed as the default table-tennis ball: the scale is 0.04/0.067 of the
     // truth, the flights fall at 0.6 g, and the rebounds' speeds cannot explain the gaps between
     // the impacts. Every output is written, and the exit code says the result is doubtful.
-    let dir = tempfile::tempdir().unwrap();
-    let out = Command::cargo_bin("ricochet")
-        .unwrap()
-        .arg("analyze")
-        .arg(fixture("drag_tennis_120fps_720p.mp4"))
-        .arg("--out")
-        .arg(dir.path())
-        .output()
-        .unwrap();
-    let stderr = String::from_utf8_lossy(&out.stderr);
-    assert_eq!(out.status.code(), Some(3), "{stderr}");
+    let doubtful = analyze_doubtful("drag_tennis_120fps_720p.mp4", &[]);
+    let (s, stderr, dir) = (&doubtful.summary, &doubtful.stderr, &doubtful.dir);
     assert!(
         stderr.contains("verdict: the result is doubtful"),
         "{stderr}"
     );
-    let s: Value =
-        serde_json::from_str(&std::fs::read_to_string(dir.path().join("summary.json")).unwrap())
-            .unwrap();
-    crate::schema::assert_valid_summary(&s);
     assert_eq!(s["verdict"]["status"], "doubtful");
     let reasons = s["verdict"]["reasons"].to_string();
     assert!(reasons.contains("0.60 g"), "{reasons}");

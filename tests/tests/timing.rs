@@ -214,21 +214,8 @@ fn a_sound_that_disagrees_whatever_the_readout_does_not_choose_it_and_makes_the_
     // The paper's own scheme at 60 fps reads r̂ about 0.12 low whatever the readout: the sound's
     // r cannot tell which readout is right, is not used to choose it, and, disagreeing with r̂
     // whatever the readout, makes the result doubtful (exit code 3).
-    let dir = tempfile::tempdir().unwrap();
-    let out = assert_cmd::Command::cargo_bin("ricochet")
-        .unwrap()
-        .arg("analyze")
-        .arg(crate::analyze::fixture(&landscape(8)))
-        .args(["--scheme", "euler", "--out"])
-        .arg(dir.path())
-        .output()
-        .unwrap();
-    let stderr = String::from_utf8_lossy(&out.stderr);
-    assert_eq!(out.status.code(), Some(3), "{stderr}");
-    let summary: Value =
-        serde_json::from_str(&std::fs::read_to_string(dir.path().join("summary.json")).unwrap())
-            .unwrap();
-    crate::schema::assert_valid_summary(&summary);
+    let run = crate::analyze::analyze_doubtful(&landscape(8), &["--scheme", "euler"]);
+    let summary = &run.summary;
     let t = &summary["timing"];
     assert!(t["estimate_with_acoustic_r"].is_null(), "{t}");
     assert_eq!(
