@@ -79,7 +79,15 @@ pub fn analyze(args: &AnalyzeArgs) -> Result<()> {
     } else {
         recording::analyze_to_dir(&req, &mut Bar(None))
     }
-    .map_err(|f| f.error)?;
+    .map_err(|f| {
+        // What the analysis found before it stopped is still worth reading.
+        if !args.quiet {
+            for w in &f.warnings {
+                eprintln!("warning: {w}");
+            }
+        }
+        f.error
+    })?;
     let analysis = &outcome.analysis;
     let tr = &outcome.recording.track;
     let i = &tr.info;

@@ -397,6 +397,10 @@ pub struct RenderArgs {
     /// ending with the others' (as auto exposure steps, or a clip's last frame).
     #[arg(long, value_name = "K:F")]
     pub odd_exposure: Option<String>,
+    /// Phone footage: frame K taken MS milliseconds after its frame's time (K:MS, before it when
+    /// negative), its exposure the others' (as a clip's last frame can be).
+    #[arg(long, value_name = "K:MS", allow_hyphen_values = true)]
+    pub late_frame: Option<String>,
     /// Phone footage: the microphone this far from the impacts (m), so that each impact is
     /// heard 2.9 ms a metre after it happens (the truth's times are the impacts').
     #[arg(long, value_name = "M", default_value_t = 0.0)]
@@ -427,6 +431,21 @@ fn parse_odd_exposure(v: &str) -> Result<(usize, f64)> {
                 "odd-exposure",
                 v,
                 "FRAME:FRACTION, e.g. 120:1 (the frame's exposure over the frame interval, 0 to 1)",
+            )
+        })
+}
+
+/// `K:MS`: a frame index and a time in ms, to s.
+fn parse_late_frame(v: &str) -> Result<(usize, f64)> {
+    v.split_once(':')
+        .and_then(|(k, ms)| Some((k.parse::<usize>().ok()?, ms.parse::<f64>().ok()?)))
+        .filter(|(_, ms)| ms.is_finite())
+        .map(|(k, ms)| (k, ms * 1e-3))
+        .ok_or_else(|| {
+            Error::invalid(
+                "late-frame",
+                v,
+                "FRAME:MS, e.g. 119:5 (frame 119 taken 5 ms after its frame's time)",
             )
         })
 }
@@ -493,6 +512,11 @@ impl RenderArgs {
                     .odd_exposure
                     .as_deref()
                     .map(parse_odd_exposure)
+                    .transpose()?,
+                late_frame: self
+                    .late_frame
+                    .as_deref()
+                    .map(parse_late_frame)
                     .transpose()?,
                 mic_distance_m: self.mic_distance,
                 shake_px: self.shake,

@@ -702,6 +702,30 @@ fn widen_for_readout(a: &mut Analysis, other: &Analysis) {
     }
 }
 
+/// The warning that names a frame timed at its own time (`e` the clip's exposure, s).
+fn odd_frame_warning(frame_index: usize, f: &timing::OddFrame, e: f64) -> String {
+    let when = format!(
+        "{:.1} ms {}",
+        1e3 * f.shift_s.abs(),
+        if f.shift_s < 0.0 { "earlier" } else { "later" }
+    );
+    match f.cause {
+        timing::OddCause::Exposure { own_s } => format!(
+            "frame {frame_index} was exposed {:.1} ms where the others were {:.1} ms (its blur streak, and its place off its neighbours' arc): its detection is timed at its own middle, {when}",
+            1e3 * own_s,
+            1e3 * e,
+        ),
+        timing::OddCause::Time {
+            along_px,
+            across_px,
+        } => format!(
+            "frame {frame_index} shows the ball {:.1} px along its path off its neighbours' arc and {:.1} px across it, its blur streak the others': the ball's place at another time than the frame's, as a phone's last frame can be; its detection is timed where the arc puts it, {when}",
+            along_px.abs(),
+            across_px.abs(),
+        ),
+    }
+}
+
 /// One analysis with the detections timed by `timing`. With the frame times (τ = 0) and a
 /// known frame, it also estimates the readout from its flights.
 fn analyze_timed(
@@ -793,32 +817,34 @@ fn analyze_timed(
     let first_times: Vec<f64> = fused.accepted.iter().map(|i| i.time_s).collect();
     let exposure = timing::exposure(&timing::streak_samples(&detections, &first_times));
     search.half_exposure_s = exposure.map_or(0.0, |e| 0.5 * e.exposure_s);
-    // A frame exposed for its own time is timed at its own middle, and the sounds checked again
-    // against the track so timed.
-    let odd = exposure.map_or_else(Vec::new, |e| {
-        timing::odd_exposures(&detections, &first_times, &e, frame_dt)
-    });
-    for &(j, shift) in &odd {
-        let (t, frame_index, d) = &mut detections[j];
-        *t += shift;
-        points[j] = Point {
+    // A frame exposed for its own time, or taken at another, is timed at its own, and the sounds
+    // checked again against the track so timed.
+    let last_frame = rows.last().map(|r| r.frame);
+    let odd = timing::odd_frames(
+        &detections,
+        &first_times,
+        exposure.as_ref(),
+        frame_dt,
+        last_frame,
+    );
+    for f in &odd {
+        let (t, frame_index, d) = &mut detections[f.index];
+        *t += f.shift_s;
+        points[f.index] = Point {
             t: *t,
             q: frame.to_world(*t, d.x_px, d.y_px),
         };
         let e = exposure.map_or(0.0, |e| e.exposure_s);
-        warnings.push(format!(
-            "frame {frame_index} was exposed {:.1} ms where the others were {:.1} ms (its blur streak, and its place off its neighbours' arc): its detection is timed at its own middle, {:.1} ms {}",
-            1e3 * (e - 2.0 * shift),
-            1e3 * e,
-            1e3 * shift.abs(),
-            if shift < 0.0 { "earlier" } else { "later" }
-        ));
+        warnings.push(odd_frame_warning(*frame_index, f, e));
     }
     if !odd.is_empty() {
         fuse_warnings.clear();
         fused = impacts::fuse(&points, &search, audio, opts, &mut fuse_warnings);
     }
-    let odd_frames: Vec<(usize, f64)> = odd.iter().map(|&(j, s)| (detections[j].1, s)).collect();
+    let odd_frames: Vec<(usize, f64)> = odd
+        .iter()
+        .map(|f| (detections[f.index].1, f.shift_s))
+        .collect();
     let mut drag_warnings = Vec::new();
     let drag_estimate = (opts.drag == DragOption::Auto)
         .then(|| {

@@ -105,11 +105,18 @@ pub struct Request {
 pub struct Failure {
     pub stage: &'static str,
     pub error: Error,
+    /// What the analysis had to say before it stopped (the track's timing, say, when no impact
+    /// was found).
+    pub warnings: Vec<String>,
 }
 
 impl Failure {
     fn at(stage: &'static str) -> impl Fn(Error) -> Failure {
-        move |error| Failure { stage, error }
+        move |error| Failure {
+            stage,
+            error,
+            warnings: Vec::new(),
+        }
     }
 }
 
@@ -129,12 +136,15 @@ pub(crate) fn check_estimates(
 ) -> std::result::Result<(), Failure> {
     let n = analysis.impacts.len();
     if n == 0 || analysis.restitution.is_none() {
-        return Err(Failure::at("analysis")(Error::Analysis(format!(
-            "{}: {n} impact(s) found ({} sound(s) rejected): r̂ and α̂ need an impact with a tracked flight before and after it; the track is in {}",
-            input.display(),
-            analysis.rejected.len(),
-            dir.join("track.csv").display()
-        ))));
+        return Err(Failure {
+            warnings: analysis.warnings.clone(),
+            ..Failure::at("analysis")(Error::Analysis(format!(
+                "{}: {n} impact(s) found ({} sound(s) rejected): r̂ and α̂ need an impact with a tracked flight before and after it; the track is in {}",
+                input.display(),
+                analysis.rejected.len(),
+                dir.join("track.csv").display()
+            )))
+        });
     }
     if let Some(bad) = analysis
         .impacts
@@ -278,7 +288,11 @@ pub fn analyze_to_dir(
             Error::Audio { .. } => "audio",
             _ => "video",
         };
-        Failure { stage, error: e }
+        Failure {
+            stage,
+            error: e,
+            warnings: Vec::new(),
+        }
     })?;
     // The track is written whatever the analysis makes of it.
     write_track_csv(&rec.track, &dir.join("track.csv")).map_err(Failure::at("write"))?;

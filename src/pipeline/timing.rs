@@ -124,8 +124,9 @@ pub struct Timing {
     pub restitution_without_correction: Option<f64>,
     /// The exposure the blur streaks show (s), and its sd; None where they cannot tell.
     pub exposure: Option<Exposure>,
-    /// Frames exposed for another time than the others, and how far each one's middle lies from
-    /// where the others' would (frame, s): the detections in them are timed at their own.
+    /// Frames timed at their own time ([`odd_frames`]: exposed for another time than the others,
+    /// or the last one taken at another), and how far each one's middle lies from where the
+    /// others' would (frame, s).
     pub odd_frames: Vec<(usize, f64)>,
 }
 
@@ -579,102 +580,201 @@ pub fn exposure(samples: &[(f64, f64)]) -> Option<Exposure> {
     })
 }
 
-/// A frame is an outlier of its flight from this many robust sds of the track's position, and
-/// its streak's exposure from the clip's by this many of its own sds.
+/// A frame is an outlier of its flight from this many robust sds of the track's position along
+/// the motion, its streak's exposure from the clip's by this many of its own sds, and a frame off
+/// its arc only in time lies within this many robust sds of it across the motion.
 const ODD_FRAME_OUTLIER_SD: f64 = 5.0;
 const ODD_STREAK_SD: f64 = 3.0;
+const ODD_ACROSS_SD: f64 = 3.0;
 
-/// The frames exposed for another time than the clip's `e` (auto exposure stepping, a clip's
-/// last frame): (index into `detections`, how far its middle lies from the frame's time, s).
-/// The exposures end together (a sensor's rows stop collecting light when they are read), so a
-/// longer one's middle comes earlier by half the difference. A single streak is a noisy
-/// measure of a frame's exposure (about 2 px), so three things must hold: the frame lies off
-/// the parabola through its neighbours along the motion by [`ODD_FRAME_OUTLIER_SD`] of the
-/// track's scatter, its streak's exposure √(s² − s₀²)/|v| differs from the clip's by
-/// [`ODD_STREAK_SD`] of its own sd, and the shift of its middle that exposure implies explains
-/// the offset (within two sds), by more than the clip's exposure's sd. The most outlying frame is taken first and its neighbours
-/// looked at again with it retimed: an odd frame throws its neighbours' arcs off too.
-pub fn odd_exposures(
+/// A frame whose detection is timed at its own time rather than its frame's.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct OddFrame {
+    /// Its index in the track's detections.
+    pub index: usize,
+    /// How far its middle lies from where the others' would (s).
+    pub shift_s: f64,
+    /// Why.
+    pub cause: OddCause,
+}
+
+/// Why a frame is timed at its own time.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum OddCause {
+    /// Exposed for this long (s) where the others were exposed for the clip's: its streak says so
+    /// and explains its place.
+    Exposure { own_s: f64 },
+    /// The recording's last frame, its place the ball's at another time: off its neighbours'
+    /// arc along the motion by this much (px), within the track's scatter across it (px), its
+    /// streak the others'. Its time is taken from the arc, so its place along the motion tells
+    /// the flights nothing.
+    Time { along_px: f64, across_px: f64 },
+}
+
+/// The frames timed at their own time rather than their frames', found among `detections`
+/// (between `impacts`) with the clip's exposure `e` where the streaks show one; `last_frame` is
+/// the recording's last frame. A frame is looked at when it lies off the parabola through its
+/// six nearest neighbours along the motion by [`ODD_FRAME_OUTLIER_SD`] of the track's scatter;
+/// the most outlying first, its neighbours looked at again with it retimed (an odd frame throws
+/// its neighbours' arcs off too), or with it left out of their arcs where nothing explains it.
+/// Two causes are told apart:
+///
+/// - *Its exposure* (auto exposure stepping). The exposures end together (a sensor's rows stop
+///   collecting light when they are read), so a longer one's middle comes earlier by half the
+///   difference. A single streak is a noisy measure of a frame's exposure (about 2 px), so its
+///   streak's exposure √(s² − s₀²)/|v| must differ from the clip's by [`ODD_STREAK_SD`] of its
+///   own sd, and the shift of its middle that exposure implies must explain the offset (within
+///   two sds), by more than the clip's exposure's sd. It is timed by its streak.
+/// - *Its time alone*, on the recording's last frame only (a phone's last frame, as on Di Vita's
+///   clip in `fixtures/real`): the streak does not explain it, but across the motion it lies
+///   within [`ODD_ACROSS_SD`] of the track's scatter there, so its place is the ball's on the
+///   same arc at another time, under half a frame interval away. It is timed where the arc puts
+///   it. Elsewhere an offset along the motion alone is more often the tracker's than the
+///   clock's (a blur streak is cut along the motion): on 12 of the 56 fixture videos, renders
+///   whose frames are all on time, one to six frames lie so, 0.4–4.3 px off, and timing them by
+///   their arcs moved r̂ by up to 0.013. A detection off across the motion too (another
+///   object, a cut blob) keeps its frame's time.
+pub fn odd_frames(
     detections: &[(f64, usize, crate::track::Detection)],
     impacts: &[f64],
-    e: &Exposure,
+    e: Option<&Exposure>,
     frame_dt: f64,
-) -> Vec<(usize, f64)> {
+    last_frame: Option<usize>,
+) -> Vec<OddFrame> {
     let mut timed = detections.to_vec();
-    let mut found: Vec<(usize, f64)> = Vec::new();
+    let mut found: Vec<OddFrame> = Vec::new();
+    // Outliers no timing explains: left out of their neighbours' arcs.
+    let mut unexplained: Vec<usize> = Vec::new();
     for _ in 0..detections.len() {
-        let offsets: Vec<(usize, f64, f64)> = (0..timed.len())
-            .filter(|j| !found.iter().any(|f| f.0 == *j))
-            .filter_map(|j| along_track_offset(&timed, impacts, j).map(|(o, v)| (j, o, v)))
+        let offsets: Vec<(usize, ArcOffset)> = (0..timed.len())
+            .filter(|j| !found.iter().any(|f| f.index == *j) && !unexplained.contains(j))
+            .filter_map(|j| arc_offset(&timed, impacts, &unexplained, j).map(|o| (j, o)))
             .collect();
-        let mut abs: Vec<f64> = offsets.iter().map(|o| o.1.abs()).collect();
-        if abs.len() < 10 {
+        if offsets.len() < 10 {
             break;
         }
-        abs.sort_by(f64::total_cmp);
-        let sigma = (1.4826 * abs[abs.len() / 2]).max(0.05);
-        let explained = |&(j, off, speed): &(usize, f64, f64)| -> Option<(usize, f64, f64)> {
-            if off.abs() <= ODD_FRAME_OUTLIER_SD * sigma {
-                return None;
-            }
-            let det = &detections[j].2;
-            if det.streak_px <= 0.0 || det.edge_cut {
-                return None;
-            }
-            let s = det.streak_px;
-            let own = (s * s - e.rest_streak_sq_px2).max(0.0).sqrt() / speed;
-            let own_sd = e.streak_sd_px.max(0.3) / speed;
-            let shift = 0.5 * (e.exposure_s - own);
-            // The offset's sd: the track's scatter, the streak's, and the clip's exposure's.
-            let sd = (0.5 * e.streak_sd_px.max(0.3))
-                .hypot(sigma)
-                .hypot(0.5 * speed * e.sd_s);
-            // A shift within the clip's exposure's own uncertainty is not worth making.
-            let holds = (own - e.exposure_s).abs() > ODD_STREAK_SD * own_sd
-                && shift.abs() > e.sd_s
-                && (off - speed * shift).abs() < 2.0 * sd
-                && own <= frame_dt;
-            holds.then_some((j, shift, off.abs() / sigma))
+        let robust_sd = |of: &dyn Fn(&ArcOffset) -> f64| {
+            let mut abs: Vec<f64> = offsets.iter().map(|o| of(&o.1).abs()).collect();
+            abs.sort_by(f64::total_cmp);
+            (1.4826 * abs[abs.len() / 2]).max(0.05)
         };
-        let Some((j, shift, _)) = offsets
+        let sigma = robust_sd(&|o| o.along_px);
+        let sigma_across = robust_sd(&|o| o.across_px);
+        // The most outlying frame first.
+        let Some(&(j, o)) = offsets
             .iter()
-            .filter_map(explained)
-            .max_by(|a, b| a.2.total_cmp(&b.2))
+            .max_by(|a, b| a.1.along_px.abs().total_cmp(&b.1.along_px.abs()))
         else {
             break;
         };
-        timed[j].0 += shift;
-        found.push((j, shift));
+        if o.along_px.abs() <= ODD_FRAME_OUTLIER_SD * sigma {
+            break;
+        }
+        let det = &detections[j].2;
+        let explained = e
+            .and_then(|e| exposure_explains(det, &o, e, sigma, frame_dt))
+            .or_else(|| {
+                (Some(detections[j].1) == last_frame
+                    && o.across_px.abs() <= ODD_ACROSS_SD * sigma_across
+                    && o.level_s.abs() < 0.5 * frame_dt
+                    && !det.edge_cut)
+                    .then_some((
+                        o.level_s,
+                        OddCause::Time {
+                            along_px: o.along_px,
+                            across_px: o.across_px,
+                        },
+                    ))
+            });
+        match explained {
+            Some((shift_s, cause)) => {
+                timed[j].0 += shift_s;
+                found.push(OddFrame {
+                    index: j,
+                    shift_s,
+                    cause,
+                });
+            }
+            None => unexplained.push(j),
+        }
     }
-    found.sort_by_key(|f| f.0);
+    found.sort_by_key(|f| f.index);
     found
 }
 
-/// Detection `j`'s offset along the motion (px) from the parabola through the six detections
-/// nearest it in its flight (three either side, or all on one side at the clip's ends: a last
-/// frame is a common odd one), and the speed there (px/s); None without six in consecutive
-/// frames and no impact between.
-fn along_track_offset(
+/// The shift of a frame's middle (s) its streak gives, with the cause, when its exposure differs
+/// from the clip's `e` and explains its offset `o` along the motion (the track's scatter there
+/// `sigma`, px): see [`odd_frames`].
+fn exposure_explains(
+    det: &crate::track::Detection,
+    o: &ArcOffset,
+    e: &Exposure,
+    sigma: f64,
+    frame_dt: f64,
+) -> Option<(f64, OddCause)> {
+    if det.streak_px <= 0.0 || det.edge_cut {
+        return None;
+    }
+    let (s, speed) = (det.streak_px, o.speed_px_s);
+    let own = (s * s - e.rest_streak_sq_px2).max(0.0).sqrt() / speed;
+    let own_sd = e.streak_sd_px.max(0.3) / speed;
+    let shift = 0.5 * (e.exposure_s - own);
+    // The offset's sd: the track's scatter, the streak's, and the clip's exposure's.
+    let sd = (0.5 * e.streak_sd_px.max(0.3))
+        .hypot(sigma)
+        .hypot(0.5 * speed * e.sd_s);
+    // A shift within the clip's exposure's own uncertainty is not worth making.
+    let holds = (own - e.exposure_s).abs() > ODD_STREAK_SD * own_sd
+        && shift.abs() > e.sd_s
+        && (o.along_px - speed * shift).abs() < 2.0 * sd
+        && own <= frame_dt;
+    holds.then_some((shift, OddCause::Exposure { own_s: own }))
+}
+
+/// A detection's place against the parabola through its neighbours.
+#[derive(Debug, Clone, Copy)]
+struct ArcOffset {
+    /// Along the motion at the frame's time (px), and the speed there (px/s).
+    along_px: f64,
+    speed_px_s: f64,
+    /// The time on the arc level with the detection along the motion (s from the frame's time),
+    /// and how far across the motion the detection lies from the arc there (px).
+    level_s: f64,
+    across_px: f64,
+}
+
+/// Detection `j`'s offset from the parabola through the six detections nearest it in its flight
+/// (three either side, or all on one side at the clip's ends: a last frame is a common odd one),
+/// none of them in `excluded`; None without six in consecutive frames and no impact between.
+fn arc_offset(
     detections: &[(f64, usize, crate::track::Detection)],
     impacts: &[f64],
+    excluded: &[usize],
     j: usize,
-) -> Option<(f64, f64)> {
+) -> Option<ArcOffset> {
     let (tj, fj, d) = &detections[j];
     // A frame exposed across an impact shows both arcs at once.
     let frame_dt = detections
         .get(j + 1)
         .or(detections.get(j.wrapping_sub(1)))
         .map_or(0.0, |n| (n.0 - tj).abs() / n.1.abs_diff(*fj).max(1) as f64);
-    if impacts.iter().any(|&t| (t - tj).abs() < 0.75 * frame_dt) {
+    let across_impact = |t_frame: f64| {
+        impacts
+            .iter()
+            .any(|&t| (t - t_frame).abs() < 0.75 * frame_dt)
+    };
+    if across_impact(*tj) {
         return None;
     }
     let same_flight = |k: usize| {
         let (tk, fk, _) = &detections[k];
         let (lo, hi) = if tk < tj { (*tk, *tj) } else { (*tj, *tk) };
-        fk.abs_diff(*fj) == k.abs_diff(j) && !impacts.iter().any(|&t| t > lo && t < hi)
+        fk.abs_diff(*fj) == k.abs_diff(j)
+            && !impacts.iter().any(|&t| t > lo && t < hi)
+            && !across_impact(*tk)
     };
-    let mut near: Vec<usize> = (j.saturating_sub(6)..(j + 7).min(detections.len()))
-        .filter(|&k| k != j && same_flight(k))
+    let mut near: Vec<usize> = (j.saturating_sub(7)..(j + 8).min(detections.len()))
+        .filter(|&k| k != j && !excluded.contains(&k) && same_flight(k))
         .collect();
     near.sort_by_key(|&k| (k.abs_diff(j), k));
     near.truncate(6);
@@ -688,17 +788,47 @@ fn along_track_offset(
             (t - tj, o.x_px, o.y_px)
         })
         .collect();
-    let (x0, vx) = quadratic_at_zero(others.iter().map(|p| (p.0, p.1)))?;
-    let (y0, vy) = quadratic_at_zero(others.iter().map(|p| (p.0, p.2)))?;
-    let speed = vx.hypot(vy);
-    if speed <= 0.0 {
+    let cx = quadratic(others.iter().map(|p| (p.0, p.1)))?;
+    let cy = quadratic(others.iter().map(|p| (p.0, p.2)))?;
+    // The detection against the arc at time s: (along, across, speed).
+    let against = |s: f64| {
+        let (x, y) = (
+            cx[0] + s * (cx[1] + s * cx[2]),
+            cy[0] + s * (cy[1] + s * cy[2]),
+        );
+        let (vx, vy) = (cx[1] + 2.0 * s * cx[2], cy[1] + 2.0 * s * cy[2]);
+        let speed = vx.hypot(vy);
+        let (dx, dy) = (d.x_px - x, d.y_px - y);
+        (
+            (dx * vx + dy * vy) / speed,
+            (dx * vy - dy * vx) / speed,
+            speed,
+        )
+    };
+    let (along_px, _, speed_px_s) = against(0.0);
+    if !speed_px_s.is_finite() || speed_px_s <= 0.0 {
         return None;
     }
-    Some((((d.x_px - x0) * vx + (d.y_px - y0) * vy) / speed, speed))
+    // Newton's steps along the arc to where the detection is level with it.
+    let mut level_s = 0.0;
+    for _ in 0..8 {
+        let (along, _, speed) = against(level_s);
+        if !speed.is_finite() || speed <= 0.0 {
+            return None;
+        }
+        level_s += along / speed;
+    }
+    let (_, across_px, _) = against(level_s);
+    Some(ArcOffset {
+        along_px,
+        speed_px_s,
+        level_s,
+        across_px,
+    })
 }
 
-/// The least-squares parabola through (t, y) points: its value and slope at t = 0.
-fn quadratic_at_zero(points: impl Iterator<Item = (f64, f64)>) -> Option<(f64, f64)> {
+/// The least-squares parabola through (t, y) points: its coefficients c₀ + c₁t + c₂t².
+fn quadratic(points: impl Iterator<Item = (f64, f64)>) -> Option<[f64; 3]> {
     let mut m = nalgebra::Matrix3::<f64>::zeros();
     let mut r = nalgebra::Vector3::<f64>::zeros();
     for (t, y) in points {
@@ -707,7 +837,7 @@ fn quadratic_at_zero(points: impl Iterator<Item = (f64, f64)>) -> Option<(f64, f
         r += b * y;
     }
     let c = m.lu().solve(&r)?;
-    Some((c[0], c[1]))
+    Some([c[0], c[1], c[2]])
 }
 
 /// (speed in px/s, streak in px) of each detection whose neighbours are the frames just before
@@ -1025,12 +1155,26 @@ mod tests {
         odd: usize,
         odd_exposure: f64,
     ) -> Vec<(f64, usize, crate::track::Detection)> {
+        thrown_late(exposure, odd, odd_exposure, 0.0)
+    }
+
+    /// [`thrown`] with frame `odd` also taken `late` s after its frame's time.
+    fn thrown_late(
+        exposure: f64,
+        odd: usize,
+        odd_exposure: f64,
+        late: f64,
+    ) -> Vec<(f64, usize, crate::track::Detection)> {
         let at = |t: f64| (100.0 + 400.0 * t, 600.0 - 900.0 * t + 0.5 * 9000.0 * t * t);
         (0..40)
             .map(|k| {
                 let t = k as f64 / 60.0;
-                let e = if k == odd { odd_exposure } else { exposure };
-                let middle = t + 0.5 * (exposure - e);
+                let (e, late) = if k == odd {
+                    (odd_exposure, late)
+                } else {
+                    (exposure, 0.0)
+                };
+                let middle = t + 0.5 * (exposure - e) + late;
                 let (x, y) = at(middle);
                 let (vx, vy) = (400.0, -900.0 + 9000.0 * middle);
                 let jitter = 0.05 * ((k * 7919 % 13) as f64 / 6.0 - 1.0);
@@ -1059,34 +1203,88 @@ mod tests {
         for (odd, e_odd) in [(20, 0.004), (12, 0.016), (39, 0.003)] {
             let dets = thrown(0.012, odd, e_odd);
             let e = clip_exposure(&dets);
-            let found = odd_exposures(&dets, &[], &e, 1.0 / 60.0);
+            let found = odd_frames(&dets, &[], Some(&e), 1.0 / 60.0, Some(39));
             assert_eq!(found.len(), 1, "frame {odd}: {found:?}");
-            let (j, shift) = found[0];
-            assert_eq!(j, odd);
+            let f = found[0];
+            assert_eq!(f.index, odd);
+            assert!(matches!(f.cause, OddCause::Exposure { .. }), "{f:?}");
             let truth = 0.5 * (0.012 - e_odd);
             assert!(
-                (shift - truth).abs() < 0.7e-3,
-                "frame {odd}: {shift} for {truth}"
+                (f.shift_s - truth).abs() < 0.7e-3,
+                "frame {odd}: {} for {truth}",
+                f.shift_s
             );
         }
         // Every frame alike: none is odd.
         let dets = thrown(0.012, 99, 0.0);
-        assert!(odd_exposures(&dets, &[], &clip_exposure(&dets), 1.0 / 60.0).is_empty());
+        assert!(odd_frames(
+            &dets,
+            &[],
+            Some(&clip_exposure(&dets)),
+            1.0 / 60.0,
+            Some(39)
+        )
+        .is_empty());
     }
 
     #[test]
-    fn an_outlier_its_streak_does_not_explain_keeps_its_frame_time() {
-        // Frame 20 off its arc by 5 px along the motion, its streak the others'.
+    fn a_last_frame_off_its_arc_along_the_motion_alone_is_timed_where_the_arc_puts_it() {
+        // The last frame taken 5 ms late, or 3 ms early, with the others' exposure: its streak
+        // says nothing, its place is the ball's on the arc at another time.
+        for late in [0.005, -0.003] {
+            let dets = thrown_late(0.012, 39, 0.012, late);
+            let e = clip_exposure(&dets);
+            for exposure in [Some(&e), None] {
+                let found = odd_frames(&dets, &[], exposure, 1.0 / 60.0, Some(39));
+                assert_eq!(found.len(), 1, "{late}: {found:?}");
+                let f = found[0];
+                assert_eq!(f.index, 39);
+                assert!(matches!(f.cause, OddCause::Time { .. }), "{f:?}");
+                assert!(
+                    (f.shift_s - late).abs() < 0.1e-3,
+                    "{} for {late}",
+                    f.shift_s
+                );
+            }
+            // Not the recording's last frame (the ball left the view before it ended): kept.
+            let found = odd_frames(&dets, &[], Some(&e), 1.0 / 60.0, Some(45));
+            assert!(found.is_empty(), "{found:?}");
+        }
+        // A frame within the clip so: kept at its frame's time (more often the tracker's than
+        // the clock's), and left out of its neighbours' arcs, which keep theirs.
+        let dets = thrown_late(0.012, 20, 0.012, 0.005);
+        let found = odd_frames(
+            &dets,
+            &[],
+            Some(&clip_exposure(&dets)),
+            1.0 / 60.0,
+            Some(39),
+        );
+        assert!(found.is_empty(), "{found:?}");
+    }
+
+    #[test]
+    fn an_outlier_off_its_arc_across_the_motion_keeps_its_frame_time() {
+        // Frame 20 off its arc by 5 px along the motion and 2 px across it (the track's scatter
+        // there 0.05 px): not the ball's place at any time, whatever its streak.
         let mut dets = thrown(0.012, 99, 0.0);
         let (vx, vy) = (400.0, -900.0 + 9000.0 * 20.0 / 60.0);
         let v = f64::hypot(vx, vy);
-        dets[20].2.x_px += 5.0 * vx / v;
-        dets[20].2.y_px += 5.0 * vy / v;
-        assert!(odd_exposures(&dets, &[], &clip_exposure(&dets), 1.0 / 60.0).is_empty());
+        dets[20].2.x_px += (5.0 * vx + 2.0 * vy) / v;
+        dets[20].2.y_px += (5.0 * vy - 2.0 * vx) / v;
+        let e = clip_exposure(&dets);
+        assert!(odd_frames(&dets, &[], Some(&e), 1.0 / 60.0, Some(39)).is_empty());
+        // Nor is a frame more than half a frame interval off in time retimed.
+        let dets = thrown_late(0.012, 20, 0.012, 0.009);
+        let found = odd_frames(&dets, &[], Some(&e), 1.0 / 60.0, Some(39));
+        assert!(found.is_empty(), "{found:?}");
         // Nor is a frame next to an impact looked at.
         let dets = thrown(0.012, 20, 0.004);
         let e = clip_exposure(&dets);
-        let near = odd_exposures(&dets, &[20.2 / 60.0], &e, 1.0 / 60.0);
+        let near = odd_frames(&dets, &[20.2 / 60.0], Some(&e), 1.0 / 60.0, Some(39));
+        assert!(near.is_empty(), "{near:?}");
+        let dets = thrown_late(0.012, 20, 0.012, 0.005);
+        let near = odd_frames(&dets, &[20.2 / 60.0], Some(&e), 1.0 / 60.0, Some(39));
         assert!(near.is_empty(), "{near:?}");
     }
 }

@@ -210,6 +210,16 @@ impl Scene {
                 "a fraction of the frame interval, 0 to 1",
             ));
         }
+        if ph
+            .late_frame
+            .is_some_and(|(_, late)| !late.is_finite() || late.abs() >= 1.0 / opts.fps)
+        {
+            return Err(Error::invalid(
+                "late frame",
+                format!("{:?}", ph.late_frame),
+                "under a frame interval either way",
+            ));
+        }
         let within = |t: f64| t >= 0.0 && t < opts.duration_s;
         if !within(ph.hold_s) || !ph.arm_at_s.is_none_or(within) {
             return Err(Error::invalid(
@@ -431,14 +441,19 @@ impl Scene {
 
     /// Frame `k`'s exposure (s) and its middle's offset from the frame's time (s). Exposures end
     /// where the nominal one ends (a sensor's rows stop collecting light when they are read):
-    /// one as long as the nominal is centred on the frame's time, a longer one earlier.
+    /// one as long as the nominal is centred on the frame's time, a longer one earlier; a late
+    /// frame's later by as much.
     fn exposure_of(&self, k: usize) -> (f64, f64) {
         let nominal = self.opts.exposure / self.opts.fps;
         let open = match self.opts.phone.odd_exposure {
             Some((frame, fraction)) if frame == k => fraction / self.opts.fps,
             _ => nominal,
         };
-        (open, 0.5 * (nominal - open))
+        let late = match self.opts.phone.late_frame {
+            Some((frame, late)) if frame == k => late,
+            _ => 0.0,
+        };
+        (open, 0.5 * (nominal - open) + late)
     }
 
     /// The rolling shutter of this camera.
@@ -674,6 +689,39 @@ mod tests {
             ..RenderOptions::default()
         })
         .is_err());
+    }
+
+    #[test]
+    fn a_late_frame_shows_the_ball_where_it_was_that_much_later() {
+        let late = |late_frame: Option<(usize, f64)>| {
+            Scene::new(RenderOptions {
+                fps: 60.0,
+                width: 320,
+                height: 240,
+                duration_s: 0.5,
+                phone: phone::Phone {
+                    late_frame,
+                    ..phone::Phone::default()
+                },
+                ..RenderOptions::default()
+            })
+        };
+        let (on_time, taken_late) = (late(None).unwrap(), late(Some((10, 0.004))).unwrap());
+        let mut buf = Vec::new();
+        for k in 9..12 {
+            let truth = taken_late.render(k, &mut buf);
+            let due = on_time.render(k, &mut buf);
+            let shift = if k == 10 { 0.004 } else { 0.0 };
+            assert!(
+                (truth.t_exposed_s - (due.t_exposed_s + shift)).abs() < 1e-12,
+                "{truth:?}"
+            );
+            // The ball moved in those 4 ms; every other frame shows it where it was.
+            let moved = (truth.x_px - due.x_px).hypot(truth.y_px - due.y_px);
+            assert_eq!(moved > 0.5, k == 10, "frame {k}: {moved} px");
+        }
+        assert!(late(Some((3, 1.0 / 60.0))).is_err());
+        assert!(late(Some((3, -0.02))).is_err());
     }
 
     #[test]

@@ -28,6 +28,9 @@ pub struct Phone {
     /// One frame exposed for another fraction of the frame interval (frame, fraction), as auto
     /// exposure steps or a clip's last frame is: its exposure ends with the others'.
     pub odd_exposure: Option<(usize, f64)>,
+    /// One frame taken this long after its frame's time (frame, s; before it when negative), its
+    /// exposure the others': as a phone's last frame can be.
+    pub late_frame: Option<(usize, f64)>,
     /// The microphone this far from the impacts (m): each click is heard that distance over the
     /// speed of sound later ([`SPEED_OF_SOUND_MPS`]), as a phone on a table or a tripod hears it.
     pub mic_distance_m: f64,

@@ -128,6 +128,7 @@ pub fn write_recording(
             "auto_exposure": scene.opts.phone.auto_exposure,
             "outdoor_sound": scene.opts.phone.outdoor_sound,
             "odd_exposure": scene.opts.phone.odd_exposure.map(|(k, f)| serde_json::json!({"frame": k, "fraction": f})),
+            "late_frame": scene.opts.phone.late_frame.map(|(k, s)| serde_json::json!({"frame": k, "late_ms": 1e3 * s})),
             "mic_distance_m": scene.opts.phone.mic_distance_m,
             "shake_px": scene.opts.phone.shake_px,
             "roll_deg": scene.opts.phone.roll_deg,

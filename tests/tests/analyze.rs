@@ -725,6 +725,70 @@ fn real_thrown_balls_show_no_impact() {
     }
 }
 
+#[test]
+fn the_tennis_balls_track_timed_by_the_analysis_is_a_parabola_within_two_pixels() {
+    // Issue 3's floor on Di Vita's clip, and issue 13's last frame. At its frame times the last
+    // frame lies 17.6 px along the ball's path past its neighbours' arc and 3.1 px across it
+    // (the parabola through every frame leaves 3.26 px RMS, the last frame +4.7, +10.0 px off
+    // it); the camera is steady (the picture's edges within 0.3 px) and its centroid without
+    // thresholds is where the tracker puts it. Its place is the ball's at a later time: the
+    // analysis times it there, and the parabola through the track so timed leaves under 2 px.
+    let video = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("fixtures/real/tennisball_toss_noBounce_divita.mp4");
+    let dir = tempfile::tempdir().unwrap();
+    let (err, code) = fails(&[
+        "analyze".as_ref(),
+        video.as_os_str(),
+        "--out".as_ref(),
+        dir.path().as_os_str(),
+    ]);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("frame 26 shows the ball"), "{err}");
+    let timed = |column: &str| -> Vec<ricochet::track::clean::TrackRow> {
+        let mut rdr = csv::Reader::from_path(dir.path().join("track.csv")).unwrap();
+        let headers = rdr.headers().unwrap().clone();
+        let at = |name: &str| headers.iter().position(|h| h == name).unwrap();
+        let (t, x, y, held) = (at(column), at("x_px"), at("y_px"), at("held"));
+        rdr.records()
+            .map(|r| r.unwrap())
+            .filter(|r| &r[held] == "0" && !r[x].is_empty())
+            .map(|r| ricochet::track::clean::TrackRow {
+                t_s: r[t].parse().unwrap(),
+                frame: r[1].parse().unwrap(),
+                detection: Some(ricochet::track::Detection {
+                    x_px: r[x].parse().unwrap(),
+                    y_px: r[y].parse().unwrap(),
+                    diameter_px: 0.0,
+                    score: 1.0,
+                    streak_px: 0.0,
+                    edge_cut: false,
+                }),
+                duplicate: false,
+                held: false,
+            })
+            .collect()
+    };
+    let rms = |rows: &[ricochet::track::clean::TrackRow]| {
+        ricochet::track::clean::parabola_rms_px(rows).unwrap()
+    };
+    let (at_frames, at_exposure) = (timed("t_s"), timed("t_exposed_s"));
+    assert_eq!(at_frames.len(), 24);
+    assert!(rms(&at_frames) > 3.0, "{}", rms(&at_frames));
+    assert!(
+        rms(&at_exposure) < 2.0,
+        "parabola RMS {} px",
+        rms(&at_exposure)
+    );
+    // Only the last frame is timed at its own time.
+    let moved: Vec<usize> = at_frames
+        .iter()
+        .zip(&at_exposure)
+        .filter(|(a, b)| (a.t_s - b.t_s).abs() > 1e-6)
+        .map(|(a, _)| a.frame)
+        .collect();
+    assert_eq!(moved, vec![26]);
+}
+
 fn import(name: &str) -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR"))
         .join("fixtures/import")

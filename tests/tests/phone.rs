@@ -304,28 +304,52 @@ fn a_frame_exposed_for_its_own_time_is_timed_at_its_own_middle() {
     // Frame 70 exposed for 0.3 of the frame interval where the others are exposed for all of
     // it, the exposures ending together: its middle 5.8 ms after its frame time. Its short
     // streak and its place off its neighbours' arc say so together, and it alone is retimed.
-    let stem = "odd_exposure_60fps_720p";
-    let run = assert_floors(stem);
-    let (frames, _, _) = truth(stem);
+    let run = assert_frame_timed_at_its_own("odd_exposure_60fps_720p", 70, 2e-3);
     let warnings = run.summary["warnings"].to_string();
     assert_eq!(warnings.matches("was exposed").count(), 1, "{warnings}");
     assert!(warnings.contains("frame 70 was exposed"), "{warnings}");
+}
+
+#[test]
+fn a_last_frame_taken_late_is_timed_where_its_arc_puts_it() {
+    // The clip's last frame taken 4 ms late with the others' exposure: its streak says nothing,
+    // its place is the ball's 4 px further along its fall. It alone is retimed, from the arc.
+    let run = assert_frame_timed_at_its_own("late_last_frame_60fps_720p", 108, 0.5e-3);
+    let warnings = run.summary["warnings"].to_string();
+    assert_eq!(warnings.matches("another time").count(), 1, "{warnings}");
+    assert!(warnings.contains("frame 108 shows the ball"), "{warnings}");
+    assert!(!warnings.contains("was exposed"), "{warnings}");
+}
+
+/// The floors on render `stem`, whose frame `odd` was exposed more than 3 ms from its frame's
+/// time: `track.csv` times it within `within` s of the truth, and every other frame at its own.
+fn assert_frame_timed_at_its_own(stem: &str, odd: usize, within: f64) -> crate::analyze::Run {
+    let run = assert_floors(stem);
+    let (frames, _, _) = truth(stem);
     let mut rdr = csv::Reader::from_path(run.dir.path().join("track.csv")).unwrap();
     let headers = rdr.headers().unwrap().clone();
     let exposed = headers.iter().position(|h| h == "t_exposed_s").unwrap();
-    let row = rdr
-        .records()
-        .map(|r| r.unwrap())
-        .find(|r| &r[1] == "70")
-        .unwrap();
-    let t_frame: f64 = row[0].parse().unwrap();
-    let t: f64 = row[exposed].parse().unwrap();
-    let truth_t = frames.iter().find(|t| t.frame == 70).unwrap().t_exposed;
-    assert!(truth_t - t_frame > 5e-3);
-    assert!(
-        (t - truth_t).abs() < 2e-3,
-        "frame 70 timed {t} s, exposed at {truth_t} s"
-    );
+    for row in rdr.records().map(|r| r.unwrap()) {
+        let Ok(t) = row[exposed].parse::<f64>() else {
+            continue;
+        };
+        let frame: usize = row[1].parse().unwrap();
+        let truth = frames.iter().find(|t| t.frame == frame).unwrap().t_exposed;
+        if frame == odd {
+            let t_frame: f64 = row[0].parse().unwrap();
+            assert!((truth - t_frame).abs() > 3e-3);
+            assert!(
+                (t - truth).abs() < within,
+                "frame {odd} timed {t} s, exposed at {truth} s"
+            );
+        } else {
+            assert!(
+                (t - truth).abs() < 1e-6,
+                "frame {frame} timed {t} s, exposed at {truth} s"
+            );
+        }
+    }
+    run
 }
 
 /// The floors on a render filmed by a phone held in a hand, and the camera's shift of every frame
