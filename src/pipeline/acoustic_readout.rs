@@ -1,4 +1,5 @@
-//! The readout the sound's restitution picks where the flights leave it loose (issue 13).
+//! The readout the sound's restitution picks where the flights leave it loose (issue 13), and
+//! the sound's r as a check on r̂ whatever the readout ([`sound_disagreement`]).
 //!
 //! A drag bends a flight much as a readout does, so with the drag fitted from the same flights
 //! τ̂ is known to a few ms only ([`super::timing::estimate`]), and along that valley r̂ moves:
@@ -38,20 +39,30 @@ const AGREEMENT_SD_FLOOR: f64 = 1e-3;
 /// before and after them (the first impact's flight before is the drop, and the last estimated
 /// may have none after); None with fewer than two, or without the sound's r.
 pub fn agreement(a: &Analysis) -> Option<Agreement> {
+    let differences: Vec<f64> = matched_r(a).iter().map(|(r, s)| r - s).collect();
+    agreement_of(&differences)
+}
+
+/// (r̂, r_sound) of each impact the final estimate uses that the sound times with a flight
+/// before and after it: the sound's r is that of the pair of flights that meet at it, found by
+/// their durations (the sound's r may time more impacts than the observer estimates), with the
+/// drag when the analysis has drag.
+fn matched_r(a: &Analysis) -> Vec<(f64, f64)> {
     let sound = if a.drag.k_per_m > 0.0 {
         a.acoustic_with_drag.as_ref()
     } else {
         a.acoustic.as_ref()
-    }?;
+    };
+    let Some(sound) = sound else {
+        return Vec::new();
+    };
     let heard: Vec<f64> = a
         .impacts
         .iter()
         .filter(|e| e.impact.source == Source::Audio)
         .filter_map(|e| e.impact.audio_time_s)
         .collect();
-    // An impact's r from the sound is that of the pair of flights that meet at it, found by
-    // their durations (the sound's r may time more impacts than the observer estimates).
-    let differences: Vec<f64> = verdict::used(&a.impacts)
+    verdict::used(&a.impacts)
         .iter()
         .filter_map(|e| {
             let t = e.impact.audio_time_s?;
@@ -62,11 +73,44 @@ pub fn agreement(a: &Analysis) -> Option<Agreement> {
                 .flight_times_s
                 .windows(2)
                 .position(|w| same(w[0], before) && same(w[1], after))?;
-            Some(e.r_hat? - sound.per_bounce.get(m)?)
+            Some((e.r_hat?, *sound.per_bounce.get(m)?))
         })
-        .filter(|d| d.is_finite())
-        .collect();
-    agreement_of(&differences)
+        .filter(|(r, s)| r.is_finite() && s.is_finite())
+        .collect()
+}
+
+/// Why r̂ is in doubt, when the sound's r of the impacts it rests on lies outside r̂'s interval
+/// by more than either's uncertainty allows: beyond three sds of r̂ on that side (the 95 %
+/// interval's half-width there, scaled from 1.96 sds to 3) and three of the sound's own (the
+/// spread of its per-bounce r over √n, at least [`AGREEMENT_SD_FLOOR`]). The sound never saw
+/// the shutter, the scheme or the picture, so two measures of one r that far apart mean the
+/// track's is wrong (`--scheme euler` at 60 fps reads r̂ 0.12 low), or the sound's impacts are
+/// not the ball's. None with fewer than two such impacts, or without an interval.
+pub fn sound_disagreement(a: &Analysis) -> Option<String> {
+    let (r, ci) = (a.restitution?, a.intervals.restitution_ci95?);
+    let sounds: Vec<f64> = matched_r(a).iter().map(|p| p.1).collect();
+    let (mean, sd) = outside_interval(r, ci, &sounds)?;
+    Some(format!(
+        "the sound's r of the {} impacts r̂ rests on is {mean:.3} ± {sd:.3}, outside r̂'s interval [{:.3}, {:.3}] by more than either's uncertainty: the sound is immune to the camera, so the track's r̂ is wrong (the scheme, the impact times, the surface) or the sounds are not the ball's",
+        sounds.len(),
+        ci[0],
+        ci[1]
+    ))
+}
+
+/// The sound's r (mean, sd) where its per-bounce values `sounds` lie outside r̂'s 95 % interval
+/// `ci` about `r` as [`sound_disagreement`] says; None within it, or with fewer than two.
+fn outside_interval(r: f64, ci: [f64; 2], sounds: &[f64]) -> Option<(f64, f64)> {
+    let n = sounds.len();
+    if n < 2 {
+        return None;
+    }
+    let mean = sounds.iter().sum::<f64>() / n as f64;
+    let var = sounds.iter().map(|s| (s - mean).powi(2)).sum::<f64>() / (n - 1) as f64;
+    let sd = (var / n as f64).sqrt().max(AGREEMENT_SD_FLOOR);
+    let side = if mean > r { ci[1] - r } else { r - ci[0] };
+    let limit = 3.0 / verdict::Z95 * side.max(0.0) + 3.0 * sd;
+    ((mean - r).abs() > limit).then_some((mean, sd))
 }
 
 /// The mean of `differences`, its sd (the spread over √n, at least [`AGREEMENT_SD_FLOOR`]).
@@ -219,6 +263,25 @@ pub fn warning(prior: &str, prior_s: f64, prior_sd_s: f64, a: &AcousticReadout) 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_sound_outside_the_interval_by_more_than_either_uncertainty_is_a_disagreement() {
+        // r̂ 0.6885 [0.643, 0.749] (the paper's scheme at 60 fps) against a sound that says 0.8:
+        // 0.112 away, where three sds of r̂ on that side are 0.093 and the sound's 0.003.
+        let ci = [0.643, 0.749];
+        let found = outside_interval(0.6885, ci, &[0.8, 0.8005, 0.7995, 0.8]);
+        let (mean, sd) = found.expect("a disagreement");
+        assert!((mean - 0.8).abs() < 1e-9 && (sd - AGREEMENT_SD_FLOOR).abs() < 1e-12);
+        // Just outside the 95 % interval is no disagreement: three sds of each reach 0.784.
+        assert!(outside_interval(0.6885, ci, &[0.77, 0.77]).is_none());
+        // A sound that scatters widely is less sure: 0.80 ± 0.03 reaches back inside.
+        assert!(outside_interval(0.6885, ci, &[0.74, 0.86, 0.80]).is_none());
+        // Below the interval, on the lower side's width: three sds of each reach 0.616.
+        assert!(outside_interval(0.6885, ci, &[0.60, 0.60]).is_some());
+        assert!(outside_interval(0.6885, ci, &[0.63, 0.63]).is_none());
+        // One impact says too little.
+        assert!(outside_interval(0.6885, ci, &[0.8]).is_none());
+    }
 
     fn agree(difference: f64, sd: f64) -> Agreement {
         Agreement {

@@ -470,11 +470,13 @@ pub fn analyze_with_camera(
     let weighed = readout_by_acoustic_r(&analysis, &probed, plain.as_ref(), &|t| {
         run_at(t, &analysis.timing)
     });
+    let mut sound_doubted = false;
     let weighed = match weighed {
         Some(Ok(a)) => Some(a),
         Some(Err(disagreement)) => {
             // Two measures of the same r that no readout reconciles: the result is in doubt.
             analysis.verdict.doubt(disagreement);
+            sound_doubted = true;
             None
         }
         None => None,
@@ -497,6 +499,12 @@ pub fn analyze_with_camera(
     }
     for other in &probed {
         widen_for_readout(&mut analysis, other);
+    }
+    // Whatever the readout: the sound's r against r̂'s final interval.
+    if !sound_doubted {
+        if let Some(reason) = acoustic_readout::sound_disagreement(&analysis) {
+            analysis.verdict.doubt(reason);
+        }
     }
     analysis.warnings.extend(warnings);
     Ok(analysis)

@@ -52,7 +52,7 @@ const BOOTSTRAP_SEED: u64 = 20261215;
 /// From this many impacts the interval is a bootstrap over them.
 const BOOTSTRAP_MIN: usize = 3;
 /// The 97.5 % point of the normal distribution.
-const Z95: f64 = 1.959964;
+pub(super) const Z95: f64 = 1.959964;
 
 fn median(v: &mut [f64]) -> f64 {
     v.sort_by(|a, b| a.total_cmp(b));

@@ -530,10 +530,13 @@ fn known_alpha_uses_observer_16_and_the_euler_scheme_is_selectable() {
     );
     assert!((num(s, "alpha_deg") - 8.0).abs() < 1e-9);
     assert!(s["settings"]["observer"].as_str().unwrap().contains("(16)"));
-    // The paper's Euler scheme runs (its bias at low rates is ERRATA E11; no floor asserted).
-    let e = analyze("level_240fps_720p.mp4", &["--scheme", "euler"]);
+    // The paper's Euler scheme runs (its bias at low rates is ERRATA E11: r̂ 0.754 for 0.8
+    // here), and the sound's r, beyond r̂'s interval, makes the result doubtful.
+    let e = analyze_doubtful("level_240fps_720p.mp4", &["--scheme", "euler"]);
     assert_eq!(e.summary["settings"]["scheme"], "euler");
     assert!(e.summary["restitution"].as_f64().is_some());
+    let reasons = e.summary["verdict"]["reasons"].to_string();
+    assert!(reasons.contains("outside r̂'s interval"), "{reasons}");
 }
 
 fn fails(args: &[&std::ffi::OsStr]) -> (String, i32) {

@@ -233,6 +233,17 @@ fn a_sound_that_disagrees_whatever_the_readout_does_not_choose_it_and_makes_the_
 }
 
 #[test]
+fn a_sound_outside_r_hats_interval_makes_the_result_doubtful_whatever_the_readout() {
+    // The paper's scheme on the global-shutter render: no loose readout for the sound's r to
+    // weigh, r̂ 0.6885 [0.643, 0.749] for 0.8 was `ok`. The sound's r of the impacts it rests on,
+    // 0.800, lies beyond three sds of r̂: doubtful, exit code 3.
+    let run = crate::analyze::analyze_doubtful(&landscape(0), &["--scheme", "euler"]);
+    assert_sound_disagrees(&run);
+    let ci = &run.summary["restitution_ci95"];
+    assert!(num(&ci[1]) < 0.8, "{ci}");
+}
+
+#[test]
 fn a_table_tennis_ball_through_a_rolling_shutter_is_read_right_whichever_way_up() {
     // A real table-tennis ball has a drag (here v_t 9 m/s, k = 0.121 /m) and a phone a readout
     // (12 ms). Read down the frame, the readout undoes part of the drag's bend; read up it (a
@@ -269,12 +280,13 @@ fn a_table_tennis_ball_through_a_rolling_shutter_is_read_right_whichever_way_up(
 #[test]
 fn without_the_correction_the_bias_is_reported_and_at_no_readout_nothing_changes() {
     // Timed at its frames and with the sound where the container puts it, r̂ is low by about
-    // (1 + r)·r·|v|·τ/H.
-    let raw = analyze(
+    // (1 + r)·r·|v|·τ/H, and the sound's r, beyond r̂'s interval, makes it doubtful.
+    let raw = crate::analyze::analyze_doubtful(
         &landscape(16),
         &["--drag", "none", "--readout", "none", "--sync", "none"],
     );
     assert!(R - r_hat(&raw) > 0.03, "r̂ {}", r_hat(&raw));
+    assert_sound_disagrees(&raw);
     // Most of that is the track's impacts coming early against the sound, by the readout's
     // delay at the ball's row: the offset the analysis measures and removes. The flights' shape
     // is still bent: α̂ stays off by more than the 0.3°.
@@ -449,11 +461,20 @@ fn the_readout_a_file_states_is_used() {
         &["--readout", "none"],
     );
     assert_eq!(none.summary["timing"]["readout_source"], "none");
-    let raw = analyze(
+    let raw = crate::analyze::analyze_doubtful(
         "rs_plate5_60fps_1080p_16ms_tagged.mov",
         &["--readout", "none", "--sync", "none"],
     );
     assert!(R - r_hat(&raw) > 0.03, "r̂ {}", r_hat(&raw));
+    assert_sound_disagrees(&raw);
+}
+
+/// The verdict of `run` is doubtful for the sound's r lying beyond r̂'s interval.
+fn assert_sound_disagrees(run: &Run) {
+    let v = &run.summary["verdict"];
+    assert_eq!(v["status"], "doubtful", "{v}");
+    let reasons = v["reasons"].to_string();
+    assert!(reasons.contains("outside r̂'s interval"), "{v}");
 }
 
 #[test]
