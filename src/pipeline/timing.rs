@@ -630,10 +630,10 @@ pub enum OddCause {
 ///   within [`ODD_ACROSS_SD`] of the track's scatter there, so its place is the ball's on the
 ///   same arc at another time, under half a frame interval away. It is timed where the arc puts
 ///   it. Elsewhere an offset along the motion alone is more often the tracker's than the
-///   clock's (a blur streak is cut along the motion): on 12 of the 56 fixture videos, renders
-///   whose frames are all on time, one to six frames lie so, 0.4–4.3 px off, and timing them by
-///   their arcs moved r̂ by up to 0.013. A detection off across the motion too (another
-///   object, a cut blob) keeps its frame's time.
+///   clock's (a blur streak is cut along the motion): on 12 of the 56 fixture videos, one to six
+///   frames that were exposed on time lie so, 0.4–4.3 px off, and timing them by their arcs
+///   moved r̂ by up to 0.013. A detection off across the motion too (another object, a cut
+///   blob) keeps its frame's time.
 pub fn odd_frames(
     detections: &[(f64, usize, crate::track::Detection)],
     impacts: &[f64],
