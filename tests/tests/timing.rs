@@ -79,6 +79,9 @@ fn a_landscape_rolling_shutter_is_estimated_from_the_flights_and_corrected() {
         );
         let ci = &run.summary["restitution_ci95"];
         assert!(num(&ci[0]) <= R && R <= num(&ci[1]), "τ {tau}: {ci}");
+        // The acoustic r, exact on the 5° plate without drag, agrees.
+        let gap = num(&t["acoustic_difference"]);
+        assert!(gap.abs() < 0.005, "τ {tau}: acoustic r − r̂ {gap}");
         let stem = landscape(tau).replace(".mp4", "");
         assert_every_heard_impact_used(&run.summary, &truth(&stem).0, 1e-3);
         // Timed at its frames, the track's impacts come early by the readout's delay at the
@@ -287,6 +290,8 @@ fn without_the_correction_the_bias_is_reported_and_at_no_readout_nothing_changes
     );
     assert!(R - r_hat(&raw) > 0.03, "r̂ {}", r_hat(&raw));
     assert_sound_disagrees(&raw);
+    let gap = num(&raw.summary["timing"]["acoustic_difference"]);
+    assert!(gap > 0.03, "acoustic r − r̂ {gap}");
     // Most of that is the track's impacts coming early against the sound, by the readout's
     // delay at the ball's row: the offset the analysis measures and removes. The flights' shape
     // is still bent: α̂ stays off by more than the 0.3°.
