@@ -48,12 +48,7 @@ pub fn agreement(a: &Analysis) -> Option<Agreement> {
 /// their durations (the sound's r may time more impacts than the observer estimates), with the
 /// drag when the analysis has drag.
 fn matched_r(a: &Analysis) -> Vec<(f64, f64)> {
-    let sound = if a.drag.k_per_m > 0.0 {
-        a.acoustic_with_drag.as_ref()
-    } else {
-        a.acoustic.as_ref()
-    };
-    let Some(sound) = sound else {
+    let Some(sound) = a.acoustic_as_modelled() else {
         return Vec::new();
     };
     let heard: Vec<f64> = a
@@ -101,13 +96,12 @@ pub fn sound_disagreement(a: &Analysis) -> Option<String> {
 /// The sound's r (mean, sd) where its per-bounce values `sounds` lie outside r̂'s 95 % interval
 /// `ci` about `r` as [`sound_disagreement`] says; None within it, or with fewer than two.
 fn outside_interval(r: f64, ci: [f64; 2], sounds: &[f64]) -> Option<(f64, f64)> {
-    let n = sounds.len();
-    if n < 2 {
-        return None;
-    }
-    let mean = sounds.iter().sum::<f64>() / n as f64;
-    let var = sounds.iter().map(|s| (s - mean).powi(2)).sum::<f64>() / (n - 1) as f64;
-    let sd = (var / n as f64).sqrt().max(AGREEMENT_SD_FLOOR);
+    // The same mean and sd over √n as an agreement's, of the sound's values.
+    let Agreement {
+        difference: mean,
+        sd,
+        ..
+    } = agreement_of(sounds)?;
     let side = if mean > r { ci[1] - r } else { r - ci[0] };
     let limit = 3.0 / verdict::Z95 * side.max(0.0) + 3.0 * sd;
     ((mean - r).abs() > limit).then_some((mean, sd))

@@ -239,6 +239,18 @@ pub struct Analysis {
     pub warnings: Vec<String>,
 }
 
+impl Analysis {
+    /// The sound's r the track's is compared with: with the drag's shorter flights undone when
+    /// the analysis has drag.
+    pub fn acoustic_as_modelled(&self) -> Option<&AcousticRestitution> {
+        if self.drag.k_per_m > 0.0 {
+            self.acoustic_with_drag.as_ref()
+        } else {
+            self.acoustic.as_ref()
+        }
+    }
+}
+
 fn median(v: &[f64]) -> Option<f64> {
     if v.is_empty() {
         return None;

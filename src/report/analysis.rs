@@ -122,15 +122,9 @@ fn timing_summary(a: &Analysis) -> Value {
     // The acoustic r never saw the shutter: the cross-check where it applies. Without drag the
     // flight-time ratios are exact on a plane at any angle (a flight lasts 2 v_n / (g cos α));
     // the drag's version models a vertical flight, so it is given on a level floor only.
-    let with_drag = a.drag.k_per_m > 0.0;
-    let acoustic = if with_drag {
-        a.acoustic_with_drag.as_ref()
-    } else {
-        a.acoustic.as_ref()
-    };
     let level = a.alpha_rad.is_some_and(|al| al.abs() <= 2f64.to_radians());
-    let acoustic_difference = match (acoustic, a.restitution) {
-        (Some(ac), Some(r)) if level || !with_drag => Some(ac.r - r),
+    let acoustic_difference = match (a.acoustic_as_modelled(), a.restitution) {
+        (Some(ac), Some(r)) if level || a.drag.k_per_m == 0.0 => Some(ac.r - r),
         _ => None,
     };
     json!({

@@ -709,23 +709,31 @@ fn a_separate_sound_file_is_used() {
 fn real_thrown_balls_show_no_impact() {
     // The two real clips of fixtures/real/ (thrown balls, no bounce): the track's own search
     // for velocity jumps must find none, so the analysis stops with its message and the track.
-    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("fixtures/real");
     for name in [
         "tracker_balltoss_noBounce.mp4",
         "tennisball_toss_noBounce_divita.mp4",
     ] {
-        let video = root.join(name);
-        let dir = tempfile::tempdir().unwrap();
-        let (err, code) = fails(&[
-            "analyze".as_ref(),
-            video.as_os_str(),
-            "--out".as_ref(),
-            dir.path().as_os_str(),
-        ]);
-        assert_eq!(code, 2);
-        assert!(err.contains("0 impact(s) found"), "{name}: {err}");
-        assert!(dir.path().join("track.csv").exists());
+        analyze_without_impact(name);
     }
+}
+
+/// `ricochet analyze` on the real clip `name` of fixtures/real/, which has no bounce: exit code
+/// 2 with the message, and the track written. Its stderr, and the folder it wrote.
+fn analyze_without_impact(name: &str) -> (String, tempfile::TempDir) {
+    let video = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("fixtures/real")
+        .join(name);
+    let dir = tempfile::tempdir().unwrap();
+    let (err, code) = fails(&[
+        "analyze".as_ref(),
+        video.as_os_str(),
+        "--out".as_ref(),
+        dir.path().as_os_str(),
+    ]);
+    assert_eq!(code, 2, "{name}: {err}");
+    assert!(err.contains("0 impact(s) found"), "{name}: {err}");
+    assert!(dir.path().join("track.csv").exists());
+    (err, dir)
 }
 
 #[test]
@@ -736,16 +744,7 @@ fn the_tennis_balls_track_timed_by_the_analysis_is_a_parabola_within_two_pixels(
     // it); the camera is steady (the picture's edges within 0.3 px) and its centroid without
     // thresholds is where the tracker puts it. Its place is the ball's at a later time: the
     // analysis times it there, and the parabola through the track so timed leaves under 2 px.
-    let video = Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("fixtures/real/tennisball_toss_noBounce_divita.mp4");
-    let dir = tempfile::tempdir().unwrap();
-    let (err, code) = fails(&[
-        "analyze".as_ref(),
-        video.as_os_str(),
-        "--out".as_ref(),
-        dir.path().as_os_str(),
-    ]);
-    assert_eq!(code, 2, "{err}");
+    let (err, dir) = analyze_without_impact("tennisball_toss_noBounce_divita.mp4");
     assert!(err.contains("frame 26 shows the ball"), "{err}");
     let timed = |column: &str| -> Vec<ricochet::track::clean::TrackRow> {
         let mut rdr = csv::Reader::from_path(dir.path().join("track.csv")).unwrap();
