@@ -684,7 +684,7 @@ impl VideoReader {
                             .extend_from_slice(std::slice::from_raw_parts(at, bytes));
                     }
                 }
-                yuv_change_and_keep(&mut self.prev_rows, &self.sample, sw, shift_w)
+                yuv_change_and_keep(&mut self.prev_rows, &mut self.sample, sw, shift_w)
             },
             None => {
                 let bgr = pixels.rows(0, sh);
@@ -692,7 +692,7 @@ impl VideoReader {
                     self.sample
                         .extend_from_slice(&bgr[r * sw * 3..(r + 1) * sw * 3]);
                 }
-                change_and_keep(&mut self.prev_rows, &self.sample)
+                change_and_keep(&mut self.prev_rows, &mut self.sample)
             }
         };
         let c = &mut self.changes;
@@ -746,21 +746,21 @@ const CHANGE_FLOOR: u8 = 2;
 /// How much a frame's sampled bytes changed from the kept ones (the sum of the byte differences
 /// beyond [`CHANGE_FLOOR`]; None when nothing comparable was kept), keeping the new ones in their
 /// place: one pass.
-fn change_and_keep(kept: &mut Vec<u8>, sample: &[u8]) -> Option<u64> {
+fn change_and_keep(kept: &mut Vec<u8>, sample: &mut Vec<u8>) -> Option<u64> {
     compare_and_keep(kept, sample, floored_difference)
 }
 
 /// `change(kept, sample)` where the kept bytes are comparable with the sample's (as many, and
-/// some), then the sample kept in their place.
+/// some), then the sample kept in their place: the two buffers are swapped, not copied (the
+/// sampled rows of a 1080p frame are half a megabyte), so `sample` holds the old bytes after.
 fn compare_and_keep(
     kept: &mut Vec<u8>,
-    sample: &[u8],
+    sample: &mut Vec<u8>,
     change: impl FnOnce(&[u8], &[u8]) -> u64,
 ) -> Option<u64> {
     let comparable = kept.len() == sample.len() && !sample.is_empty();
     let measured = comparable.then(|| change(kept, sample));
-    kept.clear();
-    kept.extend_from_slice(sample);
+    std::mem::swap(kept, sample);
     measured
 }
 
@@ -808,7 +808,12 @@ const CHROMA_BGR_1024: u64 = 2467;
 /// BGR frame. This bounds the BGR frame's own sum from above (the planes' changes are added
 /// where a pixel's may cancel), by a like factor for consecutive frames, which is what the
 /// duplicate rule compares.
-fn yuv_change_and_keep(kept: &mut Vec<u8>, sample: &[u8], w: usize, shift_w: u8) -> Option<u64> {
+fn yuv_change_and_keep(
+    kept: &mut Vec<u8>,
+    sample: &mut Vec<u8>,
+    w: usize,
+    shift_w: u8,
+) -> Option<u64> {
     let cw = w.div_ceil(1 << shift_w);
     let row = w + 2 * cw;
     let covered = 1u64 << shift_w;
@@ -849,25 +854,25 @@ mod tests {
         let (w, row) = (8, 16);
         let before = vec![100u8; 2 * row];
         let mut kept = Vec::new();
-        assert_eq!(yuv_change_and_keep(&mut kept, &before, w, 1), None);
-        assert_eq!(yuv_change_and_keep(&mut kept, &before, w, 1), Some(0));
+        let change = |kept: &mut Vec<u8>, sample: &[u8]| {
+            yuv_change_and_keep(kept, &mut sample.to_vec(), w, 1)
+        };
+        assert_eq!(change(&mut kept, &before), None);
+        assert_eq!(change(&mut kept, &before), Some(0));
         // Three luma pixels 10 levels up: 3 × 8 levels beyond the floor, 3 × 1.164 BGR levels
         // each.
         let mut luma = before.clone();
         luma[..3].fill(110);
-        assert_eq!(
-            yuv_change_and_keep(&mut kept, &luma, w, 1),
-            Some(LUMA_BGR_1024 * 24 / 1024)
-        );
+        assert_eq!(change(&mut kept, &luma), Some(LUMA_BGR_1024 * 24 / 1024));
         assert_eq!(kept, luma, "the new rows are kept");
         // One U sample of the second row 12 levels down: it covers two pixels of the row.
         let mut chroma = luma.clone();
         chroma[row + w] = 88;
         assert_eq!(
-            yuv_change_and_keep(&mut kept, &chroma, w, 1),
+            change(&mut kept, &chroma),
             Some(CHROMA_BGR_1024 * 2 * 10 / 1024)
         );
         // Rows of another size are not comparable.
-        assert_eq!(yuv_change_and_keep(&mut kept, &chroma[..row], w, 1), None);
+        assert_eq!(change(&mut kept, &chroma[..row]), None);
     }
 }
