@@ -258,12 +258,82 @@ fn bench_warp(c: &mut Criterion) {
     g.finish();
 }
 
+/// The tracker's whole-frame search, once a frame while it has no track (every frame a ball is
+/// held for): the foreground on its grid (every 2nd pixel at 720p) and its blobs; and, beside
+/// it, OpenCV's `connectedComponentsWithStats` on the same grid's mask (the kernel that would do
+/// the grouping, measured slower than the grouping it would replace).
+fn bench_search(c: &mut Criterion) {
+    use ricochet::track::background::Background;
+    use ricochet::track::blobs::{components, foreground_blobs};
+    use ricochet::track::Image;
+    let (w, h) = (1280, 720);
+    let bgr: Vec<u8> = (0..3 * w * h)
+        .map(|i| ((i / 3 % w / 7 + i / 3 / w / 5 + i % 3 * 40) % 200) as u8)
+        .collect();
+    // A ball and a hand below it, in front of the background.
+    let mut frame = bgr.clone();
+    for y in 0..h {
+        for x in 0..w {
+            let ball = (x as f64 - 640.0).powi(2) + (y as f64 - 200.0).powi(2) < 400.0;
+            let hand = (600..760).contains(&x) && (210..330).contains(&y) && (x + y) % 13 != 0;
+            if ball || hand {
+                frame[3 * (y * w + x)..3 * (y * w + x) + 3].copy_from_slice(&[250, 170, 90]);
+            }
+        }
+    }
+    let bg = Background {
+        bgr,
+        width: w,
+        height: h,
+        noise: 2.0,
+    };
+    let img = Image::new(&frame, w, h).expect("a whole frame");
+    let mut g = c.benchmark_group("search_720p");
+    g.throughput(Throughput::Elements((w * h) as u64));
+    g.bench_function("foreground_blobs", |b| {
+        b.iter(|| foreground_blobs(black_box(&img), &bg, 2, 25))
+    });
+    let (gw, gh) = (w / 2, h / 2);
+    let mask: Vec<bool> = (0..gw * gh)
+        .map(|i| {
+            let (x, y) = (2 * (i % gw) + 1, 2 * (i / gw) + 1);
+            frame[3 * (y * w + x)] != bg.bgr[3 * (y * w + x)]
+        })
+        .collect();
+    g.bench_function("components_rust", |b| {
+        b.iter(|| components(black_box(&mask), gw, gh))
+    });
+    #[cfg(feature = "video")]
+    {
+        use opencv::core::{Mat, CV_32S};
+        let bytes: Vec<u8> = mask.iter().map(|&m| 255 * m as u8).collect();
+        g.bench_function("components_opencv", |b| {
+            b.iter(|| {
+                let m = Mat::new_rows_cols_with_bytes::<u8>(gh as i32, gw as i32, &bytes)
+                    .expect("the mask as a Mat");
+                let (mut labels, mut stats, mut centres) =
+                    (Mat::default(), Mat::default(), Mat::default());
+                opencv::imgproc::connected_components_with_stats(
+                    &m,
+                    &mut labels,
+                    &mut stats,
+                    &mut centres,
+                    8,
+                    CV_32S,
+                )
+            })
+        });
+    }
+    g.finish();
+}
+
 criterion_group!(
     benches,
     bench_observer,
     bench_solver,
     bench_impacts,
     bench_analysis,
-    bench_warp
+    bench_warp,
+    bench_search
 );
 criterion_main!(benches);

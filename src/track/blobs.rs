@@ -192,16 +192,24 @@ pub struct Component {
 }
 
 /// Connected components (8-neighbour) of `mask` (row-major, `w` × `h`), as bounding boxes in
-/// mask coordinates and member counts.
+/// mask coordinates and member counts, in the order of their first cell.
 pub fn components(mask: &[bool], w: usize, h: usize) -> Vec<Component> {
-    let mut seen = vec![false; mask.len()];
+    components_taking(&mut mask.to_vec(), w, h)
+}
+
+/// [`components`], clearing each cell of `mask` as its component takes it (no second mask of
+/// what was seen: the whole-frame search's is 230 000 cells at 720p).
+fn components_taking(mask: &mut [bool], w: usize, h: usize) -> Vec<Component> {
     let mut out = Vec::new();
+    if mask.len() < w * h {
+        return out;
+    }
     let mut stack = Vec::new();
-    for start in 0..mask.len() {
-        if !mask[start] || seen[start] {
-            continue;
-        }
-        seen[start] = true;
+    let mut from = 0;
+    while let Some(k) = mask[from..].iter().position(|&m| m) {
+        let start = from + k;
+        from = start + 1;
+        mask[start] = false;
         stack.push(start);
         let (mut x0, mut y0, mut x1, mut y1, mut count) = (usize::MAX, usize::MAX, 0, 0, 0);
         while let Some(i) = stack.pop() {
@@ -211,15 +219,11 @@ pub fn components(mask: &[bool], w: usize, h: usize) -> Vec<Component> {
             y0 = y0.min(y);
             x1 = x1.max(x + 1);
             y1 = y1.max(y + 1);
-            for dy in -1i64..=1 {
-                for dx in -1i64..=1 {
-                    let (nx, ny) = (x as i64 + dx, y as i64 + dy);
-                    if nx < 0 || ny < 0 || nx >= w as i64 || ny >= h as i64 {
-                        continue;
-                    }
-                    let j = ny as usize * w + nx as usize;
-                    if mask[j] && !seen[j] {
-                        seen[j] = true;
+            for ny in y.saturating_sub(1)..(y + 2).min(h) {
+                for nx in x.saturating_sub(1)..(x + 2).min(w) {
+                    let j = ny * w + nx;
+                    if mask[j] {
+                        mask[j] = false;
                         stack.push(j);
                     }
                 }
@@ -235,6 +239,8 @@ pub fn components(mask: &[bool], w: usize, h: usize) -> Vec<Component> {
 
 /// Foreground blobs of the whole frame on a grid of `step` pixels: cells whose pixel differs
 /// from the background by more than `threshold` in some channel, grouped; boxes in pixels.
+/// Each cell's pixel is the middle of its `step` × `step` square (the last row's and column's
+/// clamped into the frame).
 pub fn foreground_blobs(
     img: &Image<'_>,
     bg: &Background,
@@ -242,25 +248,206 @@ pub fn foreground_blobs(
     threshold: u8,
 ) -> Vec<Component> {
     let step = step.max(1);
-    let (gw, gh) = (img.width.div_ceil(step), img.height.div_ceil(step));
+    let (w, h) = (img.width, img.height);
+    if bg.bgr.len() != img.bgr.len() || img.bgr.len() != 3 * w * h || w == 0 || h == 0 {
+        return Vec::new();
+    }
+    let (gw, gh) = (w.div_ceil(step), h.div_ceil(step));
     let mut mask = vec![false; gw * gh];
-    for gy in 0..gh {
-        let y = (gy * step + step / 2).min(img.height - 1);
-        for gx in 0..gw {
-            let x = (gx * step + step / 2).min(img.width - 1);
-            mask[gy * gw + gx] = fg_diff(img, bg, x, y) > threshold;
+    // A sampled row's byte differences first, all of them (a loop the compiler vectorises),
+    // then each cell's largest channel.
+    let mut diff = vec![0u8; 3 * w];
+    let differs = |d: &[u8]| d[0].max(d[1]).max(d[2]) > threshold;
+    let middle = 3 * (step / 2);
+    for (gy, cells) in mask.chunks_exact_mut(gw).enumerate() {
+        let y = (gy * step + step / 2).min(h - 1);
+        let rows = 3 * w * y..3 * w * (y + 1);
+        for (d, (p, b)) in diff
+            .iter_mut()
+            .zip(img.bgr[rows.clone()].iter().zip(&bg.bgr[rows]))
+        {
+            *d = p.abs_diff(*b);
+        }
+        // The cells whose square is whole, then the last one, clamped.
+        let whole = w / step;
+        for (cell, square) in cells.iter_mut().zip(diff.chunks_exact(3 * step)) {
+            *cell = differs(&square[middle..middle + 3]);
+        }
+        if whole < gw {
+            let x = (whole * step + step / 2).min(w - 1);
+            cells[whole] = differs(&diff[3 * x..3 * x + 3]);
         }
     }
-    components(&mask, gw, gh)
+    components_taking(&mut mask, gw, gh)
         .into_iter()
         .map(|c| Component {
             rect: Rect {
                 x0: c.rect.x0 * step,
                 y0: c.rect.y0 * step,
-                x1: (c.rect.x1 * step).min(img.width),
-                y1: (c.rect.y1 * step).min(img.height),
+                x1: (c.rect.x1 * step).min(w),
+                y1: (c.rect.y1 * step).min(h),
             },
             count: c.count,
         })
         .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Bytes from a linear congruential generator seeded with `seed`.
+    fn random_bytes(mut seed: u64) -> impl FnMut() -> u8 {
+        move || {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (seed >> 56) as u8
+        }
+    }
+
+    /// The components of `mask` by repeated relabelling to the smallest neighbouring label
+    /// until nothing changes: slow, and plainly right. Each as (box, count), in the order of
+    /// its first cell.
+    fn naive_components(mask: &[bool], w: usize, h: usize) -> Vec<(Rect, usize)> {
+        let mut label: Vec<usize> = (0..mask.len()).collect();
+        loop {
+            let mut changed = false;
+            for y in 0..h {
+                for x in 0..w {
+                    let i = y * w + x;
+                    if !mask[i] {
+                        continue;
+                    }
+                    for ny in y.saturating_sub(1)..(y + 2).min(h) {
+                        for nx in x.saturating_sub(1)..(x + 2).min(w) {
+                            let j = ny * w + nx;
+                            if mask[j] && label[j] < label[i] {
+                                label[i] = label[j];
+                                changed = true;
+                            }
+                        }
+                    }
+                }
+            }
+            if !changed {
+                break;
+            }
+        }
+        // A component's label is its first cell's index: ascending labels are first-cell order.
+        let mut roots: Vec<usize> = (0..mask.len())
+            .filter(|&i| mask[i] && label[i] == i)
+            .collect();
+        roots.sort_unstable();
+        roots
+            .iter()
+            .map(|&r| {
+                let cells: Vec<usize> = (0..mask.len())
+                    .filter(|&i| mask[i] && label[i] == r)
+                    .collect();
+                let xs = cells.iter().map(|i| i % w);
+                let ys = cells.iter().map(|i| i / w);
+                let rect = Rect {
+                    x0: xs.clone().min().unwrap(),
+                    y0: ys.clone().min().unwrap(),
+                    x1: xs.max().unwrap() + 1,
+                    y1: ys.max().unwrap() + 1,
+                };
+                (rect, cells.len())
+            })
+            .collect()
+    }
+
+    #[test]
+    fn the_components_are_those_of_a_plain_relabelling() {
+        for (seed, density) in [(1, 40u8), (2, 100), (3, 128), (4, 200), (5, 250)] {
+            for (w, h) in [(1, 1), (7, 1), (1, 9), (13, 11), (40, 23)] {
+                let mut next = random_bytes(seed);
+                let mask: Vec<bool> = (0..w * h).map(|_| next() < density).collect();
+                let got: Vec<(Rect, usize)> = components(&mask, w, h)
+                    .into_iter()
+                    .map(|c| (c.rect, c.count))
+                    .collect();
+                assert_eq!(got, naive_components(&mask, w, h), "{w}×{h}, seed {seed}");
+            }
+        }
+        assert!(
+            components(&[true; 3], 2, 2).is_empty(),
+            "a mask shorter than its size"
+        );
+    }
+
+    /// [`foreground_blobs`] as first written: each cell's pixel differed from the background
+    /// pixel by pixel, then grouped.
+    fn naive_blobs(
+        img: &Image<'_>,
+        bg: &Background,
+        step: usize,
+        threshold: u8,
+    ) -> Vec<(Rect, usize)> {
+        let (gw, gh) = (img.width.div_ceil(step), img.height.div_ceil(step));
+        let mut mask = vec![false; gw * gh];
+        for gy in 0..gh {
+            let y = (gy * step + step / 2).min(img.height - 1);
+            for gx in 0..gw {
+                let x = (gx * step + step / 2).min(img.width - 1);
+                mask[gy * gw + gx] = fg_diff(img, bg, x, y) > threshold;
+            }
+        }
+        naive_components(&mask, gw, gh)
+            .into_iter()
+            .map(|(r, n)| {
+                let rect = Rect {
+                    x0: r.x0 * step,
+                    y0: r.y0 * step,
+                    x1: (r.x1 * step).min(img.width),
+                    y1: (r.y1 * step).min(img.height),
+                };
+                (rect, n)
+            })
+            .collect()
+    }
+
+    #[test]
+    fn the_foreground_grid_is_each_cells_middle_pixel_against_the_background() {
+        for (w, h) in [(1, 1), (5, 3), (16, 9), (33, 17)] {
+            let mut next = random_bytes((w * h) as u64);
+            let bgr: Vec<u8> = (0..3 * w * h).map(|_| next() / 2).collect();
+            // A few pixels changed in one channel each, by more or less than the threshold.
+            let mut frame = bgr.clone();
+            for k in (0..frame.len()).step_by(7) {
+                frame[k] = frame[k].saturating_add(next() / 3);
+            }
+            let bg = Background {
+                bgr,
+                width: w,
+                height: h,
+                noise: 0.0,
+            };
+            let img = Image::new(&frame, w, h).unwrap();
+            for step in 1..=4 {
+                for threshold in [0u8, 20, 60] {
+                    let got: Vec<(Rect, usize)> = foreground_blobs(&img, &bg, step, threshold)
+                        .into_iter()
+                        .map(|c| (c.rect, c.count))
+                        .collect();
+                    assert_eq!(
+                        got,
+                        naive_blobs(&img, &bg, step, threshold),
+                        "{w}×{h}, step {step}, threshold {threshold}"
+                    );
+                }
+            }
+            let other = Background {
+                bgr: vec![0; 3 * (w + 1) * h],
+                width: w + 1,
+                height: h,
+                noise: 0.0,
+            };
+            assert!(
+                foreground_blobs(&img, &other, 2, 20).is_empty(),
+                "a background of another size"
+            );
+        }
+    }
 }
