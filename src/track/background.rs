@@ -455,10 +455,11 @@ const LANES: usize = 64;
 
 /// `out[j]` = the median of `frames[k][start + j]` over k (the upper median for an even count).
 ///
-/// Odd–even transposition sort: n rounds of compare-and-swap between neighbours sort n values;
-/// done on [`LANES`] bytes at a time it is several times faster than a selection per byte.
+/// The compare-and-swaps of [`median_network`], done on [`LANES`] bytes at a time: several
+/// times faster than a selection per byte.
 fn median_into(frames: &[&[u8]], start: usize, out: &mut [u8]) {
     let n = frames.len();
+    let network = median_network(n);
     let mut block = vec![[0u8; LANES]; n];
     for (b, dst) in out.chunks_mut(LANES).enumerate() {
         let at = start + b * LANES;
@@ -466,19 +467,63 @@ fn median_into(frames: &[&[u8]], start: usize, out: &mut [u8]) {
         for (row, f) in block.iter_mut().zip(frames) {
             row[..len].copy_from_slice(&f[at..at + len]);
         }
-        for round in 0..n {
-            for k in (round % 2..n.saturating_sub(1)).step_by(2) {
-                let (lo, hi) = block.split_at_mut(k + 1);
-                let (a, b) = (&mut lo[k], &mut hi[0]);
-                for l in 0..LANES {
-                    let (x, y) = (a[l], b[l]);
-                    a[l] = x.min(y);
-                    b[l] = x.max(y);
-                }
+        for &(i, j) in &network {
+            let (lo, hi) = block.split_at_mut(j);
+            let (a, b) = (&mut lo[i], &mut hi[0]);
+            for l in 0..LANES {
+                let (x, y) = (a[l], b[l]);
+                a[l] = x.min(y);
+                b[l] = x.max(y);
             }
         }
         dst.copy_from_slice(&block[n / 2][..len]);
     }
+}
+
+/// The compare-and-swaps (i < j: the smaller value to i) after which wire n/2 of `n` holds their
+/// median (the upper one for an even n).
+///
+/// Batcher's odd–even merge sort of the next power of two, less what cannot change wire n/2:
+/// the wires from n up would hold values above all others (a compare-and-swap with one of them
+/// leaves both as they are), and a compare-and-swap none of whose wires reaches wire n/2 later
+/// is of no use to it. For 15 frames that is 49 of the 105 an odd–even transposition sort
+/// takes.
+fn median_network(n: usize) -> Vec<(usize, usize)> {
+    let size = n.next_power_of_two();
+    let mut all = Vec::new();
+    // Knuth's formulation of the merge sort (TAOCP 5.3.4, Algorithm M).
+    let mut p = 1;
+    while p < size {
+        let mut k = p;
+        while k >= 1 {
+            for j in (k % p..size.saturating_sub(k)).step_by(2 * k) {
+                for i in 0..k.min(size - j - k) {
+                    if (i + j) / (2 * p) == (i + j + k) / (2 * p) {
+                        all.push((i + j, i + j + k));
+                    }
+                }
+            }
+            k /= 2;
+        }
+        p *= 2;
+    }
+    let mut needed = vec![false; size];
+    needed[n / 2] = true;
+    let mut kept: Vec<(usize, usize)> = all
+        .into_iter()
+        .filter(|&(_, j)| j < n)
+        .rev()
+        .filter(|&(i, j)| {
+            let use_it = needed[i] || needed[j];
+            if use_it {
+                needed[i] = true;
+                needed[j] = true;
+            }
+            use_it
+        })
+        .collect();
+    kept.reverse();
+    kept
 }
 
 #[cfg(test)]
@@ -728,6 +773,33 @@ mod tests {
             move_rows(&src, w, h, &pose, 31..40, &mut out);
             assert!(out.iter().all(|&b| b == 9));
         }
+    }
+
+    #[test]
+    fn the_median_network_finds_the_median_of_every_zero_one_input() {
+        // The 0–1 principle: a network of compare-and-swaps puts the k-th smallest value on a
+        // wire for every input iff it does for every input of 0s and 1s; all of them are tried.
+        for n in 1..=16usize {
+            let network = median_network(n);
+            for bits in 0u32..1 << n {
+                let mut wires: Vec<u8> = (0..n).map(|k| (bits >> k & 1) as u8).collect();
+                for &(i, j) in &network {
+                    assert!(i < j && j < n, "n {n}: ({i}, {j})");
+                    let (x, y) = (wires[i], wires[j]);
+                    wires[i] = x.min(y);
+                    wires[j] = x.max(y);
+                }
+                // The (n/2)-th smallest of n bits is 1 iff at most n/2 of them are 0.
+                let zeros = n - bits.count_ones() as usize;
+                assert_eq!(
+                    wires[n / 2],
+                    u8::from(zeros <= n / 2),
+                    "n {n}, bits {bits:b}"
+                );
+            }
+        }
+        assert_eq!(median_network(15).len(), 49);
+        assert!(median_network(1).is_empty());
     }
 
     #[test]
