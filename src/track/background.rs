@@ -491,7 +491,8 @@ fn median_into(frames: &[&[u8]], start: usize, out: &mut [u8]) {
 fn median_network(n: usize) -> Vec<(usize, usize)> {
     let size = n.next_power_of_two();
     let mut all = Vec::new();
-    // Knuth's formulation of the merge sort (TAOCP 5.3.4, Algorithm M).
+    // The merge sort's iterative form (K. E. Batcher, Sorting networks and their applications,
+    // 1968): merges of runs of p, their wires k apart.
     let mut p = 1;
     while p < size {
         let mut k = p;
