@@ -296,14 +296,11 @@ pub fn foreground_blobs(
 mod tests {
     use super::*;
 
-    /// Bytes from a linear congruential generator seeded with `seed`.
-    fn random_bytes(mut seed: u64) -> impl FnMut() -> u8 {
-        move || {
-            seed = seed
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            (seed >> 56) as u8
-        }
+    /// Random bytes, the same for the same `seed`.
+    fn random_bytes(seed: u64) -> impl FnMut() -> u8 {
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+        move || rng.gen()
     }
 
     /// The components of `mask` by repeated relabelling to the smallest neighbouring label
