@@ -1,4 +1,6 @@
-//! Work split over the machine's two cores with scoped threads (pure std), panics passed on.
+//! Work split over the machine's cores: rayon's pool (long-lived threads, so a split costs no
+//! thread start and what a thread caches, the figures' fonts say, is kept), and scoped threads
+//! for the few jobs that run beside the decoder for a whole pass; panics passed on.
 
 /// The result of a scoped thread, its panic resumed on the joining thread.
 pub fn joined<T>(handle: std::thread::ScopedJoinHandle<'_, T>) -> T {
@@ -7,9 +9,9 @@ pub fn joined<T>(handle: std::thread::ScopedJoinHandle<'_, T>) -> T {
         .unwrap_or_else(|p| std::panic::resume_unwind(p))
 }
 
-/// `f` over `0..n`, split in two halves run side by side when there are at least `min_n`
-/// items, and their results joined in order: what `f(0..n)` gives on one thread, when `f` maps
-/// each item on its own.
+/// `f` over `0..n`, split in two halves run side by side (on rayon's pool) when there are at
+/// least `min_n` items, and their results joined in order: what `f(0..n)` gives on one thread,
+/// when `f` maps each item on its own.
 pub fn in_two_halves<T: Send>(
     n: usize,
     min_n: usize,
@@ -19,12 +21,9 @@ pub fn in_two_halves<T: Send>(
         return f(0..n);
     }
     let middle = n / 2;
-    std::thread::scope(|scope| {
-        let second = scope.spawn(|| f(middle..n));
-        let mut all = f(0..middle);
-        all.extend(joined(second));
-        all
-    })
+    let (mut all, second) = rayon::join(|| f(0..middle), || f(middle..n));
+    all.extend(second);
+    all
 }
 
 #[cfg(test)]

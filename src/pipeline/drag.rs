@@ -179,13 +179,14 @@ pub fn flights(points: &[Point], impacts: &[f64], search: &ImpactSearch) -> Vec<
 
 /// The residual sum of squares of every flight fitted with drag k, or None if one cannot be.
 ///
-/// The flights are fitted in two halves side by side (each fit is its own) and summed in order,
-/// as one thread would.
+/// The flights are fitted side by side on rayon's pool, each on its own (so a long flight does
+/// not hold up a half of short ones), and summed in order, as one thread would.
 pub(crate) fn profile(flights: &[Vec<Point>], k: f64) -> Option<f64> {
-    let fit = |f: &Vec<Point>| fit_free_flight(f, k).map(|(_, ss)| ss);
-    let each = crate::parallel::in_two_halves(flights.len(), 2, |r| {
-        flights[r].iter().map(fit).collect::<Vec<Option<f64>>>()
-    });
+    use rayon::prelude::*;
+    let each: Vec<Option<f64>> = flights
+        .par_iter()
+        .map(|f| fit_free_flight(f, k).map(|(_, ss)| ss))
+        .collect();
     each.into_iter().sum()
 }
 

@@ -174,7 +174,27 @@ pub(crate) fn write_analysis_outputs(
     written.push(dir.join("timeseries.csv"));
     out::write_impacts(analysis, &dir.join("impacts.csv")).map_err(&w)?;
     written.push(dir.join("impacts.csv"));
-    written.extend(out::write_figures(analysis, title, dir).map_err(&w)?);
+    // The sound's figure is drawn beside the analysis's two.
+    let audio_figure = || {
+        audio
+            .map(|(t, d)| {
+                let marks = audio_report::AudioMarks {
+                    accepted: analysis
+                        .impacts
+                        .iter()
+                        .filter_map(|e| e.impact.audio_time_s)
+                        .collect(),
+                    rejected: analysis.rejected.iter().map(|r| r.time_s).collect(),
+                    accepted_label: "impact (confirmed by the track)",
+                    rejected_label: "sound rejected (no impact in the track)",
+                };
+                audio_report::write_audio_figure(t, d, &marks, dir)
+            })
+            .transpose()
+    };
+    let (figures, audio_figure) = crate::report::figures::painters()
+        .join(|| out::write_figures(analysis, title, dir), audio_figure);
+    written.extend(figures.map_err(&w)?);
     if let Some(a) = &analysis.acoustic {
         // The acoustic r of each bounce, with its impact speed (the line r(v) rests on them).
         let speeds = analysis
@@ -186,19 +206,7 @@ pub(crate) fn write_analysis_outputs(
             .map_err(&w)?;
         written.push(path);
     }
-    if let Some((t, d)) = audio {
-        let marks = audio_report::AudioMarks {
-            accepted: analysis
-                .impacts
-                .iter()
-                .filter_map(|e| e.impact.audio_time_s)
-                .collect(),
-            rejected: analysis.rejected.iter().map(|r| r.time_s).collect(),
-            accepted_label: "impact (confirmed by the track)",
-            rejected_label: "sound rejected (no impact in the track)",
-        };
-        written.extend(audio_report::write_audio_figure(t, d, &marks, dir).map_err(&w)?);
-    }
+    written.extend(audio_figure.map_err(&w)?.into_iter().flatten());
     Ok(written)
 }
 
@@ -270,6 +278,7 @@ pub fn analyze_to_dir(
     // Made first, so that an unwritable place fails before a long decode; removed again if
     // nothing is written into it (an input that is no video leaves no trace).
     let made_here = !dir.exists();
+    crate::report::figures::warm_fonts();
     ensure_dir(dir).map_err(Failure::at("write"))?;
     let summary_path = remove_old_summary(dir)?;
     let rec = load(
@@ -310,12 +319,10 @@ pub fn analyze_to_dir(
         }),
     };
     // The track's picture needs only the track: drawn while the analysis runs.
-    let (analysed, drawn) = std::thread::scope(|scope| {
-        let drawn = scope.spawn(|| write_track_png(&rec.track, &dir.join("track.png")));
-        let analysed =
-            super::analyze_with_camera(&rec.track.rows, audio, &req.options, Some(&camera));
-        (analysed, crate::parallel::joined(drawn))
-    });
+    let (analysed, drawn) = rayon::join(
+        || super::analyze_with_camera(&rec.track.rows, audio, &req.options, Some(&camera)),
+        || write_track_png(&rec.track, &dir.join("track.png")),
+    );
     let mut analysis = analysed.map_err(Failure::at("analysis"))?;
     if let Some(note) = &rec.audio_note {
         analysis.warnings.insert(0, note.clone());

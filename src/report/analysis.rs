@@ -461,19 +461,28 @@ pub fn write_figures(a: &Analysis, title: &str, dir: &Path) -> Result<Vec<PathBu
     let t0 = a.rows.first().map_or(0.0, |r| r.t_s);
     let t1 = a.rows.last().map_or(1.0, |r| r.t_s).max(t0 + 1e-6);
     let stem = dir.join("estimates");
-    write_both(
-        &stem,
-        (WIDTH, PANEL_HEIGHT * panels.len() as u32),
-        |d| draw_estimates(d, title, t0..t1, &impact_times, &panels),
-        |d| draw_estimates(d, title, t0..t1, &impact_times, &panels),
-    )?;
     let tstem = dir.join("trajectory");
-    write_both(
-        &tstem,
-        (WIDTH, 700),
-        |d| draw_trajectory(d, a, title),
-        |d| draw_trajectory(d, a, title),
-    )?;
+    // The two figures side by side, each as PNG and SVG: four drawings for the two painters.
+    let (estimates, trajectory) = super::figures::painters().join(
+        || {
+            write_both(
+                &stem,
+                (WIDTH, PANEL_HEIGHT * panels.len() as u32),
+                |d| draw_estimates(d, title, t0..t1, &impact_times, &panels),
+                |d| draw_estimates(d, title, t0..t1, &impact_times, &panels),
+            )
+        },
+        || {
+            write_both(
+                &tstem,
+                (WIDTH, 700),
+                |d| draw_trajectory(d, a, title),
+                |d| draw_trajectory(d, a, title),
+            )
+        },
+    );
+    estimates?;
+    trajectory?;
     Ok(vec![
         stem.with_extension("png"),
         stem.with_extension("svg"),

@@ -479,7 +479,7 @@ fn draw_trajectory<DB: DrawingBackend>(
 pub(crate) fn write_both(
     stem: &Path,
     size: (u32, u32),
-    draw_png: impl FnOnce(DrawingArea<BitMapBackend<'_>, Shift>) -> DrawResult<()>,
+    draw_png: impl FnOnce(DrawingArea<BitMapBackend<'_>, Shift>) -> DrawResult<()> + Send,
     draw_svg: impl FnOnce(DrawingArea<SVGBackend<'_>, Shift>) -> DrawResult<()> + Send,
 ) -> Result<()> {
     let png = stem.with_extension("png");
@@ -489,21 +489,45 @@ pub(crate) fn write_both(
         message,
     };
     // Drawn side by side: they are independent, and the rasterised one is the slower.
-    let (png_done, svg_done) = std::thread::scope(|scope| {
-        let svg_done = scope.spawn(|| {
+    let (png_done, svg_done) = painters().join(
+        || {
+            let png_tmp = temp_path(&png);
+            draw_png(BitMapBackend::new(&png_tmp, size).into_drawing_area())
+                .map_err(|m| fail(&png, m))
+                .and_then(|()| commit(&png_tmp, &png))
+        },
+        || {
             let svg_tmp = temp_path(&svg);
             draw_svg(SVGBackend::new(&svg_tmp, size).into_drawing_area())
                 .map_err(|m| fail(&svg, m))
                 .and_then(|()| commit(&svg_tmp, &svg))
-        });
-        let png_tmp = temp_path(&png);
-        let png_done = draw_png(BitMapBackend::new(&png_tmp, size).into_drawing_area())
-            .map_err(|m| fail(&png, m))
-            .and_then(|()| commit(&png_tmp, &png));
-        (png_done, crate::parallel::joined(svg_done))
-    });
+        },
+    );
     png_done?;
     svg_done
+}
+
+/// The two long-lived threads every figure is drawn on. plotters keeps its font per thread and
+/// looks it up again through fontconfig on each new one (about 10 ms; 25 ms for a process's
+/// first), so figures drawn on threads that stay keep their fonts, and two are enough to draw a
+/// PNG and an SVG side by side.
+pub(crate) fn painters() -> &'static rayon::ThreadPool {
+    static PAINTERS: std::sync::OnceLock<rayon::ThreadPool> = std::sync::OnceLock::new();
+    PAINTERS.get_or_init(|| {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(2)
+            .thread_name(|i| format!("ricochet-figures-{i}"))
+            .build()
+            .expect("two threads for the figures")
+    })
+}
+
+/// Loads the figures' font on both [`painters`], in the background: a run that will draw
+/// starts this before it decodes, when a core is partly idle, instead of after its analysis.
+pub fn warm_fonts() {
+    painters().spawn_broadcast(|_| {
+        let _ = FontDesc::from(("sans-serif", 13.0)).box_size("0");
+    });
 }
 
 /// Writes `estimates.png|svg` and, for planar masses, `trajectory.png|svg` into `dir`.
