@@ -240,12 +240,29 @@ pub fn fly_to_each(
     v: [f64; 2],
     offsets: &[f64],
 ) -> Vec<[f64; 2]> {
+    let [each] = fly_each_to_each([g], k, [q], [v], offsets);
+    each
+}
+
+/// [`fly_to_each`] for `M` flights at once (each its own g, start and velocity; the same drag
+/// and offsets), stepped side by side: each flight's arithmetic is exactly what it is alone, and
+/// the flights' independent steps overlap in the processor — how a Jacobian's shifted flights
+/// are flown.
+pub fn fly_each_to_each<const M: usize>(
+    g: [[f64; 2]; M],
+    k: f64,
+    q: [[f64; 2]; M],
+    v: [[f64; 2]; M],
+    offsets: &[f64],
+) -> [Vec<[f64; 2]>; M] {
     let mut order: Vec<usize> = (0..offsets.len()).collect();
     order.sort_by(|&a, &b| offsets[a].total_cmp(&offsets[b]));
-    let mut out = vec![[0.0; 2]; offsets.len()];
+    let mut out: [Vec<[f64; 2]>; M] = std::array::from_fn(|_| vec![[0.0; 2]; offsets.len()]);
     if k == 0.0 {
-        for (o, &s) in out.iter_mut().zip(offsets) {
-            *o = fly(g, 0.0, q, v, s).0;
+        for (l, lane) in out.iter_mut().enumerate() {
+            for (o, &s) in lane.iter_mut().zip(offsets) {
+                *o = fly(g[l], 0.0, q[l], v[l], s).0;
+            }
         }
         return out;
     }
@@ -259,23 +276,29 @@ pub fn fly_to_each(
         };
         let span = offsets[last];
         if span.is_nan() || span.abs() > MAX_FLIGHT_S {
-            for &i in &sweep {
-                out[i] = [f64::NAN; 2];
+            for lane in &mut out {
+                for &i in &sweep {
+                    lane[i] = [f64::NAN; 2];
+                }
             }
             continue;
         }
         let steps = (span.abs() / MAX_STEP_S).ceil().max(1.0);
         let h = span / steps;
-        let (mut s0, mut x0) = (0.0, (q, v));
-        let mut x1 = rk4_step(g, k, q, v, h);
+        let mut s0 = 0.0;
+        let mut x0: [([f64; 2], [f64; 2]); M] = std::array::from_fn(|l| (q[l], v[l]));
+        let mut x1: [([f64; 2], [f64; 2]); M] =
+            std::array::from_fn(|l| rk4_step(g[l], k, q[l], v[l], h));
         for &i in &sweep {
             // The step whose end is at or beyond this offset (by magnitude).
             while (offsets[i] - s0).abs() > h.abs() * (1.0 + 1e-12) {
                 s0 += h;
                 x0 = x1;
-                x1 = rk4_step(g, k, x0.0, x0.1, h);
+                x1 = std::array::from_fn(|l| rk4_step(g[l], k, x0[l].0, x0[l].1, h));
             }
-            out[i] = hermite(x0, x1, h, (offsets[i] - s0) / h);
+            for (l, lane) in out.iter_mut().enumerate() {
+                lane[i] = hermite(x0[l], x1[l], h, (offsets[i] - s0) / h);
+            }
         }
     }
     out
@@ -614,6 +637,38 @@ mod tests {
                 "{s}: {p:?} {direct:?}"
             );
         }
+    }
+
+    #[test]
+    fn flights_flown_together_are_each_exactly_the_flight_flown_alone() {
+        // Offsets both ways, unsorted, one beyond any flight; with drag and without.
+        let offsets = [0.21, -0.13, 0.0, 0.004, -0.3, 0.0625, 0.5];
+        let g = [G, [0.3, -9.7], [-0.2, -9.9]];
+        let q = [[0.0, 0.0], [0.1, 0.2], [-1.0, 0.5]];
+        let v = [[1.0, 2.0], [-0.5, 3.5], [0.0, -1.0]];
+        for k in [0.0, drag_constant(9.0), drag_constant(3.0)] {
+            let together = fly_each_to_each(g, k, q, v, &offsets);
+            for l in 0..3 {
+                let alone = fly_to_each(g[l], k, q[l], v[l], &offsets);
+                // Bit for bit: the Jacobian's shifted flights are those the fit had before.
+                assert_eq!(
+                    together[l]
+                        .iter()
+                        .flatten()
+                        .map(|x| x.to_bits())
+                        .collect::<Vec<_>>(),
+                    alone
+                        .iter()
+                        .flatten()
+                        .map(|x| x.to_bits())
+                        .collect::<Vec<_>>(),
+                    "k {k}, flight {l}"
+                );
+            }
+        }
+        // A flight of no bouncing ball is NaN in every lane.
+        let [a, b] = fly_each_to_each([G; 2], 0.1, [[0.0; 2]; 2], [[1.0, 1.0]; 2], &[61.0]);
+        assert!(a[0][0].is_nan() && b[0][1].is_nan());
     }
 
     #[test]

@@ -7,7 +7,7 @@
 //!
 //! Coordinates are the world's (m, q₁ right, q₂ up) but nothing here depends on it.
 
-use crate::drag::{acceleration, fly, fly_to_each};
+use crate::drag::{acceleration, fly, fly_each_to_each, fly_to_each};
 
 /// One measured position.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -84,9 +84,12 @@ pub fn fit_arc_with_drag(
     // within a few iterations of the flight with drag.
     let start = fit_arc_with_mean_drag(points, accel, drag_k, t_ref)?;
     let offsets: Vec<f64> = points.iter().map(|p| p.t - t_ref).collect();
-    let (p, v) = fit_flight(points, start.v, &|v| {
-        fly_to_each(accel, drag_k, [0.0; 2], *v, &offsets)
-    })?;
+    let (p, v) = fit_flight(
+        points,
+        start.v,
+        &|v| fly_to_each(accel, drag_k, [0.0; 2], *v, &offsets),
+        &|vs| fly_each_to_each([accel; 2], drag_k, [[0.0; 2]; 2], *vs, &offsets),
+    )?;
     let mut fit = ArcFit {
         p,
         v,
@@ -118,14 +121,16 @@ fn fit_arc_with_mean_drag(
 }
 
 /// Gauss–Newton for the parameters θ of a flight whose displacement from its start is
-/// `displacement(θ)` at each point; the start position p enters linearly and is eliminated
-/// (drag does not depend on position). The Jacobian (by forward differences) is computed at the
+/// `displacement(θ)` at each point (`displacements` gives it for N θs at once); the start
+/// position p enters linearly and is eliminated (drag does not depend on position). The
+/// Jacobian (by forward differences, its N shifted flights flown together) is computed at the
 /// start and every third step: drag is a correction to a parabola, so it changes little.
 /// Returns (p, θ).
 fn fit_flight<const N: usize>(
     points: &[Point],
     theta: [f64; N],
     displacement: &dyn Fn(&[f64; N]) -> Vec<[f64; 2]>,
+    displacements: &dyn Fn(&[[f64; N]; N]) -> [Vec<[f64; 2]>; N],
 ) -> Option<([f64; 2], [f64; N])> {
     let n = points.len() as f64;
     // Residuals q − D(θ), centred (the mean is p's), flattened.
@@ -148,12 +153,16 @@ fn fit_flight<const N: usize>(
     for iteration in 0..20 {
         if jacobian.is_none() || iteration % 3 == 0 {
             let mut j = nalgebra::DMatrix::<f64>::zeros(2 * points.len(), N);
-            for c in 0..N {
-                let h = 1e-6 * (1.0 + theta[c].abs());
-                let mut shifted = theta;
-                shifted[c] += h;
-                let (moved, _) = centred_residuals(&displacement(&shifted));
-                let (base, _) = centred_residuals(&d);
+            let steps: [f64; N] = theta.map(|x| 1e-6 * (1.0 + x.abs()));
+            let shifted: [[f64; N]; N] = std::array::from_fn(|c| {
+                let mut t = theta;
+                t[c] += steps[c];
+                t
+            });
+            let (base, _) = centred_residuals(&d);
+            for (c, moved) in displacements(&shifted).iter().enumerate() {
+                let h = steps[c];
+                let (moved, _) = centred_residuals(moved);
                 for (r, (a, b)) in moved.iter().zip(&base).enumerate() {
                     // The residual falls as D rises: J = −∂e/∂θ.
                     j[(r, c)] = (b - a) / h;
@@ -413,9 +422,15 @@ fn fit_free_flight_arc(points: &[Point], drag_k: f64) -> Option<ArcFit> {
     if drag_k > 0.0 {
         let offsets: Vec<f64> = points.iter().map(|p| p.t - t_ref).collect();
         let start = [fit.v[0], fit.v[1], a0[0], a0[1]];
-        let (p, theta) = fit_flight(points, start, &|x| {
-            fly_to_each([x[2], x[3]], drag_k, [0.0; 2], [x[0], x[1]], &offsets)
-        })?;
+        let (p, theta) = fit_flight(
+            points,
+            start,
+            &|x| fly_to_each([x[2], x[3]], drag_k, [0.0; 2], [x[0], x[1]], &offsets),
+            &|xs| {
+                let (a, v) = (xs.map(|x| [x[2], x[3]]), xs.map(|x| [x[0], x[1]]));
+                fly_each_to_each(a, drag_k, [[0.0; 2]; 4], v, &offsets)
+            },
+        )?;
         fit = ArcFit {
             p,
             v: [theta[0], theta[1]],
