@@ -266,9 +266,10 @@ pub(crate) fn minimise(flights: &[Vec<Point>]) -> Option<f64> {
     let lo = ks[best.saturating_sub(1)];
     let hi = ks[(best + 1).min(ks.len() - 1)];
     let f = |k: f64| profile(flights, k).unwrap_or(f64::INFINITY);
-    let k = super::minimise::golden(&f, lo, hi);
-    // The edge of the range (no drag) is its own candidate: golden never evaluates it.
-    Some(if f(0.0) <= f(k) { 0.0 } else { k })
+    let (k, ss_k) = super::minimise::brent(&f, lo, hi);
+    // The edge of the range (no drag, the scan's first) is its own candidate: Brent's method
+    // never evaluates an end.
+    Some(if ss[0] <= ss_k { 0.0 } else { k })
 }
 
 /// The drag to use: `--drag`, the estimate where the clip determines it, else the ball's preset.

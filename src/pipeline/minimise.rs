@@ -1,34 +1,85 @@
-//! Minima of the analysis's least-squares profiles: one parameter by golden section, two on a
+//! Minima of the analysis's least-squares profiles: one parameter by Brent's method, two on a
 //! box by Newton steps on a quadratic model. The profiles (the flights' residual sum of squares
 //! against the drag k and the readout τ) are smooth and nearly quadratic, since both parameters
 //! bend the flights by a small amount linear in themselves; each evaluation fits every flight, so
 //! the methods count evaluations.
 
-/// Golden-section minimum of `f` on [lo, hi].
-pub(crate) fn golden(f: &dyn Fn(f64) -> f64, mut lo: f64, mut hi: f64) -> f64 {
-    let ratio = (5f64.sqrt() - 1.0) / 2.0;
-    let mut a = hi - ratio * (hi - lo);
-    let mut b = lo + ratio * (hi - lo);
-    let (mut fa, mut fb) = (f(a), f(b));
-    for _ in 0..40 {
-        if fa < fb {
-            hi = b;
-            b = a;
-            fb = fa;
-            a = hi - ratio * (hi - lo);
-            fa = f(a);
-        } else {
-            lo = a;
-            a = b;
-            fa = fb;
-            b = lo + ratio * (hi - lo);
-            fb = f(b);
-        }
-        if hi - lo < 1e-5 * (1.0 + hi) {
+/// The minimum of `f` on [lo, hi] and its value, by Brent's method (R. P. Brent, *Algorithms
+/// for Minimization without Derivatives*, 1973, ch. 5): a parabola through the three best points
+/// where it falls well inside the bracket, a golden-section step where it does not. On the
+/// nearly quadratic profiles here a parabola lands within the tolerance in a few evaluations,
+/// where golden section alone needs about twenty. x is found to within 5·10⁻⁶·(1 + |x|).
+pub(crate) fn brent(f: &dyn Fn(f64) -> f64, lo: f64, hi: f64) -> (f64, f64) {
+    // (3 − √5)/2: the golden section's smaller part.
+    let c = 0.5 * (3.0 - 5f64.sqrt());
+    let (mut a, mut b) = (lo.min(hi), lo.max(hi));
+    // x the best point so far, w the second best, v the one before w; e the step before last.
+    let mut x = a + c * (b - a);
+    let mut fx = f(x);
+    let (mut w, mut fw, mut v, mut fv) = (x, fx, x, fx);
+    let (mut d, mut e) = (0.0f64, 0.0f64);
+    for _ in 0..100 {
+        let m = 0.5 * (a + b);
+        let tol = 2.5e-6 * (1.0 + x.abs());
+        if (x - m).abs() <= 2.0 * tol - 0.5 * (b - a) {
             break;
         }
+        let mut parabolic = false;
+        if e.abs() > tol {
+            // The parabola through (x, w, v): its vertex is x + p/q.
+            let r = (x - w) * (fx - fv);
+            let mut q = (x - v) * (fx - fw);
+            let mut p = (x - v) * q - (x - w) * r;
+            q = 2.0 * (q - r);
+            if q > 0.0 {
+                p = -p;
+            } else {
+                q = -q;
+            }
+            let e_before = e;
+            e = d;
+            // Taken when it moves less than half the step before last, and stays inside.
+            if p.abs() < (0.5 * q * e_before).abs() && p > q * (a - x) && p < q * (b - x) {
+                d = p / q;
+                let u = x + d;
+                if u - a < 2.0 * tol || b - u < 2.0 * tol {
+                    d = if x < m { tol } else { -tol };
+                }
+                parabolic = true;
+            }
+        }
+        if !parabolic {
+            e = if x < m { b - x } else { a - x };
+            d = c * e;
+        }
+        // Never closer to x than the tolerance: f cannot tell nearer points apart.
+        let u = if d.abs() >= tol {
+            x + d
+        } else {
+            x + tol.copysign(d)
+        };
+        let fu = f(u);
+        if fu <= fx {
+            if u < x {
+                b = x;
+            } else {
+                a = x;
+            }
+            (v, fv, w, fw, x, fx) = (w, fw, x, fx, u, fu);
+        } else {
+            if u < x {
+                a = u;
+            } else {
+                b = u;
+            }
+            if fu <= fw || w == x {
+                (v, fv, w, fw) = (w, fw, u, fu);
+            } else if fu <= fv || v == x || v == w {
+                (v, fv) = (u, fu);
+            }
+        }
     }
-    0.5 * (lo + hi)
+    (x, fx)
 }
 
 /// A quadratic model of a function of two parameters: f(c + d) ≈ f0 + g·d + ½ dᵀ H d.
@@ -170,6 +221,61 @@ mod tests {
             let (a, b) = ((x[0] - m[0]) / 0.02, (x[1] - m[1]) / 0.002);
             a * a + b * b + 2.0 * 0.97 * a * b + 3.0
         }
+    }
+
+    /// `f` and how many times Brent's method evaluated it.
+    fn brent_counted(f: impl Fn(f64) -> f64, lo: f64, hi: f64) -> (f64, f64, usize) {
+        let calls = std::cell::Cell::new(0);
+        let counted = |x: f64| {
+            calls.set(calls.get() + 1);
+            f(x)
+        };
+        let (x, fx) = brent(&counted, lo, hi);
+        (x, fx, calls.get())
+    }
+
+    #[test]
+    fn brent_finds_a_minimum_to_its_tolerance_in_few_evaluations() {
+        let close = |x: f64, m: f64| (x - m).abs() <= 5e-6 * (1.0 + m.abs());
+        // A profile's shape: nearly quadratic, as SS(k) of a drag is on its bracket. A parabola
+        // is found at once; golden section took about twenty evaluations for these brackets.
+        for (m, lo, hi) in [(0.12, 0.04, 0.35), (0.0071, 0.0, 0.016), (-3.0, -10.0, 4.0)] {
+            let (x, fx, calls) = brent_counted(|x| 2.0 + (x - m).powi(2) / 1e-4, lo, hi);
+            assert!(close(x, m) && (fx - 2.0).abs() < 1e-3, "{m}: {x} {fx}");
+            assert!(calls <= 8, "{m}: {calls} evaluations");
+            // Skewed: a quartic beside the quadratic.
+            let skewed = |x: f64| (x - m).powi(2) + 40.0 * (x - m).powi(4) + 0.3 * (x - m).powi(3);
+            let (x, _, calls) = brent_counted(skewed, lo, hi);
+            assert!(close(x, m), "skewed {m}: {x}");
+            assert!(calls <= 20, "skewed {m}: {calls} evaluations");
+        }
+        // Not smooth at its minimum: the golden steps still close in.
+        let (x, _, _) = brent_counted(|x| (x - 0.3).abs().powf(1.5), 0.0, 1.0);
+        assert!(close(x, 0.3), "{x}");
+    }
+
+    #[test]
+    fn brent_stays_in_its_bracket_and_survives_an_undefined_part() {
+        // Least at an end: within the tolerance of it, never beyond.
+        let (x, _, _) = brent_counted(|x| x, 0.2, 0.9);
+        assert!((0.2..0.2 + 1e-5).contains(&x), "{x}");
+        let (x, _, _) = brent_counted(|x| -x, 0.2, 0.9);
+        assert!((0.9 - 1e-5..=0.9).contains(&x), "{x}");
+        // A fit that fails beyond 0.6 (a profile is infinite there).
+        let f = |x: f64| {
+            if x > 0.6 {
+                f64::INFINITY
+            } else {
+                (x - 0.5).powi(2)
+            }
+        };
+        let (x, fx, _) = brent_counted(f, 0.0, 1.0);
+        assert!((x - 0.5).abs() < 1e-5 && fx.is_finite(), "{x} {fx}");
+        // The ends given either way round, or equal.
+        let (x, _, _) = brent_counted(|x| (x - 0.4).powi(2), 1.0, 0.0);
+        assert!((x - 0.4).abs() < 1e-5, "{x}");
+        let (x, fx, calls) = brent_counted(|x| x * x, 0.25, 0.25);
+        assert!(x == 0.25 && fx == 0.0625 && calls == 1, "{x} {fx} {calls}");
     }
 
     #[test]

@@ -466,12 +466,9 @@ fn minimise_readout(profile: &dyn Fn(f64) -> f64, max_s: f64) -> Option<f64> {
     }
     let lo = taus[best.saturating_sub(1)];
     let hi = taus[(best + 1).min(taus.len() - 1)];
-    let tau = super::minimise::golden(profile, lo, hi);
-    Some(if profile(0.0) <= profile(tau) {
-        0.0
-    } else {
-        tau
-    })
+    let (tau, ss_tau) = super::minimise::brent(profile, lo, hi);
+    // None (the scan's first) is its own candidate: Brent's method never evaluates an end.
+    Some(if ss[0] <= ss_tau { 0.0 } else { tau })
 }
 
 /// √((1 + ρ)/(1 − ρ)), ρ the lag-one autocorrelation of the flights' residuals (pooled over
