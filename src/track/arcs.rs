@@ -120,6 +120,12 @@ fn fit_arc_with_mean_drag(
     fit_arc(points, with_mean_drag, t_ref)
 }
 
+/// A flight's displacement from its start at each point, for parameters θ.
+type Displacement<'a, const N: usize> = dyn Fn(&[f64; N]) -> Vec<[f64; 2]> + 'a;
+
+/// [`Displacement`] for N θs at once.
+type Displacements<'a, const N: usize> = dyn Fn(&[[f64; N]; N]) -> [Vec<[f64; 2]>; N] + 'a;
+
 /// Gauss–Newton for the parameters θ of a flight whose displacement from its start is
 /// `displacement(θ)` at each point (`displacements` gives it for N θs at once); the start
 /// position p enters linearly and is eliminated (drag does not depend on position). The
@@ -129,8 +135,8 @@ fn fit_arc_with_mean_drag(
 fn fit_flight<const N: usize>(
     points: &[Point],
     theta: [f64; N],
-    displacement: &dyn Fn(&[f64; N]) -> Vec<[f64; 2]>,
-    displacements: &dyn Fn(&[[f64; N]; N]) -> [Vec<[f64; 2]>; N],
+    displacement: &Displacement<'_, N>,
+    displacements: &Displacements<'_, N>,
 ) -> Option<([f64; 2], [f64; N])> {
     let n = points.len() as f64;
     // Residuals q − D(θ), centred (the mean is p's), flattened.
