@@ -6,7 +6,7 @@
 //! samples); a gap in the timestamps (a damaged or missing packet) is filled with silence so that
 //! later samples keep their times.
 
-use super::{fail, open_input, rational, Recording};
+use super::{fail, open_input_of, rational, Recording};
 use crate::audio::AudioTrack;
 use crate::error::Result;
 use ff::ffi;
@@ -31,7 +31,8 @@ pub fn decode(rec: &Recording) -> Result<AudioTrack> {
         path: path.display().to_string(),
         message: m,
     };
-    let mut input = open_input(&path).map_err(|e| audio_fail(e.to_string()))?;
+    let mut input = open_input_of(&path, Some(ff::media::Type::Audio))
+        .map_err(|e| audio_fail(e.to_string()))?;
     let index = stream_info.index;
     let st = input
         .stream(index)

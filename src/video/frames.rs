@@ -162,6 +162,8 @@ pub struct VideoReader {
     /// For a container without presentation times (AVI): the first frame is at 0.
     first_frame_is_zero: bool,
     info: VideoInfo,
+    /// The file as given (`info.path` is its name as text).
+    file: PathBuf,
     decoded: ff::frame::Video,
     /// Frames decoded by [`VideoReader::median_ahead`], to be read again in order, and the
     /// places among them of those its median was taken over.
@@ -415,6 +417,7 @@ impl VideoReader {
             origin_s: rec.origin_s,
             first_frame_is_zero: rec.info.container == "avi",
             info: rec.info.clone(),
+            file: path.clone(),
             decoded: ff::frame::Video::empty(),
             ahead: Default::default(),
             sampled: Vec::new(),
@@ -448,7 +451,7 @@ impl VideoReader {
     }
 
     pub fn path(&self) -> PathBuf {
-        PathBuf::from(&self.info.path)
+        self.file.clone()
     }
 
     /// Takes the next frame into `self.decoded` (a frame read ahead first); false at the end.

@@ -88,6 +88,8 @@ pub struct Recording {
     /// In a mutex so that a recording can be shared between threads (the sound decoded while
     /// the frames are read); only [`Recording::frames`] takes it, through `&mut`.
     input: std::sync::Mutex<Option<ff::format::context::Input>>,
+    /// The file as given: `info.path` is its name as text, lossy where it is no UTF-8.
+    file: PathBuf,
 }
 
 pub(crate) fn fail(path: &Path, message: impl Into<String>) -> Error {
@@ -126,9 +128,47 @@ fn check_is_a_file(path: &Path) -> Result<()> {
 
 /// Opens the demuxer; an error says what the file is instead, as far as its bytes tell.
 pub(crate) fn open_input(path: &Path) -> Result<ff::format::context::Input> {
+    open_input_of(path, None)
+}
+
+/// [`open_input`], the streams' parameters probed for `kind` alone when it is given: the other
+/// streams are discarded first, so that opening a video for its sound does not decode a frame to
+/// learn the picture's pixel format (14 ms at 1080p), and their packets are not read.
+///
+/// The path goes to libav as its bytes: a name that is not UTF-8 (an old camera's or card's)
+/// opens like any other.
+pub(crate) fn open_input_of(
+    path: &Path,
+    kind: Option<ff::media::Type>,
+) -> Result<ff::format::context::Input> {
+    use std::os::unix::ffi::OsStrExt;
     init();
     check_is_a_file(path)?;
-    ff::format::input(&path).map_err(|_| fail(path, why_not_a_video(path)))
+    let not_read = || fail(path, why_not_a_video(path));
+    let c_path = std::ffi::CString::new(path.as_os_str().as_bytes()).map_err(|_| not_read())?;
+    let null = std::ptr::null_mut();
+    // SAFETY: libav's documented open sequence; on failure the context is closed (or was never
+    // made) before returning, on success it is owned by the returned Input.
+    unsafe {
+        let mut ps = null as *mut ff::ffi::AVFormatContext;
+        if ff::ffi::avformat_open_input(&mut ps, c_path.as_ptr(), null as _, null) < 0 {
+            return Err(not_read());
+        }
+        if let Some(kind) = kind {
+            let kind: ff::ffi::AVMediaType = kind.into();
+            for i in 0..(*ps).nb_streams as usize {
+                let st = *(*ps).streams.add(i);
+                if (*(*st).codecpar).codec_type != kind {
+                    (*st).discard = ff::ffi::AVDiscard::AVDISCARD_ALL;
+                }
+            }
+        }
+        if ff::ffi::avformat_find_stream_info(ps, null) < 0 {
+            ff::ffi::avformat_close_input(&mut ps);
+            return Err(not_read());
+        }
+        Ok(ff::format::context::Input::wrap(ps))
+    }
 }
 
 fn rational(r: ff::Rational) -> f64 {
@@ -327,11 +367,12 @@ impl Recording {
             // A demuxer that has read packets is not handed on: the first pass opens its own
             // rather than trusting a seek back to the start.
             input: std::sync::Mutex::new((!read_packets).then_some(input)),
+            file: path.to_path_buf(),
         })
     }
 
     pub fn path(&self) -> PathBuf {
-        PathBuf::from(&self.info.path)
+        self.file.clone()
     }
 
     /// The symmetry applied to every stored frame to show it.

@@ -40,6 +40,13 @@ impl VideoWriter {
                 format!("a frame rate must be positive, not {fps}"),
             ));
         }
+        // ffmpeg-next hands libav the path as UTF-8 (and panics on any other).
+        if path.to_str().is_none() {
+            return Err(fail(
+                path,
+                "libav writes only to a path that is UTF-8 text: choose a folder and name in UTF-8",
+            ));
+        }
         let mut output = ff::format::output(&path).map_err(lav)?;
         let codec = ff::encoder::find_by_name("libx264")
             .or_else(|| ff::encoder::find(ff::codec::Id::H264))

@@ -454,3 +454,34 @@ fn a_millisecond_clock_is_put_back_on_the_frames_grid() {
     let (r, r0) = (f(&summary, "restitution"), f(&base, "restitution"));
     assert!((r - r0).abs() < R_AGREE, "r̂ {r} vs the MP4's {r0}");
 }
+
+#[test]
+fn a_file_or_folder_whose_name_is_not_utf8_is_read_and_a_render_into_one_is_refused() {
+    use std::os::unix::ffi::OsStrExt;
+    // Latin-1 "é" (0xE9) alone is no UTF-8: an old camera's or card's file name.
+    let dir = tempfile::tempdir().unwrap();
+    let odd = dir
+        .path()
+        .join(std::ffi::OsStr::from_bytes(b"plat\xe9.mp4"));
+    std::fs::copy(plate(), &odd).unwrap();
+    let (s, _) = analyze(&odd, &dir.path().join("out_odd"));
+    let (original, _) = analyze(&plate(), &dir.path().join("out"));
+    // The same recording, read the same way, sound included.
+    assert_eq!(s["restitution"], original["restitution"]);
+    assert_eq!(impact_sources(&s), impact_sources(&original));
+    assert_eq!(impact_times(&s), impact_times(&original));
+    // libav's writer is handed a UTF-8 path by ffmpeg-next: a folder that is not is said.
+    let folder = dir.path().join(std::ffi::OsStr::from_bytes(b"d\xe9"));
+    std::fs::create_dir(&folder).unwrap();
+    let o = std::process::Command::new(env!("CARGO_BIN_EXE_ricochet"))
+        .args(["render", "--fps", "30", "--size", "64x48", "--out"])
+        .arg(folder.join("o.mp4"))
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{stderr}");
+    assert!(
+        stderr.contains("UTF-8") && !stderr.contains("panicked"),
+        "{stderr}"
+    );
+}
