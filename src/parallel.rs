@@ -1,6 +1,6 @@
 //! Work split over the machine's cores: rayon's pool (long-lived threads, so a split costs no
-//! thread start and what a thread caches, the figures' fonts say, is kept), and scoped threads
-//! for the few jobs that run beside the decoder for a whole pass; panics passed on.
+//! thread start), and scoped threads for the few jobs that run beside the decoder for a whole
+//! pass; panics passed on. (The figures have their own two threads: `report::figures::painters`.)
 
 /// The result of a scoped thread, its panic resumed on the joining thread.
 pub fn joined<T>(handle: std::thread::ScopedJoinHandle<'_, T>) -> T {

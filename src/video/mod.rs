@@ -132,8 +132,9 @@ pub(crate) fn open_input(path: &Path) -> Result<ff::format::context::Input> {
 }
 
 /// [`open_input`], the streams' parameters probed for `kind` alone when it is given: the other
-/// streams are discarded first, so that opening a video for its sound does not decode a frame to
-/// learn the picture's pixel format (14 ms at 1080p), and their packets are not read.
+/// streams are discarded first, so that opening a video for its sound does not decode its first
+/// frames to learn the picture's pixel format and the H.264 reorder delay (14 ms at 1080p), and
+/// their packets are not read.
 ///
 /// The path goes to libav as its bytes: a name that is not UTF-8 (an old camera's or card's)
 /// opens like any other.
