@@ -237,6 +237,14 @@ fn components_taking(mask: &mut [bool], w: usize, h: usize) -> Vec<Component> {
     out
 }
 
+/// The rows [`foreground_blobs`] reads of a frame `h` rows high on a grid of `step` pixels: each
+/// cell's middle row, the last clamped into the frame. Only these need be made of a frame it
+/// searches.
+pub fn grid_rows(h: usize, step: usize) -> impl Iterator<Item = usize> {
+    let step = step.max(1);
+    (0..h.div_ceil(step)).map(move |gy| (gy * step + step / 2).min(h.saturating_sub(1)))
+}
+
 /// Foreground blobs of the whole frame on a grid of `step` pixels: cells whose pixel differs
 /// from the background by more than `threshold` in some channel, grouped; boxes in pixels.
 /// Each cell's pixel is the middle of its `step` × `step` square (the last row's and column's
@@ -259,8 +267,7 @@ pub fn foreground_blobs(
     let mut diff = vec![0u8; 3 * w];
     let differs = |d: &[u8]| d[0].max(d[1]).max(d[2]) > threshold;
     let middle = 3 * (step / 2);
-    for (gy, cells) in mask.chunks_exact_mut(gw).enumerate() {
-        let y = (gy * step + step / 2).min(h - 1);
+    for (cells, y) in mask.chunks_exact_mut(gw).zip(grid_rows(h, step)) {
         let rows = 3 * w * y..3 * w * (y + 1);
         for (d, (p, b)) in diff
             .iter_mut()

@@ -53,6 +53,13 @@ pub trait FrameRows {
     fn size(&self) -> (usize, usize);
     /// The frame with at least rows `y0..y1` made.
     fn rows(&mut self, y0: usize, y1: usize) -> Image<'_>;
+    /// The frame with at least the rows of a search's grid of `step` pixels made
+    /// ([`blobs::grid_rows`]); every row unless the frame can make rows apart.
+    fn grid_rows(&mut self, step: usize) -> Image<'_> {
+        let _ = step;
+        let h = self.size().1;
+        self.rows(0, h)
+    }
     /// Whether nothing moved since the previous frame (the reader's measure of change; false
     /// when it does not know).
     fn still(&self) -> bool {

@@ -559,10 +559,7 @@ impl Tracker {
                 self.nothing_moved(index);
                 Vec::new()
             }
-            _ => {
-                let img = self.rows(frame, 0, self.bg.height);
-                self.search(index, t, &img)
-            }
+            _ => self.search(index, t, frame),
         };
         self.last_index = Some(index);
         self.refresh_background(t, frame);
@@ -837,8 +834,27 @@ impl Tracker {
         }
     }
 
-    fn search(&mut self, index: usize, t: f64, img: &Image<'_>) -> Vec<(usize, Detection)> {
-        let blobs = foreground_blobs(img, &self.bg, self.step, self.threshold);
+    /// The frame with its grid's rows made for a search: those rows alone against a still
+    /// background, every row (and the moved background's) when the camera moves.
+    fn grid<'f>(&mut self, frame: &'f mut dyn FrameRows) -> Image<'f> {
+        if self.moved.is_some() {
+            let h = self.bg.height;
+            return self.rows(frame, 0, h);
+        }
+        frame.grid_rows(self.step)
+    }
+
+    fn search(
+        &mut self,
+        index: usize,
+        t: f64,
+        frame: &mut dyn FrameRows,
+    ) -> Vec<(usize, Detection)> {
+        let (width, height) = frame.size();
+        let blobs = {
+            let img = self.grid(frame);
+            foreground_blobs(&img, &self.bg, self.step, self.threshold)
+        };
         let boxes: Vec<Rect> = blobs.iter().map(|c| c.rect).collect();
         self.note_foreground(index, &boxes);
         self.last_search = Some((index, boxes));
@@ -848,16 +864,17 @@ impl Tracker {
         let inside = |c: &&super::blobs::Component| {
             c.rect.x0 > edge
                 && c.rect.y0 > edge
-                && c.rect.x1 + edge < img.width
-                && c.rect.y1 + edge < img.height
+                && c.rect.x1 + edge < width
+                && c.rect.y1 + edge < height
         };
         for c in blobs
             .iter()
-            .filter(|c| c.rect.width() < img.width / 3 && c.rect.height() < img.height / 3)
+            .filter(|c| c.rect.width() < width / 3 && c.rect.height() < height / 3)
             .filter(inside)
         {
-            let rect = c.rect.grow(self.step + 2, img.width, img.height);
-            if let Some((m, color)) = self.fg_moments(img, rect) {
+            let rect = c.rect.grow(self.step + 2, width, height);
+            let img = self.rows(frame, rect.y0, rect.y1);
+            if let Some((m, color)) = self.fg_moments(&img, rect) {
                 let likeness = m.mask_likeness();
                 // Stricter than when following: no thin streaks (the edges of a shaking scene)
                 // and no ragged shapes (a hand) start a track.
@@ -882,7 +899,7 @@ impl Tracker {
                 let q = c.m.diameter / last.m.diameter;
                 let dist = ((c.m.cx - last.m.cx).powi(2) + (c.m.cy - last.m.cy).powi(2)).sqrt();
                 if (0.6..=1.6).contains(&q)
-                    && dist < 4.0 * last.m.diameter + 0.08 * img.width as f64
+                    && dist < 4.0 * last.m.diameter + 0.08 * width as f64
                     && best.is_none_or(|b| dist < b.1)
                 {
                     best = Some((k, dist));
@@ -945,15 +962,10 @@ impl Tracker {
             out.push((cand.index, detection(&cand.m, 0.5)));
         }
         // Re-measure this frame with the colour's coverage for sub-pixel accuracy.
-        if let Some(rect) = Rect::around(
-            c.m.cx,
-            c.m.cy,
-            1.5 * c.m.diameter + 6.0,
-            img.width,
-            img.height,
-        ) {
+        if let Some(rect) = Rect::around(c.m.cx, c.m.cy, 1.5 * c.m.diameter + 6.0, width, height) {
+            let img = self.rows(frame, rect.y0, rect.y1);
             if let Some((m, s)) =
-                self.measure_in(img, rect, color, (c.m.cx, c.m.cy), Some(c.m.diameter))
+                self.measure_in(&img, rect, color, (c.m.cx, c.m.cy), Some(c.m.diameter))
             {
                 if let Some(p) = self.recent.back_mut() {
                     *p = Point {

@@ -19,6 +19,9 @@ pub struct ToBgr {
     key: (i32, i32, i32, bool),
     full_band: *mut ffi::SwsContext,
     last_band: *mut ffi::SwsContext,
+    /// A band of two rows, for rows sampled apart (a search's grid); null when not banded with
+    /// chroma of one or two rows.
+    row_pair: *mut ffi::SwsContext,
     band_rows: usize,
     /// log2 of the chroma planes' vertical subsampling; None when the format is not banded.
     chroma_shift: Option<u8>,
@@ -36,6 +39,7 @@ impl ToBgr {
             key: (-1, 0, 0, false),
             full_band: std::ptr::null_mut(),
             last_band: std::ptr::null_mut(),
+            row_pair: std::ptr::null_mut(),
             band_rows: BAND_ROWS,
             chroma_shift: None,
             yuv8: None,
@@ -79,6 +83,9 @@ impl ToBgr {
         if last > 0 {
             self.last_band = make_context(fmt, w, last as i32, full_range);
         }
+        if self.chroma_shift.is_some_and(|s| s <= 1) && h as usize > band {
+            self.row_pair = make_context(fmt, w, 2, full_range);
+        }
         if self.full_band.is_null() || (last > 0 && self.last_band.is_null()) {
             self.release();
             return false;
@@ -94,6 +101,12 @@ impl ToBgr {
 
     pub fn band_rows(&self) -> usize {
         self.band_rows
+    }
+
+    /// Whether [`ToBgr::convert_pair`] converts a pair of rows on its own (the frame is banded,
+    /// its chroma of one or two rows).
+    pub fn converts_pairs_alone(&self) -> bool {
+        !self.row_pair.is_null()
     }
 
     /// The chroma subsampling (log2 across, down) when the frame is 8-bit YUV in three planes.
@@ -118,6 +131,35 @@ impl ToBgr {
         } else {
             self.last_band
         };
+        self.convert(ctx, src, y0, rows, dst);
+    }
+
+    /// Converts rows `y0` and `y0 + 1` of `src` (`y0` even, in a whole band) alone into theirs of
+    /// `dst`, as their band would: swscale's unscaled YUV → RGB conversion is pointwise per pair
+    /// of rows and their chroma row (for an even number of rows: one alone takes its general
+    /// path, which rounds otherwise). Nothing when [`ToBgr::converts_pairs_alone`] is false.
+    ///
+    /// # Safety
+    /// As [`ToBgr::convert_band`].
+    pub unsafe fn convert_pair(&mut self, src: *const ffi::AVFrame, y0: usize, dst: &mut [u8]) {
+        let (w, h) = ((*src).width as usize, (*src).height as usize);
+        let whole_bands = h / self.band_rows * self.band_rows;
+        if self.row_pair.is_null() || y0 % 2 == 1 || y0 + 2 > whole_bands || dst.len() < w * h * 3 {
+            return;
+        }
+        self.convert(self.row_pair, src, y0, 2, dst);
+    }
+
+    /// Rows `y0..y0 + rows` of `src` into theirs of `dst` by `ctx` (made for `rows` rows).
+    unsafe fn convert(
+        &self,
+        ctx: *mut ffi::SwsContext,
+        src: *const ffi::AVFrame,
+        y0: usize,
+        rows: usize,
+        dst: &mut [u8],
+    ) {
+        let w = (*src).width as usize;
         let mut planes: [*const u8; 4] = [std::ptr::null(); 4];
         let mut strides: [c_int; 4] = [0; 4];
         for p in 0..4 {
@@ -153,7 +195,7 @@ impl ToBgr {
 
     fn release(&mut self) {
         unsafe {
-            for ctx in [&mut self.full_band, &mut self.last_band] {
+            for ctx in [&mut self.full_band, &mut self.last_band, &mut self.row_pair] {
                 if !ctx.is_null() {
                     ffi::sws_freeContext(*ctx);
                     *ctx = std::ptr::null_mut();

@@ -84,6 +84,37 @@ impl Pixels<'_> {
         }
     }
 
+    /// The displayed frame with at least the rows of a search's grid of `step` made: those rows
+    /// alone (each with its pair, converted as its band would be) where the frame is shown as
+    /// stored and converted in bands, else every row. The other rows hold what they held.
+    fn grid_rows(&mut self, step: usize) -> &[u8] {
+        let alone = self.into.orientation == Orientation::IDENTITY
+            && self.into.to_bgr.converts_pairs_alone()
+            && step >= 3;
+        if !alone {
+            return self.rows(0, usize::MAX);
+        }
+        let h = self.decoded.height() as usize;
+        let band = self.into.to_bgr.band_rows();
+        let whole_bands = h / band * band;
+        for y in crate::track::blobs::grid_rows(h, step) {
+            if self.into.made[y / band] {
+                continue;
+            }
+            if y < whole_bands {
+                let c = &mut *self.into;
+                unsafe {
+                    c.to_bgr
+                        .convert_pair(self.decoded.as_ptr(), y & !1, &mut c.stored)
+                };
+            } else {
+                // The last band, of fewer rows: made whole, as it always is.
+                self.make(y, y + 1);
+            }
+        }
+        &self.into.stored
+    }
+
     /// The displayed frame with rows `y0..y1` made (all rows when the frame is turned: a
     /// displayed row is then a stored column).
     fn rows(&mut self, y0: usize, y1: usize) -> &[u8] {
@@ -144,6 +175,16 @@ impl FrameRows for Frame<'_> {
     fn rows(&mut self, y0: usize, y1: usize) -> Image<'_> {
         let (w, h) = (self.width, self.height);
         let bgr = self.pixels.rows(y0, y1);
+        Image {
+            bgr,
+            width: w,
+            height: h,
+        }
+    }
+
+    fn grid_rows(&mut self, step: usize) -> Image<'_> {
+        let (w, h) = (self.width, self.height);
+        let bgr = self.pixels.grid_rows(step);
         Image {
             bgr,
             width: w,

@@ -749,3 +749,70 @@ fn every_fixtures_frame_times_are_ffprobes_to_a_microsecond() {
         assert!(worst <= 1.5e-6, "{}: {worst} s", p.display());
     }
 }
+
+/// A search's grid rows, made alone, are the bytes the whole frame's conversion (in bands) gives
+/// them: for 4:2:0 (video and full range), 4:2:2 and 4:4:4 frames, odd sizes (the last band
+/// short) and a turned frame (converted whole).
+#[test]
+fn a_searchs_grid_rows_made_alone_are_those_of_the_whole_frame() {
+    use ricochet::track::blobs::grid_rows;
+    use ricochet::track::FrameRows;
+    let dir = tempfile::tempdir().unwrap();
+    let source = fixture("video/va_30fps_360p.mp4");
+    let mut clips = vec![
+        source.clone(),
+        fixture("video/va_30fps_360p_mjpeg.avi"),
+        fixture("video/va_30fps_360p_rot90.mp4"),
+    ];
+    for (name, filter, pix) in [
+        ("422.mp4", "null", "yuv422p"),
+        ("444.mp4", "null", "yuv444p"),
+        ("odd444.mp4", "scale=642:361", "yuv444p"),
+        ("odd420.mkv", "scale=642:362,crop=642:361:0:0", "yuv420p"),
+    ] {
+        let out = dir.path().join(name);
+        crate::media::ffmpeg(&[
+            "-i",
+            source.to_str().unwrap(),
+            "-frames:v",
+            "3",
+            "-vf",
+            filter,
+            "-c:v",
+            if name.ends_with("mkv") {
+                "ffv1"
+            } else {
+                "libx264"
+            },
+            "-pix_fmt",
+            pix,
+            out.to_str().unwrap(),
+        ]);
+        clips.push(out);
+    }
+    for clip in &clips {
+        // Each step on frames of their own, none of whose rows was made before.
+        for step in [3, 4, 7, 16] {
+            let mut r = VideoReader::open(clip).unwrap();
+            for k in 0..3 {
+                let mut f = r.next_frame().unwrap().expect("a frame");
+                let (w, h) = (f.width, f.height);
+                let rows: Vec<usize> = grid_rows(h, step).collect();
+                let alone: Vec<Vec<u8>> = {
+                    let img = f.grid_rows(step);
+                    rows.iter()
+                        .map(|&y| img.bgr[3 * w * y..3 * w * (y + 1)].to_vec())
+                        .collect()
+                };
+                let whole = f.rows(0, h).bgr;
+                for (&y, row) in rows.iter().zip(&alone) {
+                    assert!(
+                        row.as_slice() == &whole[3 * w * y..3 * w * (y + 1)],
+                        "{} frame {k}, step {step}: row {y} of {h}",
+                        clip.display()
+                    );
+                }
+            }
+        }
+    }
+}
