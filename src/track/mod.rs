@@ -55,8 +55,7 @@ pub trait FrameRows {
     fn rows(&mut self, y0: usize, y1: usize) -> Image<'_>;
     /// The frame with at least the rows of a search's grid of `step` pixels made
     /// ([`blobs::grid_rows`]); every row unless the frame can make rows apart.
-    fn grid_rows(&mut self, step: usize) -> Image<'_> {
-        let _ = step;
+    fn grid_rows(&mut self, _step: usize) -> Image<'_> {
         let h = self.size().1;
         self.rows(0, h)
     }
